@@ -1,0 +1,419 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Accelerated proximal gradient for the coefficient step (eq. 17-21, Algorithm 1):
+//!
+//! ```text
+//! min_α  ½‖C − Mα‖² + λ‖α‖₁ + γ‖α − α₀‖²   s.t. α ≥ 0,    M = Φ_S(D), C = Φ_S(y)
+//! ```
+//!
+//! It works on the Gram form only — `G = MᵀM` and `c = MᵀC` — so one dictionary Gram serves
+//! every particle of a frame. The gradient is `∇f(α) = G α − c + 2γ(α − α₀)`; eq. 21 prints
+//! `2γα`, which is the gradient only for α₀ = 0. The step is `1/L` with `L = ‖G‖₂ + 2γ` and the
+//! proximal map of `λ‖·‖₁ + 1_{R+}` is `max(0, b − (∇f(b) + λ)/L)`.
+//!
+//! Plain FISTA is not monotone; this one restarts its momentum whenever a step would raise the
+//! objective and takes the plain proximal step instead (Beck & Teboulle's monotone variant), so
+//! the objective never increases.
+//!
+//! References: A. Beck, M. Teboulle, "A fast iterative shrinkage-thresholding algorithm for
+//! linear inverse problems", SIAM J. Imaging Sci. 2009; C. Bao et al., "Real time robust L1
+//! tracker using accelerated proximal gradient approach", CVPR 2012.
+
+/// Why a solve stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopReason {
+    /// The relative step ‖α_{k+1} − α_k‖ / max(1, ‖α_k‖) fell below the tolerance.
+    Converged,
+    /// The iteration cap was reached first.
+    MaxIterations,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolveReport {
+    pub iterations: usize,
+    pub reason: StopReason,
+    pub objective: f32,
+}
+
+/// One coefficient problem in Gram form.
+#[derive(Debug, Clone, Copy)]
+pub struct ApgProblem<'a> {
+    /// `n x n` row-major `MᵀM`.
+    pub gram: &'a [f32],
+    /// `MᵀC`.
+    pub corr: &'a [f32],
+    /// `CᵀC`, only needed for the reported objective.
+    pub ctc: f32,
+    /// `‖MᵀM‖₂` (the `2γ` is added here).
+    pub gram_norm: f32,
+    pub lambda: f32,
+    /// 0 switches the temporal term off.
+    pub gamma: f32,
+    /// Previous result's coefficients; ignored when `gamma == 0`.
+    pub alpha0: &'a [f32],
+}
+
+impl ApgProblem<'_> {
+    pub fn n(&self) -> usize {
+        self.corr.len()
+    }
+
+    /// The objective at `a`, given `ga = G a`.
+    fn objective_with(&self, a: &[f32], ga: &[f32]) -> f32 {
+        let mut quad = 0.0;
+        let mut lin = 0.0;
+        let mut l1 = 0.0;
+        let mut temporal = 0.0;
+        for i in 0..a.len() {
+            quad += a[i] * ga[i];
+            lin += a[i] * self.corr[i];
+            l1 += a[i].abs();
+            if self.gamma > 0.0 {
+                temporal += (a[i] - self.alpha0[i]).powi(2);
+            }
+        }
+        0.5 * (self.ctc - 2.0 * lin + quad) + self.lambda * l1 + self.gamma * temporal
+    }
+
+    /// The objective of eq. 17 at `a`.
+    pub fn objective(&self, a: &[f32]) -> f32 {
+        let mut ga = vec![0.0; a.len()];
+        matvec(self.gram, a, &mut ga);
+        self.objective_with(a, &ga)
+    }
+}
+
+/// `out = G x` for a square row-major `G`.
+#[inline]
+pub fn matvec(g: &[f32], x: &[f32], out: &mut [f32]) {
+    let n = x.len();
+    for (row, o) in g.chunks_exact(n).zip(out.iter_mut()) {
+        *o = dot(row, x);
+    }
+}
+
+/// Dot product with four accumulators, so the compiler can vectorise it.
+#[inline]
+pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+    let mut acc = [0.0f32; 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for k in 0..8 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    let mut s: f32 = acc.iter().sum();
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// Largest eigenvalue of a symmetric positive semi-definite row-major matrix, by power
+/// iteration, slightly inflated so that `1/L` stays a safe step.
+pub fn spectral_norm(g: &[f32], n: usize, scratch: &mut Vec<f32>) -> f32 {
+    if n == 0 {
+        return 0.0;
+    }
+    scratch.clear();
+    scratch.resize(2 * n, 0.0);
+    let (v, w) = scratch.split_at_mut(n);
+    v.iter_mut().for_each(|x| *x = 1.0 / (n as f32).sqrt());
+    let mut lam = 0.0;
+    for _ in 0..50 {
+        matvec(g, v, w);
+        let norm = w.iter().map(|x| x * x).sum::<f32>().sqrt();
+        if !(norm > 0.0 && norm.is_finite()) {
+            break;
+        }
+        let prev = lam;
+        lam = norm;
+        for (a, b) in v.iter_mut().zip(w.iter()) {
+            *a = b / norm;
+        }
+        if (lam - prev).abs() <= 1e-6 * lam {
+            break;
+        }
+    }
+    // the Gershgorin row-sum bound is an upper bound; never exceed it
+    let rowsum = g
+        .chunks_exact(n)
+        .map(|r| r.iter().map(|x| x.abs()).sum::<f32>())
+        .fold(0.0f32, f32::max);
+    (lam * 1.01).min(rowsum).max(lam)
+}
+
+/// Per-thread working memory of [`solve`], so the particle loop does not allocate.
+#[derive(Debug, Default, Clone)]
+pub struct ApgScratch {
+    prev: Vec<f32>,
+    b: Vec<f32>,
+    ga: Vec<f32>,
+    gprev: Vec<f32>,
+    gb: Vec<f32>,
+    next: Vec<f32>,
+    gnext: Vec<f32>,
+}
+
+/// Solves `p` from α = 0 (Algorithm 1, line 1), writing the minimiser into `alpha`.
+pub fn solve(
+    p: &ApgProblem<'_>,
+    max_iters: usize,
+    tol: f32,
+    alpha: &mut [f32],
+    s: &mut ApgScratch,
+) -> SolveReport {
+    let n = p.n();
+    let gamma = p.gamma;
+    let l = p.gram_norm + 2.0 * gamma;
+    alpha.iter_mut().for_each(|x| *x = 0.0);
+    if n == 0 || !(l > 0.0 && l.is_finite()) {
+        return SolveReport {
+            iterations: 0,
+            reason: StopReason::Converged,
+            objective: p.ctc * 0.5,
+        };
+    }
+    let inv_l = 1.0 / l;
+    for v in [
+        &mut s.prev,
+        &mut s.b,
+        &mut s.ga,
+        &mut s.gprev,
+        &mut s.gb,
+        &mut s.next,
+        &mut s.gnext,
+    ] {
+        v.clear();
+        v.resize(n, 0.0);
+    }
+    let mut t_prev = 1.0f32;
+    let mut t = 1.0f32;
+    let mut f_cur = p.objective_with(alpha, &s.ga);
+    let mut reason = StopReason::MaxIterations;
+    let mut it = 0;
+    while it < max_iters {
+        it += 1;
+        // b = α + ((t_{k-1} − 1)/t_k)(α − α_prev); G b follows from G α and G α_prev.
+        let m = (t_prev - 1.0) / t;
+        for i in 0..n {
+            s.b[i] = alpha[i] + m * (alpha[i] - s.prev[i]);
+            s.gb[i] = s.ga[i] + m * (s.ga[i] - s.gprev[i]);
+        }
+        prox_step(p, &s.b, &s.gb, inv_l, &mut s.next);
+        matvec(p.gram, &s.next, &mut s.gnext);
+        let mut f_next = p.objective_with(&s.next, &s.gnext);
+        if f_next > f_cur && m != 0.0 {
+            // momentum overshot: restart from α with a plain proximal step (monotone)
+            prox_step(p, alpha, &s.ga, inv_l, &mut s.next);
+            matvec(p.gram, &s.next, &mut s.gnext);
+            f_next = p.objective_with(&s.next, &s.gnext);
+            t_prev = 1.0;
+            t = 1.0;
+        } else {
+            let t_next = 0.5 * (1.0 + (1.0 + 4.0 * t * t).sqrt());
+            t_prev = t;
+            t = t_next;
+        }
+        if f_next > f_cur {
+            // even the plain step cannot descend (rounding at the optimum): stop here
+            reason = StopReason::Converged;
+            break;
+        }
+        let mut step = 0.0;
+        let mut norm = 0.0;
+        for i in 0..n {
+            step += (s.next[i] - alpha[i]).powi(2);
+            norm += alpha[i] * alpha[i];
+        }
+        s.prev.copy_from_slice(alpha);
+        s.gprev.copy_from_slice(&s.ga);
+        alpha.copy_from_slice(&s.next);
+        s.ga.copy_from_slice(&s.gnext);
+        f_cur = f_next;
+        if step.sqrt() <= tol * norm.sqrt().max(1.0) {
+            reason = StopReason::Converged;
+            break;
+        }
+    }
+    SolveReport {
+        iterations: it,
+        reason,
+        objective: f_cur,
+    }
+}
+
+/// `out = max(0, b − (∇f(b) + λ)/L)` with `∇f(b) = G b − c + 2γ(b − α₀)`.
+#[inline]
+fn prox_step(p: &ApgProblem<'_>, b: &[f32], gb: &[f32], inv_l: f32, out: &mut [f32]) {
+    for i in 0..b.len() {
+        let mut grad = gb[i] - p.corr[i];
+        if p.gamma > 0.0 {
+            grad += 2.0 * p.gamma * (b[i] - p.alpha0[i]);
+        }
+        out[i] = (b[i] - (grad + p.lambda) * inv_l).max(0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracking::rng::TrackerRng;
+
+    /// A random problem with dictionary D (q x n, non-negative like image patches) and target y.
+    fn random_problem(rng: &mut TrackerRng, q: usize, n: usize) -> (Vec<f32>, Vec<f32>, f32) {
+        let d: Vec<Vec<f32>> = (0..n)
+            .map(|_| (0..q).map(|_| rng.uniform()).collect())
+            .collect();
+        let y: Vec<f32> = (0..q).map(|_| rng.uniform()).collect();
+        let mut g = vec![0.0; n * n];
+        let mut c = vec![0.0; n];
+        for i in 0..n {
+            c[i] = dot(&d[i], &y);
+            for j in 0..n {
+                g[i * n + j] = dot(&d[i], &d[j]);
+            }
+        }
+        (g, c, dot(&y, &y))
+    }
+
+    #[test]
+    fn kkt_conditions_hold_on_random_problems() {
+        let mut rng = TrackerRng::new(11);
+        let mut s = ApgScratch::default();
+        let mut scratch = Vec::new();
+        for trial in 0..40 {
+            let n = 3 + trial % 8;
+            let (g, c, ctc) = random_problem(&mut rng, 30, n);
+            let a0: Vec<f32> = (0..n).map(|_| rng.uniform()).collect();
+            let p = ApgProblem {
+                gram: &g,
+                corr: &c,
+                ctc,
+                gram_norm: spectral_norm(&g, n, &mut scratch),
+                lambda: 0.01 + 0.5 * rng.uniform(),
+                gamma: if trial % 2 == 0 { 0.0 } else { 0.3 },
+                alpha0: &a0,
+            };
+            let mut a = vec![0.0; n];
+            solve(&p, 200_000, 1e-9, &mut a, &mut s);
+            let mut ga = vec![0.0; n];
+            matvec(&g, &a, &mut ga);
+            let scale = c.iter().fold(1.0f32, |m, x| m.max(x.abs()));
+            for i in 0..n {
+                let grad = ga[i] - c[i] + 2.0 * p.gamma * (a[i] - a0[i]) + p.lambda;
+                assert!(a[i] >= 0.0);
+                if a[i] > 1e-4 {
+                    assert!(
+                        grad.abs() < 2e-3 * scale,
+                        "trial {trial}: active grad {grad}"
+                    );
+                } else {
+                    assert!(grad > -2e-3 * scale, "trial {trial}: inactive grad {grad}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn orthonormal_dictionary_gives_non_negative_soft_threshold() {
+        // G = I: α_i = max(0, (c_i − λ + 2γ α0_i) / (1 + 2γ))
+        let n = 6;
+        let mut g = vec![0.0; n * n];
+        for i in 0..n {
+            g[i * n + i] = 1.0;
+        }
+        let c = [0.9, -0.4, 0.05, 0.3, 1.7, 0.0];
+        let a0 = [0.0, 1.0, 0.2, 0.0, 0.5, 0.1];
+        let mut s = ApgScratch::default();
+        for (lambda, gamma) in [(0.1f32, 0.0f32), (0.2, 0.25), (0.0, 1.0)] {
+            let p = ApgProblem {
+                gram: &g,
+                corr: &c,
+                ctc: 1.0,
+                gram_norm: 1.0,
+                lambda,
+                gamma,
+                alpha0: &a0,
+            };
+            let mut a = vec![0.0; n];
+            let r = solve(&p, 10_000, 1e-8, &mut a, &mut s);
+            assert_eq!(r.reason, StopReason::Converged);
+            for i in 0..n {
+                let want = ((c[i] - lambda + 2.0 * gamma * a0[i]) / (1.0 + 2.0 * gamma)).max(0.0);
+                assert!((a[i] - want).abs() < 1e-5, "{i}: {} vs {want}", a[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn objective_never_increases() {
+        let mut rng = TrackerRng::new(5);
+        let mut s = ApgScratch::default();
+        let mut scratch = Vec::new();
+        for _ in 0..20 {
+            let n = 25;
+            let (g, c, ctc) = random_problem(&mut rng, 64, n);
+            let a0 = vec![0.1; n];
+            let p = ApgProblem {
+                gram: &g,
+                corr: &c,
+                ctc,
+                gram_norm: spectral_norm(&g, n, &mut scratch),
+                lambda: 1e-4,
+                gamma: 1e-3,
+                alpha0: &a0,
+            };
+            let mut last = p.objective(&vec![0.0; n]);
+            let mut a = vec![0.0; n];
+            for iters in 1..60 {
+                let r = solve(&p, iters, 0.0, &mut a, &mut s);
+                assert!(r.objective <= last + 1e-6 * last.abs().max(1.0));
+                assert!((p.objective(&a) - r.objective).abs() < 1e-4 * r.objective.abs().max(1.0));
+                last = r.objective;
+            }
+        }
+    }
+
+    #[test]
+    fn spectral_norm_matches_a_known_matrix() {
+        // [[2,1],[1,2]] has eigenvalues 3 and 1
+        let g = [2.0, 1.0, 1.0, 2.0];
+        let l = spectral_norm(&g, 2, &mut Vec::new());
+        assert!((3.0..=3.04).contains(&l), "{l}");
+    }
+
+    #[test]
+    fn report_says_why_it_stopped() {
+        let g = [1.0];
+        let c = [0.5];
+        let p = ApgProblem {
+            gram: &g,
+            corr: &c,
+            ctc: 1.0,
+            gram_norm: 1.0,
+            lambda: 0.0,
+            gamma: 0.0,
+            alpha0: &[0.0],
+        };
+        let mut a = [0.0];
+        let mut s = ApgScratch::default();
+        assert_eq!(
+            solve(&p, 1000, 1e-6, &mut a, &mut s).reason,
+            StopReason::Converged
+        );
+        let g2 = [1.0, 0.99, 0.99, 1.0];
+        let c2 = [1.0, 0.2];
+        let p2 = ApgProblem {
+            gram: &g2,
+            corr: &c2,
+            gram_norm: 1.99,
+            alpha0: &[0.0, 0.0],
+            ..p
+        };
+        let mut a2 = [0.0; 2];
+        let r = solve(&p2, 3, 0.0, &mut a2, &mut s);
+        assert_eq!((r.reason, r.iterations), (StopReason::MaxIterations, 3));
+    }
+}

@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+
+use std::fmt;
+
+/// Everything that can go wrong when building or running a [`Tracker`](super::Tracker).
+#[derive(Debug, Clone, PartialEq)]
+pub enum TrackerError {
+    /// A parameter is outside its documented range.
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        reason: &'static str,
+    },
+    /// The pixel buffer does not hold `height` rows of `stride` elements, or stride < width.
+    InvalidView {
+        width: usize,
+        height: usize,
+        stride: usize,
+        len: usize,
+    },
+    /// The initial box does not overlap the frame, or is not finite.
+    BoxOutsideFrame {
+        x: f32,
+        y: f32,
+        w: f32,
+        h: f32,
+        frame_w: usize,
+        frame_h: usize,
+    },
+    /// The initial box is smaller than the minimum target size.
+    BoxTooSmall { w: f32, h: f32, min: f32 },
+    /// The frame is too small to track in.
+    FrameTooSmall {
+        width: usize,
+        height: usize,
+        min: usize,
+    },
+}
+
+impl fmt::Display for TrackerError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            TrackerError::InvalidParameter {
+                name,
+                value,
+                reason,
+            } => {
+                write!(f, "invalid parameter {name} = {value}: {reason}")
+            }
+            TrackerError::InvalidView {
+                width,
+                height,
+                stride,
+                len,
+            } => write!(
+                f,
+                "invalid image view {width}x{height} with stride {stride} over {len} elements"
+            ),
+            TrackerError::BoxOutsideFrame {
+                x,
+                y,
+                w,
+                h,
+                frame_w,
+                frame_h,
+            } => write!(
+                f,
+                "box {x},{y},{w},{h} lies outside the {frame_w}x{frame_h} frame"
+            ),
+            TrackerError::BoxTooSmall { w, h, min } => {
+                write!(f, "box {w}x{h} is smaller than the minimum size {min} px")
+            }
+            TrackerError::FrameTooSmall { width, height, min } => {
+                write!(f, "frame {width}x{height} is smaller than {min}x{min}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for TrackerError {}

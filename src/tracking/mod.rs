@@ -1,0 +1,38 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! The tracker core: the sparse-representation tracker of Wan et al., "Unmanned aerial vehicle
+//! video-based target tracking algorithm using sparse representation", IEEE Internet of Things
+//! Journal, with no GStreamer types. It takes a borrowed grey plane ([`LumaView`]) and returns
+//! an estimate ([`TrackOutput`]) per frame.
+//!
+//! Where each part of the paper lives:
+//!
+//! | paper | module |
+//! |---|---|
+//! | eq. 2-6, joint dictionary, positive/negative sampling | [`dictionary`] |
+//! | eq. 17-21, Algorithm 1 (APG) | [`apg`] |
+//! | eq. 12-15, 23, occlusion MRF and η | [`occlusion`], min-cut in [`graphcut`] |
+//! | Algorithm 3 lines 8-12 (α/S alternation), ε_p, ε_n | [`coding`] |
+//! | eq. 24-27, particle filter | [`particles`] |
+//! | eq. 28, Algorithm 2 (template update) | [`update`] |
+//! | Algorithm 3 (the whole loop), temporal-term switching | [`tracker`] |
+//! | Table III and the ablation models | [`params`] |
+
+pub mod apg;
+pub mod coding;
+pub mod dictionary;
+pub mod error;
+pub mod geometry;
+pub mod graphcut;
+pub mod image;
+pub mod occlusion;
+pub mod params;
+pub mod particles;
+pub mod rng;
+pub mod tracker;
+pub mod update;
+
+pub use error::TrackerError;
+pub use geometry::{AffineState, BBox};
+pub use image::{LumaData, LumaView};
+pub use params::{Model, MotionParams, Preset, TrackerParams};
+pub use tracker::{StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};

@@ -1,0 +1,289 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Tracker parameters: Table III of the paper plus the choices the paper leaves open.
+//!
+//! | Name | Default | Purpose | Range |
+//! |---|---|---|---|
+//! | `lambda` λ | 1e-4 | L1 weight of eq. 17 | ≥ 0 |
+//! | `gamma` γ | 1e-3 | temporal-consistency weight of eq. 9 | ≥ 0 |
+//! | `tau_deg` τ | 35° | template-update angle threshold (eq. 28) | 0..=90 |
+//! | `xi` ξ | 0.1 | occluded fraction above which templates are not updated | 0..=1 |
+//! | `omega` ω | 0.3 | maximum template weight ζ | (0, 1] |
+//! | `particles` P | 600 | particle count | 1..=100000 |
+//! | `r1` | 4 px | positive sampling radius (eq. 3) | ≥ 0 |
+//! | `r2`, `r3` | 8, 30 px | negative sampling annulus (eq. 5) | 0 ≤ r2 < r3 |
+//! | `positive_templates` Np | 10 | | 1..=64 |
+//! | `negative_templates` Nn | 15 | | 0..=64 |
+//! | `beta` β, `kappa` κ | 50, 0.7 | likelihood of eq. 26 | β > 0, κ ≥ 0 |
+//! | `template_size` | 32 | template side in pixels (q = side²) | 4..=64 |
+//!
+//! The remaining fields are not in Table III; each says why it exists.
+
+use super::error::TrackerError;
+
+/// The paper's ablation models (Section IV.H).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Model {
+    /// Model A: L1 + temporal consistency + contiguous occlusion (eq. 31).
+    #[default]
+    Full,
+    /// Model B: plain non-negative L1 (eq. 32).
+    L1,
+    /// Model C: L1 + temporal consistency (eq. 33).
+    Temporal,
+    /// Model D: L1 + contiguous occlusion (eq. 34).
+    Occlusion,
+}
+
+impl Model {
+    pub fn uses_temporal(self) -> bool {
+        matches!(self, Model::Full | Model::Temporal)
+    }
+    pub fn uses_occlusion(self) -> bool {
+        matches!(self, Model::Full | Model::Occlusion)
+    }
+}
+
+/// Parameter presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Preset {
+    /// Table III and the paper's mechanisms, for reproduction.
+    #[default]
+    Paper,
+}
+
+/// Standard deviations of the Gaussian random walk over the affine state (eq. 24).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotionParams {
+    /// Translation spread in frame pixels (a floor when `translation_rel` is set).
+    pub translation: f32,
+    /// Translation spread as a fraction of the target's geometric size sqrt(w h); 0 = off.
+    pub translation_rel: f32,
+    /// Spread of log(scale).
+    pub scale: f32,
+    /// Spread of log(aspect).
+    pub aspect: f32,
+    /// Spread of the rotation, radians.
+    pub rotation: f32,
+    /// Spread of the skew.
+    pub skew: f32,
+}
+
+impl Default for MotionParams {
+    fn default() -> Self {
+        // The paper gives no spreads ("adjusting the translation parameters"); these are the
+        // IVT-style values of the reference sketch.
+        MotionParams {
+            translation: 4.0,
+            translation_rel: 0.0,
+            scale: 0.015,
+            aspect: 0.005,
+            rotation: 0.005,
+            skew: 0.001,
+        }
+    }
+}
+
+/// All parameters of a [`Tracker`](super::Tracker). Build with [`TrackerParams::default`] or
+/// [`TrackerParams::preset`], adjust fields, and [`TrackerParams::validate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerParams {
+    pub model: Model,
+    pub particles: usize,
+    pub lambda: f32,
+    pub gamma: f32,
+    pub tau_deg: f32,
+    pub xi: f32,
+    pub omega: f32,
+    pub r1: f32,
+    pub r2: f32,
+    pub r3: f32,
+    pub positive_templates: usize,
+    pub negative_templates: usize,
+    pub beta: f32,
+    pub kappa: f32,
+    pub template_size: usize,
+    pub motion: MotionParams,
+    /// Seed of the tracker's random stream (particles and template sampling).
+    pub seed: u64,
+    /// Worker threads for particle scoring; 0 = rayon's global pool.
+    pub threads: usize,
+    /// APG: iteration cap and stopping tolerance on ‖α_{k+1} − α_k‖₂ / max(1, ‖α_k‖₂).
+    pub apg_max_iters: usize,
+    pub apg_tol: f32,
+    /// Bound on the α/S alternation rounds of Algorithm 3 (lines 8-12).
+    pub occlusion_rounds: usize,
+    /// Smoothness ς of eq. 23 relative to η (ς = `occlusion_smoothness` · η).
+    pub occlusion_smoothness: f32,
+    /// Run the occlusion alternation only for the best `occlusion_candidates` particles of an
+    /// occlusion-free first pass; 0 = every particle, as the paper.
+    pub occlusion_candidates: usize,
+    /// Block-average the frame before warping when the box is much larger than the template.
+    pub antialias: bool,
+    /// Boxes smaller than this (either side, frame pixels) are rejected or reported lost.
+    pub min_box_size: f32,
+    /// Below this confidence a frame counts towards loss.
+    pub lost_confidence: f32,
+    /// Consecutive low-confidence frames before the state becomes lost.
+    pub lost_frames: u32,
+    /// Confidence at which a lost target is reacquired.
+    pub reacquire_confidence: f32,
+}
+
+impl Default for TrackerParams {
+    fn default() -> Self {
+        Self::preset(Preset::default())
+    }
+}
+
+impl TrackerParams {
+    pub fn preset(preset: Preset) -> Self {
+        match preset {
+            Preset::Paper => TrackerParams {
+                model: Model::Full,
+                particles: 600,
+                lambda: 1e-4,
+                gamma: 1e-3,
+                tau_deg: 35.0,
+                xi: 0.1,
+                omega: 0.3,
+                r1: 4.0,
+                r2: 8.0,
+                r3: 30.0,
+                positive_templates: 10,
+                negative_templates: 15,
+                beta: 50.0,
+                kappa: 0.7,
+                template_size: 32,
+                motion: MotionParams::default(),
+                seed: 0,
+                threads: 0,
+                apg_max_iters: 100,
+                apg_tol: 1e-4,
+                occlusion_rounds: 2,
+                occlusion_smoothness: 0.1,
+                occlusion_candidates: 0,
+                antialias: true,
+                min_box_size: 4.0,
+                lost_confidence: 0.5,
+                lost_frames: 5,
+                reacquire_confidence: 0.6,
+            },
+        }
+    }
+
+    /// Checks every range; the first bad value is reported.
+    pub fn validate(&self) -> Result<(), TrackerError> {
+        fn bad(name: &'static str, value: f64, reason: &'static str) -> TrackerError {
+            TrackerError::InvalidParameter {
+                name,
+                value,
+                reason,
+            }
+        }
+        fn finite_min(name: &'static str, v: f32, min: f32) -> Result<(), TrackerError> {
+            if !v.is_finite() || v < min {
+                return Err(bad(
+                    name,
+                    v as f64,
+                    "must be finite and not below its minimum",
+                ));
+            }
+            Ok(())
+        }
+        fn in_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Result<(), TrackerError> {
+            if !(v.is_finite() && v >= lo && v <= hi) {
+                return Err(bad(name, v as f64, "out of range"));
+            }
+            Ok(())
+        }
+        fn count(name: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), TrackerError> {
+            if v < lo || v > hi {
+                return Err(bad(name, v as f64, "out of range"));
+            }
+            Ok(())
+        }
+        count("particles", self.particles, 1, 100_000)?;
+        finite_min("lambda", self.lambda, 0.0)?;
+        finite_min("gamma", self.gamma, 0.0)?;
+        in_range("tau", self.tau_deg, 0.0, 90.0)?;
+        in_range("xi", self.xi, 0.0, 1.0)?;
+        in_range("omega", self.omega, 1e-6, 1.0)?;
+        finite_min("r1", self.r1, 0.0)?;
+        finite_min("r2", self.r2, 0.0)?;
+        finite_min("r3", self.r3, 0.0)?;
+        if self.r3 <= self.r2 {
+            return Err(bad("r3", self.r3 as f64, "must exceed r2"));
+        }
+        count("positive-templates", self.positive_templates, 1, 64)?;
+        count("negative-templates", self.negative_templates, 0, 64)?;
+        if self.omega * (self.positive_templates as f32) < 1.0 - 1e-6 {
+            return Err(bad(
+                "omega",
+                self.omega as f64,
+                "omega * positive-templates must be at least 1 (weights sum to 1)",
+            ));
+        }
+        finite_min("beta", self.beta, 1e-6)?;
+        finite_min("kappa", self.kappa, 0.0)?;
+        count("template-size", self.template_size, 4, 64)?;
+        finite_min("motion.translation", self.motion.translation, 0.0)?;
+        finite_min("motion.translation-rel", self.motion.translation_rel, 0.0)?;
+        finite_min("motion.scale", self.motion.scale, 0.0)?;
+        finite_min("motion.aspect", self.motion.aspect, 0.0)?;
+        finite_min("motion.rotation", self.motion.rotation, 0.0)?;
+        finite_min("motion.skew", self.motion.skew, 0.0)?;
+        count("threads", self.threads, 0, 256)?;
+        count("apg-max-iters", self.apg_max_iters, 1, 100_000)?;
+        finite_min("apg-tol", self.apg_tol, 0.0)?;
+        count("occlusion-rounds", self.occlusion_rounds, 1, 100)?;
+        finite_min("occlusion-smoothness", self.occlusion_smoothness, 0.0)?;
+        finite_min("min-box-size", self.min_box_size, 1.0)?;
+        in_range("lost-confidence", self.lost_confidence, 0.0, 1.0)?;
+        in_range("reacquire-confidence", self.reacquire_confidence, 0.0, 1.0)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_defaults_are_table_iii_and_valid() {
+        let p = TrackerParams::default();
+        assert_eq!(p.particles, 600);
+        assert_eq!((p.lambda, p.gamma), (1e-4, 1e-3));
+        assert_eq!((p.tau_deg, p.xi, p.omega), (35.0, 0.1, 0.3));
+        assert_eq!((p.r1, p.r2, p.r3), (4.0, 8.0, 30.0));
+        assert_eq!((p.positive_templates, p.negative_templates), (10, 15));
+        assert_eq!((p.beta, p.kappa), (50.0, 0.7));
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn each_bad_value_is_a_typed_error_naming_it() {
+        let cases: Vec<(&str, Box<dyn Fn(&mut TrackerParams)>)> = vec![
+            ("particles", Box::new(|p| p.particles = 0)),
+            ("lambda", Box::new(|p| p.lambda = -1.0)),
+            ("gamma", Box::new(|p| p.gamma = f32::NAN)),
+            ("tau", Box::new(|p| p.tau_deg = 91.0)),
+            ("xi", Box::new(|p| p.xi = 1.5)),
+            ("omega", Box::new(|p| p.omega = 0.0)),
+            ("omega", Box::new(|p| p.omega = 0.05)),
+            ("r3", Box::new(|p| p.r3 = 8.0)),
+            ("positive-templates", Box::new(|p| p.positive_templates = 0)),
+            ("beta", Box::new(|p| p.beta = 0.0)),
+            ("kappa", Box::new(|p| p.kappa = -0.1)),
+            ("template-size", Box::new(|p| p.template_size = 2)),
+            ("motion.scale", Box::new(|p| p.motion.scale = -1.0)),
+        ];
+        for (name, f) in cases {
+            let mut p = TrackerParams::default();
+            f(&mut p);
+            match p.validate() {
+                Err(TrackerError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
+                other => panic!("{name}: expected an error, got {other:?}"),
+            }
+        }
+    }
+}

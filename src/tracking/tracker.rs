@@ -1,0 +1,514 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! The tracker of Algorithm 3: one [`Tracker`] per target, fed one frame at a time.
+
+use std::time::{Duration, Instant};
+
+use rayon::prelude::*;
+
+use super::coding::{code_candidate, Coding, CodingOptions, CodingScratch};
+use super::dictionary::Dictionary;
+use super::error::TrackerError;
+use super::geometry::{AffineState, BBox};
+use super::image::{decimation_factor, warp_patch, LumaView, Plane};
+use super::params::TrackerParams;
+use super::particles::{log_likelihood, ParticleSet};
+use super::rng::TrackerRng;
+use super::update::update_templates;
+
+/// Frames smaller than this on either side are refused.
+pub const MIN_FRAME_SIDE: usize = 8;
+
+/// Whether the tracker believes it sees the target.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrackState {
+    /// Confidence is above the loss threshold (or has not stayed below it long enough).
+    Tracking,
+    /// Confidence stayed below `lost_confidence` for `lost_frames` frames, or the box left the
+    /// frame. The search widens and templates are frozen until confidence reaches
+    /// `reacquire_confidence`.
+    Lost,
+}
+
+/// Time spent in each part of a step (wall-clock; the particle parts are summed over threads).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepProfile {
+    pub prepare: Duration,
+    pub warp: Duration,
+    pub apg: Duration,
+    pub graph_cut: Duration,
+    pub likelihood: Duration,
+    pub update: Duration,
+    pub total: Duration,
+}
+
+impl std::ops::AddAssign for StepProfile {
+    fn add_assign(&mut self, o: Self) {
+        self.prepare += o.prepare;
+        self.warp += o.warp;
+        self.apg += o.apg;
+        self.graph_cut += o.graph_cut;
+        self.likelihood += o.likelihood;
+        self.update += o.update;
+        self.total += o.total;
+    }
+}
+
+/// The estimate for one frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrackOutput {
+    /// 1 for the initialisation frame.
+    pub frame: u64,
+    /// Axis-aligned box in frame pixels, clamped to the frame.
+    pub bbox: BBox,
+    /// The MAP particle's affine state.
+    pub state: AffineState,
+    /// `exp(−β · max(0, ε_p − κ ε_n − b))` in [0, 1], see [`Tracker::confidence`].
+    pub confidence: f32,
+    /// Occluded fraction of the result's template, ones(S) / q.
+    pub occlusion: f32,
+    /// A positive template was replaced this frame.
+    pub templates_updated: bool,
+    pub track_state: TrackState,
+    pub eps_p: f32,
+    pub eps_n: f32,
+    pub profile: StepProfile,
+}
+
+pub struct Tracker {
+    params: TrackerParams,
+    w0: f32,
+    h0: f32,
+    frame_w: usize,
+    frame_h: usize,
+    state: AffineState,
+    particles: ParticleSet,
+    dict: Dictionary,
+    rng: TrackerRng,
+    /// α of the previous result; `None` until frame 2 has run (temporal term off in frame 2).
+    alpha0: Option<Vec<f32>>,
+    /// Cleared right after a positive-template update (§III.A.2, special case 2).
+    temporal_next: bool,
+    frame: u64,
+    plane: Plane,
+    pool: Option<rayon::ThreadPool>,
+    track_state: TrackState,
+    low_frames: u32,
+    /// Likelihood exponent of the initial target, the confidence baseline.
+    baseline: f32,
+    log_w: Vec<f32>,
+}
+
+impl std::fmt::Debug for Tracker {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Tracker")
+            .field("frame", &self.frame)
+            .field("state", &self.state)
+            .field("track_state", &self.track_state)
+            .finish()
+    }
+}
+
+impl Tracker {
+    /// Checks `init` against the frame: it must be finite, overlap the frame, and keep at least
+    /// `min_box_size` on both sides once clamped. Returns the clamped box.
+    pub fn validate_box(
+        params: &TrackerParams,
+        width: usize,
+        height: usize,
+        init: BBox,
+    ) -> Result<BBox, TrackerError> {
+        if width < MIN_FRAME_SIDE || height < MIN_FRAME_SIDE {
+            return Err(TrackerError::FrameTooSmall {
+                width,
+                height,
+                min: MIN_FRAME_SIDE,
+            });
+        }
+        let outside = TrackerError::BoxOutsideFrame {
+            x: init.x,
+            y: init.y,
+            w: init.w,
+            h: init.h,
+            frame_w: width,
+            frame_h: height,
+        };
+        if !init.is_finite() {
+            return Err(outside);
+        }
+        if init.w < params.min_box_size || init.h < params.min_box_size {
+            return Err(TrackerError::BoxTooSmall {
+                w: init.w,
+                h: init.h,
+                min: params.min_box_size,
+            });
+        }
+        let c = init.clamp_to(width as f32, height as f32);
+        if c.w <= 0.0 || c.h <= 0.0 {
+            return Err(outside);
+        }
+        if c.w < params.min_box_size || c.h < params.min_box_size {
+            return Err(TrackerError::BoxTooSmall {
+                w: c.w,
+                h: c.h,
+                min: params.min_box_size,
+            });
+        }
+        Ok(c)
+    }
+
+    /// Initialises on `frame` with the target in `init` (Algorithm 3, lines 1-2).
+    pub fn new(
+        params: TrackerParams,
+        frame: &LumaView<'_>,
+        init: BBox,
+    ) -> Result<Self, TrackerError> {
+        params.validate()?;
+        let init = Self::validate_box(&params, frame.width(), frame.height(), init)?;
+        let pool = if params.threads > 0 {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(params.threads)
+                .thread_name(|i| format!("sparsetrack-{i}"))
+                .build()
+                .ok()
+        } else {
+            None
+        };
+        let mut rng = TrackerRng::new(params.seed);
+        let state = AffineState::from_box(&init);
+        let mut plane = Plane::default();
+        let factor = if params.antialias {
+            decimation_factor(init.w, init.h, params.template_size)
+        } else {
+            1
+        };
+        Plane::decimate(frame, factor, &mut plane);
+        let dict = Dictionary::new(
+            &plane,
+            &state,
+            init.w,
+            init.h,
+            params.template_size,
+            params.positive_templates,
+            params.negative_templates,
+            params.r1,
+            params.r2,
+            params.r3,
+            &mut rng,
+        );
+        let mut t = Tracker {
+            particles: ParticleSet::new(state, params.particles),
+            w0: init.w,
+            h0: init.h,
+            frame_w: frame.width(),
+            frame_h: frame.height(),
+            state,
+            dict,
+            rng,
+            alpha0: None,
+            temporal_next: false,
+            frame: 1,
+            plane,
+            pool,
+            track_state: TrackState::Tracking,
+            low_frames: 0,
+            baseline: 0.0,
+            log_w: Vec::with_capacity(params.particles),
+            params,
+        };
+        // the target coded on its own dictionary sets the confidence scale
+        let mut s = CodingScratch::new(t.dict.q, t.dict.n());
+        warp_patch(&t.plane, &state, t.w0, t.h0, t.dict.side, &mut s.y);
+        let c = code_candidate(&t.dict, &t.coding_options(false), &[], &mut s);
+        t.baseline = c.eps_p - t.params.kappa * c.eps_n;
+        Ok(t)
+    }
+
+    pub fn params(&self) -> &TrackerParams {
+        &self.params
+    }
+
+    pub fn frame_index(&self) -> u64 {
+        self.frame
+    }
+
+    pub fn frame_size(&self) -> (usize, usize) {
+        (self.frame_w, self.frame_h)
+    }
+
+    pub fn state(&self) -> AffineState {
+        self.state
+    }
+
+    pub fn track_state(&self) -> TrackState {
+        self.track_state
+    }
+
+    /// The current box, unclamped.
+    pub fn bbox(&self) -> BBox {
+        self.state.to_box(self.w0, self.h0)
+    }
+
+    /// The output for the initialisation frame (reports the initial box).
+    pub fn initial_output(&self) -> TrackOutput {
+        TrackOutput {
+            frame: self.frame,
+            bbox: self.bbox(),
+            state: self.state,
+            confidence: 1.0,
+            occlusion: 0.0,
+            templates_updated: false,
+            track_state: TrackState::Tracking,
+            eps_p: 0.0,
+            eps_n: 0.0,
+            profile: StepProfile::default(),
+        }
+    }
+
+    /// Confidence of a result: `exp(−β · max(0, (ε_p − κ ε_n) − b))`, where `b` is the same
+    /// exponent for the initial target on its own dictionary. It is 1 when the result explains
+    /// as well as the first frame did, and falls by e^{−1} for every 1/β of extra error, the
+    /// likelihood of eq. 26 relative to the first frame's.
+    pub fn confidence(&self, eps_p: f32, eps_n: f32) -> f32 {
+        let x = (eps_p - self.params.kappa * eps_n) - self.baseline;
+        let c = (-self.params.beta * x.max(0.0)).exp();
+        if c.is_finite() {
+            c.clamp(0.0, 1.0)
+        } else {
+            0.0
+        }
+    }
+
+    fn coding_options(&self, occlusion: bool) -> CodingOptions {
+        let p = &self.params;
+        let temporal = p.model.uses_temporal() && self.alpha0.is_some() && self.temporal_next;
+        CodingOptions {
+            lambda: p.lambda,
+            gamma: if temporal { p.gamma } else { 0.0 },
+            occlusion,
+            rounds: p.occlusion_rounds,
+            smoothness: p.occlusion_smoothness,
+            apg_max_iters: p.apg_max_iters,
+            apg_tol: p.apg_tol,
+        }
+    }
+
+    /// Tracks the target into `frame` (Algorithm 3, lines 4-16).
+    pub fn step(&mut self, frame: &LumaView<'_>) -> TrackOutput {
+        let t_start = Instant::now();
+        let mut prof = StepProfile::default();
+        self.frame += 1;
+        self.frame_w = frame.width();
+        self.frame_h = frame.height();
+        let p = self.params.clone();
+        let cur = self.state.to_box(self.w0, self.h0);
+        let factor = if p.antialias {
+            decimation_factor(cur.w, cur.h, p.template_size)
+        } else {
+            1
+        };
+        Plane::decimate(frame, factor, &mut self.plane);
+
+        // line 4: resample, then the random walk
+        let lost = self.track_state == TrackState::Lost;
+        let widen = 1.0;
+        self.particles.resample(&mut self.rng);
+        self.particles.propagate(
+            &p.motion,
+            (cur.w * cur.h).sqrt(),
+            widen,
+            (0.0, 0.0),
+            &mut self.rng,
+        );
+        self.constrain_particles();
+        prof.prepare = t_start.elapsed();
+
+        // lines 5-13: code every particle
+        let occlusion = p.model.uses_occlusion();
+        let all_occ =
+            occlusion && (p.occlusion_candidates == 0 || p.occlusion_candidates >= p.particles);
+        let mut results = self.score(&self.particles.states, self.coding_options(all_occ));
+        if occlusion && !all_occ {
+            // second pass: the occlusion alternation for the most likely candidates only
+            let mut order: Vec<usize> = (0..results.len()).collect();
+            order.sort_by(|&a, &b| results[b].0.total_cmp(&results[a].0).then(a.cmp(&b)));
+            order.truncate(p.occlusion_candidates);
+            let states: Vec<AffineState> =
+                order.iter().map(|&i| self.particles.states[i]).collect();
+            let again = self.score(&states, self.coding_options(true));
+            for (k, &i) in order.iter().enumerate() {
+                results[i] = again[k];
+            }
+        }
+        let t_lik = Instant::now();
+        self.log_w.clear();
+        for (lw, c, warp) in &results {
+            self.log_w.push(*lw);
+            prof.warp += *warp;
+            prof.apg += c.report_time.0;
+            prof.graph_cut += c.report_time.1;
+        }
+        // line 14 and 16: weights and the MAP particle
+        let best = self.particles.weigh(&self.log_w);
+        let best_state = self.particles.states[best];
+        let best_coding = results[best].1;
+        prof.likelihood = t_lik.elapsed();
+
+        // line 15: template update on the result
+        let t_up = Instant::now();
+        let opts = self.coding_options(occlusion);
+        let mut s = CodingScratch::new(self.dict.q, self.dict.n());
+        warp_patch(
+            &self.plane,
+            &best_state,
+            self.w0,
+            self.h0,
+            self.dict.side,
+            &mut s.y,
+        );
+        let alpha0 = self
+            .alpha0
+            .clone()
+            .unwrap_or_else(|| vec![0.0; self.dict.n()]);
+        let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
+        debug_assert!((coding.eps_p - best_coding.coding.eps_p).abs() < 1e-4);
+        let confidence = self.confidence(coding.eps_p, coding.eps_n);
+        self.state = best_state;
+        let bbox = self.state.to_box(self.w0, self.h0);
+        let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
+        let visible = clamped.w >= p.min_box_size && clamped.h >= p.min_box_size;
+        self.update_track_state(confidence, visible);
+
+        let np = self.dict.np;
+        let outcome = update_templates(
+            &mut self.dict,
+            &s.y,
+            &s.alpha[..np],
+            coding.occluded,
+            p.tau_deg,
+            p.xi,
+            p.omega,
+            !lost,
+        );
+        let updated = outcome.replaced.is_some();
+        self.temporal_next = !updated;
+        self.alpha0 = Some(s.alpha.clone());
+        let (w0, h0) = (self.w0, self.h0);
+        self.dict
+            .resample_negatives(&self.plane, &self.state, w0, h0, p.r2, p.r3, &mut self.rng);
+        prof.update = t_up.elapsed();
+        prof.total = t_start.elapsed();
+
+        TrackOutput {
+            frame: self.frame,
+            bbox: clamped,
+            state: self.state,
+            confidence,
+            occlusion: coding.occluded as f32 / self.dict.q as f32,
+            templates_updated: updated,
+            track_state: self.track_state,
+            eps_p: coding.eps_p,
+            eps_n: coding.eps_n,
+            profile: prof,
+        }
+    }
+
+    /// Keeps particles finite and their boxes between the minimum size and twice the frame.
+    fn constrain_particles(&mut self) {
+        let min_scale = (self.params.min_box_size / self.w0.min(self.h0)).min(1.0);
+        let max_scale = 2.0 * (self.frame_w as f32 / self.w0).max(self.frame_h as f32 / self.h0);
+        let fw = self.frame_w as f32;
+        let fh = self.frame_h as f32;
+        let fallback = self.state;
+        for s in self.particles.states.iter_mut() {
+            if !s.is_finite() {
+                *s = fallback;
+            }
+            s.scale = s.scale.clamp(min_scale, max_scale.max(min_scale));
+            s.aspect = s.aspect.clamp(0.2, 5.0);
+            s.cx = s.cx.clamp(0.0, fw);
+            s.cy = s.cy.clamp(0.0, fh);
+        }
+    }
+
+    fn update_track_state(&mut self, confidence: f32, visible: bool) {
+        let p = &self.params;
+        if !visible {
+            self.track_state = TrackState::Lost;
+            self.low_frames = p.lost_frames;
+            return;
+        }
+        if confidence < p.lost_confidence {
+            self.low_frames = self.low_frames.saturating_add(1);
+        } else {
+            self.low_frames = 0;
+        }
+        self.track_state = match self.track_state {
+            TrackState::Tracking if self.low_frames >= p.lost_frames => TrackState::Lost,
+            TrackState::Lost if confidence >= p.reacquire_confidence => TrackState::Tracking,
+            s => s,
+        };
+    }
+
+    /// Scores candidate states in parallel. Each is independent and written to its own slot,
+    /// so the result does not depend on the thread count.
+    fn score(&self, states: &[AffineState], opts: CodingOptions) -> Vec<(f32, Scored, Duration)> {
+        let dict = &self.dict;
+        let plane = &self.plane;
+        let (w0, h0) = (self.w0, self.h0);
+        let (beta, kappa) = (self.params.beta, self.params.kappa);
+        let zeros;
+        let alpha0: &[f32] = match &self.alpha0 {
+            Some(a) => a,
+            None => {
+                zeros = vec![0.0; dict.n()];
+                &zeros
+            }
+        };
+        let work = || {
+            states
+                .par_iter()
+                .map_init(
+                    || CodingScratch::new(dict.q, dict.n()),
+                    |s, st| {
+                        let t0 = Instant::now();
+                        warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
+                        let warp = t0.elapsed();
+                        let c = code_candidate(dict, &opts, alpha0, s);
+                        (
+                            log_likelihood(c.eps_p, c.eps_n, beta, kappa),
+                            Scored::from(c),
+                            warp,
+                        )
+                    },
+                )
+                .collect()
+        };
+        match &self.pool {
+            Some(pool) => pool.install(work),
+            None => work(),
+        }
+    }
+}
+
+/// A coding result with its time split.
+#[derive(Debug, Clone, Copy)]
+struct Scored {
+    coding: Coding,
+    report_time: (Duration, Duration),
+}
+
+impl From<Coding> for Scored {
+    fn from(c: Coding) -> Self {
+        Scored {
+            coding: c,
+            report_time: (c.apg_time, c.cut_time),
+        }
+    }
+}
+
+impl std::ops::Deref for Scored {
+    type Target = Coding;
+    fn deref(&self) -> &Coding {
+        &self.coding
+    }
+}
