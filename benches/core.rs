@@ -1,1 +1,54 @@
-fn main() {}
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Speed of the tracker core alone (no decoding): frames/s at P=600 on the first 60 frames of
+//! CarChase2 (1280x720), single-threaded and with 2 threads, for each preset.
+//!
+//! `cargo bench --bench core` (criterion prints the throughput as elem/s = frames/s).
+
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion, Throughput};
+use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::tracking::{BBox, LumaView, Preset, Tracker, TrackerParams};
+
+#[path = "../tests/common/frames.rs"]
+mod frames;
+
+const FRAMES: usize = 60;
+
+fn bench_core(c: &mut Criterion) {
+    let Some(dir) = frames::sequences_dir() else {
+        eprintln!("SKIPPED core bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
+        return;
+    };
+    let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
+    let frames = frames::load_grey(&seq.frames[..FRAMES + 1]);
+    let r = seq.init_box().unwrap();
+    let init = BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32);
+    let mut group = c.benchmark_group("core-CarChase2-P600");
+    group.sample_size(10);
+    group.measurement_time(Duration::from_secs(20));
+    group.throughput(Throughput::Elements(FRAMES as u64));
+    for preset in Preset::ALL {
+        for threads in [1usize, 2] {
+            let mut params = TrackerParams::preset(preset);
+            params.threads = threads;
+            params.seed = 1;
+            group.bench_function(format!("{}/{}-thread", preset.name(), threads), |b| {
+                b.iter(|| {
+                    let view = |i: usize| {
+                        let f = &frames[i];
+                        LumaView::from_u8(&f.data, f.width, f.height, f.width).unwrap()
+                    };
+                    let mut t = Tracker::new(params.clone(), &view(0), init).unwrap();
+                    for i in 1..=FRAMES {
+                        std::hint::black_box(t.step(&view(i)));
+                    }
+                })
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_core);
+criterion_main!(benches);

@@ -37,7 +37,7 @@ pub struct SolveReport {
 /// One coefficient problem in Gram form.
 #[derive(Debug, Clone, Copy)]
 pub struct ApgProblem<'a> {
-    /// `n x n` row-major `MᵀM`.
+    /// `n x n` row-major `MᵀM` (symmetric).
     pub gram: &'a [f32],
     /// `MᵀC`.
     pub corr: &'a [f32],
@@ -82,12 +82,19 @@ impl ApgProblem<'_> {
     }
 }
 
-/// `out = G x` for a square row-major `G`.
+/// `out = G x` for a symmetric row-major `G` (a Gram matrix), as a sum of rows weighted by
+/// the entries of `x`. Zero entries are skipped: APG iterates are sparse after the proximal
+/// step, so this costs `nnz(x) · n` instead of `n²`, in contiguous, vectorisable loops.
 #[inline]
 pub fn matvec(g: &[f32], x: &[f32], out: &mut [f32]) {
     let n = x.len();
-    for (row, o) in g.chunks_exact(n).zip(out.iter_mut()) {
-        *o = dot(row, x);
+    out.iter_mut().for_each(|o| *o = 0.0);
+    for (row, &xj) in g.chunks_exact(n).zip(x) {
+        if xj != 0.0 {
+            for (o, &gij) in out.iter_mut().zip(row) {
+                *o += xj * gij;
+            }
+        }
     }
 }
 

@@ -40,6 +40,8 @@ pub struct Coding {
     pub rounds: usize,
     /// The last APG report.
     pub report: SolveReport,
+    /// APG iterations over all rounds.
+    pub apg_iterations: usize,
     /// Time in the APG solves and in the S-step (residual + min-cut).
     pub apg_time: Duration,
     pub cut_time: Duration,
@@ -112,6 +114,7 @@ pub fn code_candidate(
     let mut occluded = 0;
     let mut eta = 0.0f32;
     let mut apg_time = Duration::ZERO;
+    let mut apg_iterations = 0;
     let mut cut_time = Duration::ZERO;
     loop {
         rounds += 1;
@@ -135,6 +138,7 @@ pub fn code_candidate(
         );
         let t1 = Instant::now();
         apg_time += t1 - t0;
+        apg_iterations += report.iterations;
         if !opts.occlusion || rounds >= opts.rounds {
             break;
         }
@@ -189,6 +193,7 @@ pub fn code_candidate(
         occluded,
         rounds,
         report,
+        apg_iterations,
         apg_time,
         cut_time,
     }

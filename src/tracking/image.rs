@@ -174,6 +174,23 @@ impl Plane {
     }
 }
 
+impl Plane {
+    /// Bilinear sample at `0 <= x < width - 1`, `0 <= y < height - 1`.
+    #[inline]
+    fn sample_inside(&self, x: f32, y: f32) -> f32 {
+        let x0 = x as usize;
+        let y0 = y as usize;
+        let fx = x - x0 as f32;
+        let fy = y - y0 as f32;
+        let i = y0 * self.width + x0;
+        let (a, b) = (self.data[i], self.data[i + 1]);
+        let (c, d) = (self.data[i + self.width], self.data[i + self.width + 1]);
+        let top = a + fx * (b - a);
+        let bot = c + fx * (d - c);
+        top + fy * (bot - top)
+    }
+}
+
 /// The decimation factor for a box of `w x h` frame pixels on a `side x side` template:
 /// the largest power of two not above the frame-to-template pixel ratio.
 pub fn decimation_factor(w: f32, h: f32, side: usize) -> usize {
@@ -202,14 +219,35 @@ pub fn warp_patch(
     // frame pixel i covers [i, i+1); plane sample b sits at the centre (b + 0.5) f of its block
     let inv = 1.0 / f;
     let step = 1.0 / side as f32;
+    // plane coordinates of template pixel (i, j) are affine in (i, j): origin plus steps
+    let u0 = 0.5 * step - 0.5;
+    let ox = (state.cx + (a11 + a12) * u0) * inv - 0.5;
+    let oy = (state.cy + (a21 + a22) * u0) * inv - 0.5;
+    let (dxi, dyi) = (a11 * step * inv, a21 * step * inv);
+    let (dxj, dyj) = (a12 * step * inv, a22 * step * inv);
+    let last = (side - 1) as f32;
+    let corners = [(0.0, 0.0), (last, 0.0), (0.0, last), (last, last)];
+    let inside = corners.iter().all(|&(i, j)| {
+        let x = ox + dxi * i + dxj * j;
+        let y = oy + dyi * i + dyj * j;
+        x >= 0.0 && y >= 0.0 && x < (plane.width - 1) as f32 && y < (plane.height - 1) as f32
+    });
     for j in 0..side {
-        let v = (j as f32 + 0.5) * step - 0.5;
         let row = &mut out[j * side..(j + 1) * side];
-        for (i, o) in row.iter_mut().enumerate() {
-            let u = (i as f32 + 0.5) * step - 0.5;
-            let x = state.cx + a11 * u + a12 * v;
-            let y = state.cy + a21 * u + a22 * v;
-            *o = plane.sample(x * inv - 0.5, y * inv - 0.5);
+        let (mut x, mut y) = (ox + dxj * j as f32, oy + dyj * j as f32);
+        if inside {
+            // the whole patch is inside: no clamping needed
+            for o in row.iter_mut() {
+                *o = plane.sample_inside(x, y);
+                x += dxi;
+                y += dyi;
+            }
+        } else {
+            for o in row.iter_mut() {
+                *o = plane.sample(x, y);
+                x += dxi;
+                y += dyi;
+            }
         }
     }
     normalise(out);
@@ -302,6 +340,47 @@ mod tests {
         let nan = AffineState { cx: f32::NAN, ..s };
         warp_patch(&p, &nan, 8.0, 8.0, 8, &mut out);
         assert!(out.iter().all(|x| x.is_finite()));
+    }
+
+    #[test]
+    fn incremental_warp_matches_a_direct_per_pixel_warp() {
+        let (w, h) = (90, 70);
+        let d: Vec<u8> = (0..w * h).map(|i| ((i * 7919) % 251) as u8).collect();
+        let v = LumaView::from_u8(&d, w, h, w).unwrap();
+        let mut rng = crate::tracking::rng::TrackerRng::new(4);
+        for factor in [1, 2] {
+            let mut p = Plane::default();
+            Plane::decimate(&v, factor, &mut p);
+            for _ in 0..50 {
+                let s = AffineState {
+                    cx: rng.uniform() * 120.0 - 15.0,
+                    cy: rng.uniform() * 100.0 - 15.0,
+                    scale: 0.5 + rng.uniform(),
+                    aspect: 0.8 + 0.4 * rng.uniform(),
+                    rotation: 0.3 * rng.normal(),
+                    skew: 0.05 * rng.normal(),
+                };
+                let side = 12;
+                let mut fast = vec![0.0; side * side];
+                warp_patch(&p, &s, 30.0, 20.0, side, &mut fast);
+                let [a11, a12, a21, a22] = s.matrix(30.0, 20.0);
+                let mut slow = vec![0.0; side * side];
+                for j in 0..side {
+                    for i in 0..side {
+                        let u = (i as f32 + 0.5) / side as f32 - 0.5;
+                        let vv = (j as f32 + 0.5) / side as f32 - 0.5;
+                        let x = s.cx + a11 * u + a12 * vv;
+                        let y = s.cy + a21 * u + a22 * vv;
+                        slow[j * side + i] =
+                            p.sample(x / factor as f32 - 0.5, y / factor as f32 - 0.5);
+                    }
+                }
+                normalise(&mut slow);
+                for (a, b) in fast.iter().zip(&slow) {
+                    assert!((a - b).abs() < 1e-4, "{a} vs {b} for {s:?}");
+                }
+            }
+        }
     }
 
     #[test]

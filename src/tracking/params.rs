@@ -51,6 +51,20 @@ pub enum Preset {
     Paper,
 }
 
+impl Preset {
+    pub const ALL: [Preset; 1] = [Preset::Paper];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Paper => "paper",
+        }
+    }
+
+    pub fn from_name(s: &str) -> Option<Preset> {
+        Preset::ALL.into_iter().find(|p| p.name() == s)
+    }
+}
+
 /// Standard deviations of the Gaussian random walk over the affine state (eq. 24).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MotionParams {

@@ -39,6 +39,10 @@ pub struct StepProfile {
     pub likelihood: Duration,
     pub update: Duration,
     pub total: Duration,
+    /// APG iterations and α/S rounds summed over the candidates coded.
+    pub apg_iterations: u64,
+    pub rounds: u64,
+    pub candidates: u64,
 }
 
 impl std::ops::AddAssign for StepProfile {
@@ -50,6 +54,9 @@ impl std::ops::AddAssign for StepProfile {
         self.likelihood += o.likelihood;
         self.update += o.update;
         self.total += o.total;
+        self.apg_iterations += o.apg_iterations;
+        self.rounds += o.rounds;
+        self.candidates += o.candidates;
     }
 }
 
@@ -62,7 +69,7 @@ pub struct TrackOutput {
     pub bbox: BBox,
     /// The MAP particle's affine state.
     pub state: AffineState,
-    /// `exp(−β · max(0, ε_p − κ ε_n − b))` in [0, 1], see [`Tracker::confidence`].
+    /// In [0, 1], see [`Tracker::confidence`].
     pub confidence: f32,
     /// Occluded fraction of the result's template, ones(S) / q.
     pub occlusion: f32,
@@ -93,8 +100,6 @@ pub struct Tracker {
     pool: Option<rayon::ThreadPool>,
     track_state: TrackState,
     low_frames: u32,
-    /// Likelihood exponent of the initial target, the confidence baseline.
-    baseline: f32,
     log_w: Vec<f32>,
 }
 
@@ -195,7 +200,7 @@ impl Tracker {
             params.r3,
             &mut rng,
         );
-        let mut t = Tracker {
+        let t = Tracker {
             particles: ParticleSet::new(state, params.particles),
             w0: init.w,
             h0: init.h,
@@ -211,15 +216,9 @@ impl Tracker {
             pool,
             track_state: TrackState::Tracking,
             low_frames: 0,
-            baseline: 0.0,
             log_w: Vec::with_capacity(params.particles),
             params,
         };
-        // the target coded on its own dictionary sets the confidence scale
-        let mut s = CodingScratch::new(t.dict.q, t.dict.n());
-        warp_patch(&t.plane, &state, t.w0, t.h0, t.dict.side, &mut s.y);
-        let c = code_candidate(&t.dict, &t.coding_options(false), &[], &mut s);
-        t.baseline = c.eps_p - t.params.kappa * c.eps_n;
         Ok(t)
     }
 
@@ -264,13 +263,46 @@ impl Tracker {
         }
     }
 
-    /// Confidence of a result: `exp(−β · max(0, (ε_p − κ ε_n) − b))`, where `b` is the same
-    /// exponent for the initial target on its own dictionary. It is 1 when the result explains
-    /// as well as the first frame did, and falls by e^{−1} for every 1/β of extra error, the
-    /// likelihood of eq. 26 relative to the first frame's.
-    pub fn confidence(&self, eps_p: f32, eps_n: f32) -> f32 {
-        let x = (eps_p - self.params.kappa * eps_n) - self.baseline;
-        let c = (-self.params.beta * x.max(0.0)).exp();
+    /// Confidence of a result patch `y` (occluded pixels in `mask` left out): the zero-mean
+    /// normalised correlation between `y` and its best non-negative reconstruction from the
+    /// positive templates alone, clamped to [0, 1].
+    ///
+    /// Why not the likelihood of eq. 26 itself: its scale moves with the negative templates,
+    /// which are redrawn every frame, so ε_p − κ ε_n of a well-tracked target drifts by more
+    /// than the gap between target and background (measured on Car4). The positive-only
+    /// reconstruction is the likelihood's ε_p term with the background removed; correlating
+    /// after removing the mean makes it insensitive to the brightness offset that unit-L2
+    /// patches keep.
+    pub fn confidence(&self, y: &[f32], mask: &[bool]) -> f32 {
+        let d = &self.dict;
+        let (n, np) = (d.n(), d.np);
+        let mut gram = vec![0.0; np * np];
+        for i in 0..np {
+            gram[i * np..(i + 1) * np].copy_from_slice(&d.gram[i * n..i * n + np]);
+        }
+        let mut corr = vec![0.0; np];
+        for (k, c) in corr.iter_mut().enumerate() {
+            *c = super::apg::dot(d.atom(k), y);
+        }
+        let norm = super::apg::spectral_norm(&gram, np, &mut Vec::new());
+        let problem = super::apg::ApgProblem {
+            gram: &gram,
+            corr: &corr,
+            ctc: 1.0,
+            gram_norm: norm,
+            lambda: self.params.lambda,
+            gamma: 0.0,
+            alpha0: &[],
+        };
+        let mut alpha = vec![0.0; np];
+        super::apg::solve(&problem, 200, 1e-5, &mut alpha, &mut Default::default());
+        let mut rec = vec![0.0; d.q];
+        for (k, &a) in alpha.iter().enumerate() {
+            for (r, v) in rec.iter_mut().zip(d.atom(k)) {
+                *r += a * v;
+            }
+        }
+        let c = zncc(y, &rec, mask);
         if c.is_finite() {
             c.clamp(0.0, 1.0)
         } else {
@@ -346,6 +378,9 @@ impl Tracker {
             prof.warp += *warp;
             prof.apg += c.report_time.0;
             prof.graph_cut += c.report_time.1;
+            prof.apg_iterations += c.apg_iterations as u64;
+            prof.rounds += c.rounds as u64;
+            prof.candidates += 1;
         }
         // line 14 and 16: weights and the MAP particle
         let best = self.particles.weigh(&self.log_w);
@@ -371,7 +406,7 @@ impl Tracker {
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         debug_assert!((coding.eps_p - best_coding.coding.eps_p).abs() < 1e-4);
-        let confidence = self.confidence(coding.eps_p, coding.eps_n);
+        let confidence = self.confidence(&s.y, &s.mask);
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
@@ -511,4 +546,31 @@ impl std::ops::Deref for Scored {
     fn deref(&self) -> &Coding {
         &self.coding
     }
+}
+
+/// Zero-mean normalised cross-correlation of `a` and `b` over the pixels not in `mask`.
+pub fn zncc(a: &[f32], b: &[f32], mask: &[bool]) -> f32 {
+    let keep = |i: usize| !mask.get(i).copied().unwrap_or(false);
+    let mut n = 0.0f32;
+    let (mut sa, mut sb) = (0.0f32, 0.0f32);
+    for i in (0..a.len()).filter(|&i| keep(i)) {
+        sa += a[i];
+        sb += b[i];
+        n += 1.0;
+    }
+    if n < 2.0 {
+        return 0.0;
+    }
+    let (ma, mb) = (sa / n, sb / n);
+    let (mut ab, mut aa, mut bb) = (0.0f32, 0.0f32, 0.0f32);
+    for i in (0..a.len()).filter(|&i| keep(i)) {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    if aa <= 0.0 || bb <= 0.0 {
+        return 0.0;
+    }
+    ab / (aa * bb).sqrt()
 }
