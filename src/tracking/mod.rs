@@ -34,5 +34,5 @@ pub mod update;
 pub use error::TrackerError;
 pub use geometry::{AffineState, BBox};
 pub use image::{LumaData, LumaView};
-pub use params::{Model, MotionParams, Preset, TrackerParams};
+pub use params::{Extensions, Model, MotionParams, Preset, TrackerParams};
 pub use tracker::{StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};

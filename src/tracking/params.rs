@@ -47,16 +47,20 @@ impl Model {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Preset {
     /// Table III and the paper's mechanisms, for reproduction.
-    #[default]
     Paper,
+    /// The paper's appearance model with the motion, loss and scale handling that UAV video
+    /// needs (see [`Extensions`]); chosen by measurement over seeds 1-3 on the shared set.
+    #[default]
+    Uav,
 }
 
 impl Preset {
-    pub const ALL: [Preset; 1] = [Preset::Paper];
+    pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Uav];
 
     pub fn name(self) -> &'static str {
         match self {
             Preset::Paper => "paper",
+            Preset::Uav => "uav",
         }
     }
 
@@ -141,6 +145,47 @@ pub struct TrackerParams {
     pub lost_frames: u32,
     /// Confidence at which a lost target is reacquired.
     pub reacquire_confidence: f32,
+    /// Additions beyond the paper (all off in the `paper` preset).
+    pub extensions: Extensions,
+}
+
+/// Mechanisms beyond the paper, each separately switchable so its effect can be measured.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Extensions {
+    /// Constant-velocity prediction: every particle is shifted by a smoothed velocity of the
+    /// result, `v ← (1 − g) v + g Δc`; `g` is this gain, 0 = off.
+    pub velocity_gain: f32,
+    /// Fraction of the particles drawn with a `wide_factor` times larger translation spread,
+    /// so sudden jumps are still covered without blurring the fine search; 0 = off.
+    pub wide_fraction: f32,
+    pub wide_factor: f32,
+    /// Translation spread multiplier while the target is lost (a wider search to reacquire).
+    pub lost_widen: f32,
+    /// No template update while lost (an occluder must not enter the dictionary).
+    pub freeze_when_lost: bool,
+    /// Scale r1, r2, r3 by sqrt(w h) / 32 of the initial box, so the annulus of negatives
+    /// keeps its place relative to targets from 10 px to 400 px.
+    pub relative_radii: bool,
+    /// Report the weighted mean state of the best `estimate_top` particles instead of the MAP
+    /// particle alone (damps scale drift and jitter); 0 or 1 = MAP.
+    pub estimate_top: usize,
+    /// Standard deviation of a Gaussian prior on the log-scale change per frame, added to the
+    /// log-likelihood; 0 = off.
+    pub scale_prior: f32,
+}
+
+impl Extensions {
+    /// Everything off: the paper's tracker.
+    pub const NONE: Extensions = Extensions {
+        velocity_gain: 0.0,
+        wide_fraction: 0.0,
+        wide_factor: 1.0,
+        lost_widen: 1.0,
+        freeze_when_lost: false,
+        relative_radii: false,
+        estimate_top: 0,
+        scale_prior: 0.0,
+    };
 }
 
 impl Default for TrackerParams {
@@ -181,6 +226,25 @@ impl TrackerParams {
                 lost_confidence: 0.5,
                 lost_frames: 5,
                 reacquire_confidence: 0.6,
+                extensions: Extensions::NONE,
+            },
+            Preset::Uav => TrackerParams {
+                occlusion_candidates: 30,
+                motion: MotionParams {
+                    translation_rel: 0.05,
+                    ..MotionParams::default()
+                },
+                extensions: Extensions {
+                    velocity_gain: 0.5,
+                    wide_fraction: 0.2,
+                    wide_factor: 4.0,
+                    lost_widen: 2.5,
+                    freeze_when_lost: true,
+                    relative_radii: false,
+                    estimate_top: 10,
+                    scale_prior: 0.02,
+                },
+                ..Self::preset(Preset::Paper)
             },
         }
     }
@@ -254,6 +318,13 @@ impl TrackerParams {
         finite_min("min-box-size", self.min_box_size, 1.0)?;
         in_range("lost-confidence", self.lost_confidence, 0.0, 1.0)?;
         in_range("reacquire-confidence", self.reacquire_confidence, 0.0, 1.0)?;
+        let e = &self.extensions;
+        in_range("velocity-gain", e.velocity_gain, 0.0, 1.0)?;
+        in_range("wide-fraction", e.wide_fraction, 0.0, 1.0)?;
+        in_range("wide-factor", e.wide_factor, 1.0, 100.0)?;
+        in_range("lost-widen", e.lost_widen, 1.0, 100.0)?;
+        count("estimate-top", e.estimate_top, 0, self.particles)?;
+        finite_min("scale-prior", e.scale_prior, 0.0)?;
         Ok(())
     }
 }
@@ -264,7 +335,8 @@ mod tests {
 
     #[test]
     fn paper_defaults_are_table_iii_and_valid() {
-        let p = TrackerParams::default();
+        let p = TrackerParams::preset(Preset::Paper);
+        assert_eq!(p.extensions, Extensions::NONE);
         assert_eq!(p.particles, 600);
         assert_eq!((p.lambda, p.gamma), (1e-4, 1e-3));
         assert_eq!((p.tau_deg, p.xi, p.omega), (35.0, 0.1, 0.3));
@@ -272,6 +344,10 @@ mod tests {
         assert_eq!((p.positive_templates, p.negative_templates), (10, 15));
         assert_eq!((p.beta, p.kappa), (50.0, 0.7));
         p.validate().unwrap();
+        TrackerParams::default().validate().unwrap();
+        for preset in Preset::ALL {
+            assert_eq!(Preset::from_name(preset.name()), Some(preset));
+        }
     }
 
     #[test]

@@ -74,19 +74,26 @@ impl ParticleSet {
 
     /// Gaussian random walk over the affine parameters (eq. 24). `size` is sqrt(w·h) of the
     /// current target in pixels, `widen` multiplies the translation spread, `drift` is added to
-    /// every centre (a motion prediction; (0, 0) in the paper).
+    /// every centre (a motion prediction; (0, 0) in the paper). A `wide.0` fraction of the
+    /// particles, spread evenly over the set, get a `wide.1` times larger translation spread.
     pub fn propagate(
         &mut self,
         m: &MotionParams,
         size: f32,
         widen: f32,
         drift: (f32, f32),
+        wide: (f32, f32),
         rng: &mut TrackerRng,
     ) {
         let sigma_t = m.translation.max(m.translation_rel * size) * widen;
-        for s in self.states.iter_mut() {
-            s.cx += drift.0 + sigma_t * rng.normal();
-            s.cy += drift.1 + sigma_t * rng.normal();
+        let n = self.states.len();
+        let n_wide = ((wide.0 * n as f32).round() as usize).min(n);
+        for (i, s) in self.states.iter_mut().enumerate() {
+            // particle i is wide when it crosses a multiple of n / n_wide
+            let is_wide = n_wide > 0 && (i * n_wide) / n != ((i + 1) * n_wide) / n;
+            let st = if is_wide { sigma_t * wide.1 } else { sigma_t };
+            s.cx += drift.0 + st * rng.normal();
+            s.cy += drift.1 + st * rng.normal();
             s.scale *= (m.scale * rng.normal()).exp();
             s.aspect *= (m.aspect * rng.normal()).exp();
             s.rotation += m.rotation * rng.normal();
@@ -167,7 +174,7 @@ mod tests {
         let base = AffineState::from_box(&BBox::new(0.0, 0.0, 10.0, 10.0));
         let mut p = ParticleSet::new(base, 20000);
         let m = MotionParams::default();
-        p.propagate(&m, 10.0, 1.0, (3.0, 0.0), &mut rng);
+        p.propagate(&m, 10.0, 1.0, (3.0, 0.0), (0.0, 1.0), &mut rng);
         let n = p.len() as f32;
         let mean = p.states.iter().map(|s| s.cx).sum::<f32>() / n;
         let sd = (p.states.iter().map(|s| (s.cx - mean).powi(2)).sum::<f32>() / n).sqrt();

@@ -101,6 +101,10 @@ pub struct Tracker {
     track_state: TrackState,
     low_frames: u32,
     log_w: Vec<f32>,
+    /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
+    velocity: (f32, f32),
+    /// r1, r2, r3 after the optional scaling with the target size.
+    radii: (f32, f32, f32),
 }
 
 impl std::fmt::Debug for Tracker {
@@ -180,6 +184,12 @@ impl Tracker {
         };
         let mut rng = TrackerRng::new(params.seed);
         let state = AffineState::from_box(&init);
+        let rs = if params.extensions.relative_radii {
+            (init.w * init.h).sqrt() / 32.0
+        } else {
+            1.0
+        };
+        let radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
         let mut plane = Plane::default();
         let factor = if params.antialias {
             decimation_factor(init.w, init.h, params.template_size)
@@ -195,9 +205,9 @@ impl Tracker {
             params.template_size,
             params.positive_templates,
             params.negative_templates,
-            params.r1,
-            params.r2,
-            params.r3,
+            radii.0,
+            radii.1,
+            radii.2,
             &mut rng,
         );
         let t = Tracker {
@@ -217,6 +227,8 @@ impl Tracker {
             track_state: TrackState::Tracking,
             low_frames: 0,
             log_w: Vec::with_capacity(params.particles),
+            velocity: (0.0, 0.0),
+            radii,
             params,
         };
         Ok(t)
@@ -341,14 +353,16 @@ impl Tracker {
         Plane::decimate(frame, factor, &mut self.plane);
 
         // line 4: resample, then the random walk
+        let ext = p.extensions;
         let lost = self.track_state == TrackState::Lost;
-        let widen = 1.0;
+        let widen = if lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
         self.particles.propagate(
             &p.motion,
             (cur.w * cur.h).sqrt(),
             widen,
-            (0.0, 0.0),
+            self.velocity,
+            (ext.wide_fraction, ext.wide_factor),
             &mut self.rng,
         );
         self.constrain_particles();
@@ -373,8 +387,14 @@ impl Tracker {
         }
         let t_lik = Instant::now();
         self.log_w.clear();
-        for (lw, c, warp) in &results {
-            self.log_w.push(*lw);
+        let prev_scale = self.state.scale;
+        for (k, (lw, c, warp)) in results.iter().enumerate() {
+            let mut lw = *lw;
+            if ext.scale_prior > 0.0 {
+                let ds = (self.particles.states[k].scale / prev_scale).ln();
+                lw -= 0.5 * (ds / ext.scale_prior).powi(2);
+            }
+            self.log_w.push(lw);
             prof.warp += *warp;
             prof.apg += c.report_time.0;
             prof.graph_cut += c.report_time.1;
@@ -384,8 +404,11 @@ impl Tracker {
         }
         // line 14 and 16: weights and the MAP particle
         let best = self.particles.weigh(&self.log_w);
-        let best_state = self.particles.states[best];
-        let best_coding = results[best].1;
+        let best_state = if ext.estimate_top > 1 {
+            self.mean_of_top(ext.estimate_top)
+        } else {
+            self.particles.states[best]
+        };
         prof.likelihood = t_lik.elapsed();
 
         // line 15: template update on the result
@@ -405,8 +428,15 @@ impl Tracker {
             .clone()
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
-        debug_assert!((coding.eps_p - best_coding.coding.eps_p).abs() < 1e-4);
         let confidence = self.confidence(&s.y, &s.mask);
+        if ext.velocity_gain > 0.0 && !lost {
+            let g = ext.velocity_gain;
+            let (dx, dy) = (best_state.cx - self.state.cx, best_state.cy - self.state.cy);
+            self.velocity = (
+                (1.0 - g) * self.velocity.0 + g * dx,
+                (1.0 - g) * self.velocity.1 + g * dy,
+            );
+        }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
@@ -422,14 +452,18 @@ impl Tracker {
             p.tau_deg,
             p.xi,
             p.omega,
-            !lost,
+            !(ext.freeze_when_lost
+                && (lost
+                    || self.track_state == TrackState::Lost
+                    || confidence < p.lost_confidence)),
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
         self.alpha0 = Some(s.alpha.clone());
         let (w0, h0) = (self.w0, self.h0);
+        let (_, r2, r3) = self.radii;
         self.dict
-            .resample_negatives(&self.plane, &self.state, w0, h0, p.r2, p.r3, &mut self.rng);
+            .resample_negatives(&self.plane, &self.state, w0, h0, r2, r3, &mut self.rng);
         prof.update = t_up.elapsed();
         prof.total = t_start.elapsed();
 
@@ -445,6 +479,40 @@ impl Tracker {
             eps_n: coding.eps_n,
             profile: prof,
         }
+    }
+
+    /// Weighted mean state of the `k` heaviest particles (scale and aspect averaged in log).
+    fn mean_of_top(&self, k: usize) -> AffineState {
+        let w = &self.particles.weights;
+        let mut order: Vec<usize> = (0..w.len()).collect();
+        order.sort_by(|&a, &b| w[b].total_cmp(&w[a]).then(a.cmp(&b)));
+        order.truncate(k.max(1));
+        let total: f32 = order.iter().map(|&i| w[i]).sum();
+        let mut m = AffineState {
+            cx: 0.0,
+            cy: 0.0,
+            scale: 0.0,
+            aspect: 0.0,
+            rotation: 0.0,
+            skew: 0.0,
+        };
+        for &i in &order {
+            let s = &self.particles.states[i];
+            let f = if total > 0.0 {
+                w[i] / total
+            } else {
+                1.0 / order.len() as f32
+            };
+            m.cx += f * s.cx;
+            m.cy += f * s.cy;
+            m.scale += f * s.scale.ln();
+            m.aspect += f * s.aspect.ln();
+            m.rotation += f * s.rotation;
+            m.skew += f * s.skew;
+        }
+        m.scale = m.scale.exp();
+        m.aspect = m.aspect.exp();
+        m
     }
 
     /// Keeps particles finite and their boxes between the minimum size and twice the frame.

@@ -102,6 +102,17 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "occlusion-smoothness" => p.occlusion_smoothness = f(),
         "occlusion-candidates" => p.occlusion_candidates = u(),
         "antialias" => p.antialias = b(),
+        "lost-confidence" => p.lost_confidence = f(),
+        "lost-frames" => p.lost_frames = u() as u32,
+        "reacquire-confidence" => p.reacquire_confidence = f(),
+        "velocity-gain" => p.extensions.velocity_gain = f(),
+        "wide-fraction" => p.extensions.wide_fraction = f(),
+        "wide-factor" => p.extensions.wide_factor = f(),
+        "lost-widen" => p.extensions.lost_widen = f(),
+        "freeze-when-lost" => p.extensions.freeze_when_lost = b(),
+        "relative-radii" => p.extensions.relative_radii = b(),
+        "estimate-top" => p.extensions.estimate_top = u(),
+        "scale-prior" => p.extensions.scale_prior = f(),
         _ => panic!("unknown parameter {name}"),
     }
 }
