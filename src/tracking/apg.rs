@@ -204,9 +204,11 @@ pub fn solve(
         it += 1;
         // b = α + ((t_{k-1} − 1)/t_k)(α − α_prev); G b follows from G α and G α_prev.
         let m = (t_prev - 1.0) / t;
-        for i in 0..n {
-            s.b[i] = alpha[i] + m * (alpha[i] - s.prev[i]);
-            s.gb[i] = s.ga[i] + m * (s.ga[i] - s.gprev[i]);
+        for ((b, &a), &pr) in s.b.iter_mut().zip(alpha.iter()).zip(&s.prev) {
+            *b = a + m * (a - pr);
+        }
+        for ((gb, &ga), &gp) in s.gb.iter_mut().zip(&s.ga).zip(&s.gprev) {
+            *gb = ga + m * (ga - gp);
         }
         prox_step(p, &s.b, &s.gb, inv_l, &mut s.next);
         matvec(p.gram, &s.next, &mut s.gnext);
@@ -228,11 +230,10 @@ pub fn solve(
             reason = StopReason::Converged;
             break;
         }
-        let mut step = 0.0;
-        let mut norm = 0.0;
-        for i in 0..n {
-            step += (s.next[i] - alpha[i]).powi(2);
-            norm += alpha[i] * alpha[i];
+        let (mut step, mut norm) = (0.0f32, 0.0f32);
+        for (&nx, &a) in s.next.iter().zip(alpha.iter()) {
+            step += (nx - a) * (nx - a);
+            norm += a * a;
         }
         s.prev.copy_from_slice(alpha);
         s.gprev.copy_from_slice(&s.ga);

@@ -352,7 +352,8 @@ mod tests {
 
     #[test]
     fn each_bad_value_is_a_typed_error_naming_it() {
-        let cases: Vec<(&str, Box<dyn Fn(&mut TrackerParams)>)> = vec![
+        type Mutation = Box<dyn Fn(&mut TrackerParams)>;
+        let cases: Vec<(&str, Mutation)> = vec![
             ("particles", Box::new(|p| p.particles = 0)),
             ("lambda", Box::new(|p| p.lambda = -1.0)),
             ("gamma", Box::new(|p| p.gamma = f32::NAN)),

@@ -13,7 +13,7 @@ use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
 use super::rng::TrackerRng;
-use super::update::update_templates;
+use super::update::{update_templates, UpdateRule};
 
 /// Frames smaller than this on either side are refused.
 pub const MIN_FRAME_SIDE: usize = 8;
@@ -429,9 +429,13 @@ impl Tracker {
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
-        if ext.velocity_gain > 0.0 && !lost {
+        if ext.velocity_gain > 0.0 && !lost && confidence >= p.lost_confidence {
+            // learn only from confident results, and never more than a target size per frame,
+            // so one bad frame cannot start a runaway prediction
             let g = ext.velocity_gain;
-            let (dx, dy) = (best_state.cx - self.state.cx, best_state.cy - self.state.cy);
+            let lim = (cur.w * cur.h).sqrt();
+            let dx = (best_state.cx - self.state.cx).clamp(-lim, lim);
+            let dy = (best_state.cy - self.state.cy).clamp(-lim, lim);
             self.velocity = (
                 (1.0 - g) * self.velocity.0 + g * dx,
                 (1.0 - g) * self.velocity.1 + g * dy,
@@ -449,9 +453,11 @@ impl Tracker {
             &s.y,
             &s.alpha[..np],
             coding.occluded,
-            p.tau_deg,
-            p.xi,
-            p.omega,
+            UpdateRule {
+                tau_deg: p.tau_deg,
+                xi: p.xi,
+                omega: p.omega,
+            },
             !(ext.freeze_when_lost
                 && (lost
                     || self.track_state == TrackState::Lost

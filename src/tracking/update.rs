@@ -22,6 +22,17 @@ pub fn mean_angle_deg(dict: &Dictionary, y: &[f32]) -> f32 {
     (sum / dict.np as f32).to_degrees()
 }
 
+/// The thresholds of Algorithm 2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UpdateRule {
+    /// τ, degrees.
+    pub tau_deg: f32,
+    /// ξ: at most round(ξ q) occluded pixels.
+    pub xi: f32,
+    /// ω: maximum weight.
+    pub omega: f32,
+}
+
 /// Runs Algorithm 2 for the chosen result `y` (unit norm) with positive coefficients `alpha_p`
 /// and `occluded` masked pixels.
 ///
@@ -36,11 +47,10 @@ pub fn update_templates(
     y: &[f32],
     alpha_p: &[f32],
     occluded: usize,
-    tau_deg: f32,
-    xi: f32,
-    omega: f32,
+    rule: UpdateRule,
     allow: bool,
 ) -> UpdateOutcome {
+    let UpdateRule { tau_deg, xi, omega } = rule;
     let np = dict.np;
     // line 1
     for (z, a) in dict.weights.iter_mut().zip(alpha_p) {
