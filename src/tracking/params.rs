@@ -143,8 +143,10 @@ pub struct TrackerParams {
     pub lost_confidence: f32,
     /// Consecutive low-confidence frames before the state becomes lost.
     pub lost_frames: u32,
-    /// Confidence at which a lost target is reacquired.
+    /// Confidence at which a lost target is reacquired (a floor, see [`TrackState`](super::TrackState)).
     pub reacquire_confidence: f32,
+    /// Loss threshold relative to the running typical confidence; 0 = absolute only.
+    pub lost_relative: f32,
     /// Additions beyond the paper (all off in the `paper` preset).
     pub extensions: Extensions,
 }
@@ -223,9 +225,10 @@ impl TrackerParams {
                 occlusion_candidates: 0,
                 antialias: true,
                 min_box_size: 4.0,
-                lost_confidence: 0.5,
+                lost_confidence: 0.3,
                 lost_frames: 5,
-                reacquire_confidence: 0.6,
+                reacquire_confidence: 0.4,
+                lost_relative: 0.75,
                 extensions: Extensions::NONE,
             },
             Preset::Uav => TrackerParams {
@@ -318,6 +321,7 @@ impl TrackerParams {
         finite_min("min-box-size", self.min_box_size, 1.0)?;
         in_range("lost-confidence", self.lost_confidence, 0.0, 1.0)?;
         in_range("reacquire-confidence", self.reacquire_confidence, 0.0, 1.0)?;
+        in_range("lost-relative", self.lost_relative, 0.0, 1.0)?;
         let e = &self.extensions;
         in_range("velocity-gain", e.velocity_gain, 0.0, 1.0)?;
         in_range("wide-fraction", e.wide_fraction, 0.0, 1.0)?;

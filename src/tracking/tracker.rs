@@ -23,9 +23,11 @@ pub const MIN_FRAME_SIDE: usize = 8;
 pub enum TrackState {
     /// Confidence is above the loss threshold (or has not stayed below it long enough).
     Tracking,
-    /// Confidence stayed below `lost_confidence` for `lost_frames` frames, or the box left the
-    /// frame. The search widens and templates are frozen until confidence reaches
-    /// `reacquire_confidence`.
+    /// Confidence stayed below the loss threshold for `lost_frames` frames, or the box left
+    /// the frame. The loss threshold is `max(lost_confidence, lost_relative · typical)`, where
+    /// `typical` is a running mean of the confidence while tracking (targets differ: a car
+    /// under changing light scores 0.4-0.7, a jogger 0.7-0.85). Lost ends when confidence
+    /// reaches `max(reacquire_confidence, threshold + 0.1)`.
     Lost,
 }
 
@@ -100,6 +102,8 @@ pub struct Tracker {
     pool: Option<rayon::ThreadPool>,
     track_state: TrackState,
     low_frames: u32,
+    /// Running mean of the confidence over tracked frames.
+    typical_confidence: f32,
     log_w: Vec<f32>,
     /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
     velocity: (f32, f32),
@@ -226,6 +230,7 @@ impl Tracker {
             pool,
             track_state: TrackState::Tracking,
             low_frames: 0,
+            typical_confidence: 1.0,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
             radii,
@@ -429,7 +434,8 @@ impl Tracker {
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
-        if ext.velocity_gain > 0.0 && !lost && confidence >= p.lost_confidence {
+        let low = confidence < self.loss_threshold();
+        if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
             let g = ext.velocity_gain;
@@ -539,21 +545,40 @@ impl Tracker {
         }
     }
 
+    /// Confidence below which a frame counts towards loss.
+    pub fn loss_threshold(&self) -> f32 {
+        let p = &self.params;
+        p.lost_confidence
+            .max(p.lost_relative * self.typical_confidence)
+    }
+
     fn update_track_state(&mut self, confidence: f32, visible: bool) {
+        let threshold = self.loss_threshold();
         let p = &self.params;
         if !visible {
             self.track_state = TrackState::Lost;
             self.low_frames = p.lost_frames;
             return;
         }
-        if confidence < p.lost_confidence {
+        if confidence < threshold {
             self.low_frames = self.low_frames.saturating_add(1);
         } else {
             self.low_frames = 0;
+            if self.track_state == TrackState::Tracking {
+                // the first frames set the scale quickly, later ones slowly
+                let g = if self.frame <= 6 { 0.5 } else { 0.05 };
+                let t = if self.frame == 2 {
+                    confidence
+                } else {
+                    self.typical_confidence
+                };
+                self.typical_confidence = (1.0 - g) * t + g * confidence;
+            }
         }
+        let reacquire = p.reacquire_confidence.max(threshold + 0.1);
         self.track_state = match self.track_state {
             TrackState::Tracking if self.low_frames >= p.lost_frames => TrackState::Lost,
-            TrackState::Lost if confidence >= p.reacquire_confidence => TrackState::Tracking,
+            TrackState::Lost if confidence >= reacquire => TrackState::Tracking,
             s => s,
         };
     }

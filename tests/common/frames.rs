@@ -105,6 +105,7 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "lost-confidence" => p.lost_confidence = f(),
         "lost-frames" => p.lost_frames = u() as u32,
         "reacquire-confidence" => p.reacquire_confidence = f(),
+        "lost-relative" => p.lost_relative = f(),
         "velocity-gain" => p.extensions.velocity_gain = f(),
         "wide-fraction" => p.extensions.wide_fraction = f(),
         "wide-factor" => p.extensions.wide_factor = f(),
