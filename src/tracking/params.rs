@@ -174,6 +174,9 @@ pub struct Extensions {
     /// Standard deviation of a Gaussian prior on the log-scale change per frame, added to the
     /// log-likelihood; 0 = off.
     pub scale_prior: f32,
+    /// A second, fine search (a quarter of the translation spread) with this many particles
+    /// around the MAP particle; 0 = off.
+    pub refine_particles: usize,
 }
 
 impl Extensions {
@@ -187,6 +190,7 @@ impl Extensions {
         relative_radii: false,
         estimate_top: 0,
         scale_prior: 0.0,
+        refine_particles: 0,
     };
 }
 
@@ -246,6 +250,7 @@ impl TrackerParams {
                     relative_radii: false,
                     estimate_top: 10,
                     scale_prior: 0.02,
+                    refine_particles: 0,
                 },
                 ..Self::preset(Preset::Paper)
             },
@@ -329,6 +334,7 @@ impl TrackerParams {
         in_range("lost-widen", e.lost_widen, 1.0, 100.0)?;
         count("estimate-top", e.estimate_top, 0, self.particles)?;
         finite_min("scale-prior", e.scale_prior, 0.0)?;
+        count("refine-particles", e.refine_particles, 0, 100_000)?;
         Ok(())
     }
 }

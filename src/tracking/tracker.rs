@@ -408,7 +408,10 @@ impl Tracker {
             prof.candidates += 1;
         }
         // line 14 and 16: weights and the MAP particle
-        let best = self.particles.weigh(&self.log_w);
+        let mut best = self.particles.weigh(&self.log_w);
+        if ext.refine_particles > 0 {
+            best = self.refine(best, ext.refine_particles, all_occ || occlusion, &mut prof);
+        }
         let best_state = if ext.estimate_top > 1 {
             self.mean_of_top(ext.estimate_top)
         } else {
@@ -491,6 +494,53 @@ impl Tracker {
             eps_n: coding.eps_n,
             profile: prof,
         }
+    }
+
+    /// Extension `refine_particles`: a second, fine search around the MAP particle. The refined
+    /// candidates replace the lightest particles (so the next frame's resampling sees them) and
+    /// the weights are recomputed; returns the new MAP index.
+    fn refine(
+        &mut self,
+        best: usize,
+        count: usize,
+        occlusion: bool,
+        prof: &mut StepProfile,
+    ) -> usize {
+        let p = &self.params;
+        let centre = self.particles.states[best];
+        let cur = centre.to_box(self.w0, self.h0);
+        let sigma_t = 0.25
+            * p.motion
+                .translation
+                .max(p.motion.translation_rel * (cur.w * cur.h).sqrt());
+        let count = count.min(self.particles.len());
+        let mut states = Vec::with_capacity(count);
+        for _ in 0..count {
+            let mut s = centre;
+            s.cx += sigma_t * self.rng.normal();
+            s.cy += sigma_t * self.rng.normal();
+            s.scale *= (0.5 * p.motion.scale * self.rng.normal()).exp();
+            states.push(s);
+        }
+        let scored = self.score(&states, self.coding_options(occlusion));
+        let w = &self.particles.weights;
+        let mut order: Vec<usize> = (0..w.len()).collect();
+        order.sort_by(|&a, &b| w[a].total_cmp(&w[b]).then(a.cmp(&b)));
+        let prev_scale = self.state.scale;
+        for (k, &slot) in order.iter().filter(|&&i| i != best).take(count).enumerate() {
+            let mut lw = scored[k].0;
+            if p.extensions.scale_prior > 0.0 {
+                let ds = (states[k].scale / prev_scale).ln();
+                lw -= 0.5 * (ds / p.extensions.scale_prior).powi(2);
+            }
+            self.particles.states[slot] = states[k];
+            self.log_w[slot] = lw;
+            prof.warp += scored[k].2;
+            prof.apg += scored[k].1.report_time.0;
+            prof.graph_cut += scored[k].1.report_time.1;
+            prof.candidates += 1;
+        }
+        self.particles.weigh(&self.log_w)
     }
 
     /// Weighted mean state of the `k` heaviest particles (scale and aspect averaged in log).
@@ -672,4 +722,65 @@ pub fn zncc(a: &[f32], b: &[f32], mask: &[bool]) -> f32 {
         return 0.0;
     }
     ab / (aa * bb).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracking::params::{Model, Preset};
+
+    fn frame(w: usize, h: usize, shift: usize) -> Vec<u8> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let inside = (30 + shift..60 + shift).contains(&x) && (20..50).contains(&y);
+                if inside {
+                    (100 + (x - shift) * 4) as u8
+                } else {
+                    ((x * 5 + y * 3) % 60) as u8
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn temporal_term_is_off_in_frame_two_and_after_an_update() {
+        let (w, h) = (120, 80);
+        let params = TrackerParams {
+            particles: 50,
+            template_size: 16,
+            model: Model::Full,
+            ..TrackerParams::preset(Preset::Paper)
+        };
+        let f0 = frame(w, h, 0);
+        let v0 = LumaView::from_u8(&f0, w, h, w).unwrap();
+        let mut t = Tracker::new(params.clone(), &v0, BBox::new(30.0, 20.0, 30.0, 30.0)).unwrap();
+        // frame 2 is coded without the temporal term: there is no α₀ yet
+        assert_eq!(t.coding_options(false).gamma, 0.0);
+        let f1 = frame(w, h, 1);
+        let out = t.step(&LumaView::from_u8(&f1, w, h, w).unwrap());
+        if !out.templates_updated {
+            assert_eq!(t.coding_options(false).gamma, params.gamma);
+        }
+        // an update switches it off for the next frame
+        t.temporal_next = false;
+        assert_eq!(t.coding_options(false).gamma, 0.0);
+        // models without the temporal term never use it
+        t.temporal_next = true;
+        t.params.model = Model::Occlusion;
+        assert_eq!(t.coding_options(false).gamma, 0.0);
+    }
+
+    #[test]
+    fn zncc_is_one_for_affine_copies_and_ignores_masked_pixels() {
+        let a: Vec<f32> = (0..16).map(|i| (i * i) as f32).collect();
+        let b: Vec<f32> = a.iter().map(|v| 2.0 * v + 3.0).collect();
+        assert!((zncc(&a, &b, &[false; 16]) - 1.0).abs() < 1e-5);
+        let mut c = b.clone();
+        c[0] = -1000.0;
+        let mut mask = [false; 16];
+        assert!(zncc(&a, &c, &mask) < 0.9);
+        mask[0] = true;
+        assert!((zncc(&a, &c, &mask) - 1.0).abs() < 1e-5);
+    }
 }

@@ -142,6 +142,81 @@ mod tests {
         assert!((w[1] / w[4] - 2.0).abs() < 1e-4);
     }
 
+    fn dictionary() -> Dictionary {
+        use crate::tracking::geometry::{AffineState, BBox};
+        use crate::tracking::image::{LumaView, Plane};
+        let (w, h) = (100, 80);
+        let data: Vec<u8> = (0..w * h).map(|i| ((i % w) * 2 + (i / w)) as u8).collect();
+        let v = LumaView::from_u8(&data, w, h, w).unwrap();
+        let mut p = Plane::default();
+        Plane::decimate(&v, 1, &mut p);
+        let s = AffineState::from_box(&BBox::new(30.0, 30.0, 20.0, 20.0));
+        let mut rng = crate::tracking::rng::TrackerRng::new(1);
+        Dictionary::new(&p, &s, 20.0, 20.0, 8, 5, 3, 2.0, 8.0, 20.0, &mut rng)
+    }
+
+    fn rule() -> UpdateRule {
+        UpdateRule {
+            tau_deg: 35.0,
+            xi: 0.1,
+            omega: 0.3,
+        }
+    }
+
+    #[test]
+    fn a_changed_appearance_replaces_the_lightest_template_with_the_median_weight() {
+        let mut d = dictionary();
+        d.weights = vec![0.3, 0.1, 0.25, 0.05, 0.3];
+        // a patch far from every template: a checkerboard, unit norm
+        let mut y: Vec<f32> = (0..64).map(|i| ((i + i / 8) % 2) as f32).collect();
+        crate::tracking::image::normalise(&mut y);
+        let alpha = [0.0; 5];
+        let out = update_templates(&mut d, &y, &alpha, 0, rule(), true);
+        assert!(out.mean_angle_deg >= 35.0, "{out:?}");
+        assert_eq!(out.replaced, Some(3));
+        assert_eq!(d.atom(3), &y[..]);
+        // the new weight is the median before renormalisation (0.25), then sum 1 and cap ω
+        let sum: f32 = d.weights.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-5);
+        assert!(d.weights.iter().all(|&z| z <= 0.3 + 1e-6));
+        assert!(
+            (d.weights[3] - d.weights[2]).abs() < 1e-6,
+            "{:?}",
+            d.weights
+        );
+        // the Gram matrix follows the new template
+        assert!((d.gram[3 * 8 + 3] - 1.0).abs() < 1e-5);
+    }
+
+    #[test]
+    fn no_update_when_too_occluded_or_similar_or_not_allowed() {
+        let mut y: Vec<f32> = (0..64).map(|i| ((i + i / 8) % 2) as f32).collect();
+        crate::tracking::image::normalise(&mut y);
+        let delta = (0.1f32 * 64.0).round() as usize;
+        let mut d = dictionary();
+        assert_eq!(
+            update_templates(&mut d, &y, &[0.0; 5], delta + 1, rule(), true).replaced,
+            None
+        );
+        assert_eq!(
+            update_templates(&mut d, &y, &[0.0; 5], 0, rule(), false).replaced,
+            None
+        );
+        assert!(update_templates(&mut d, &y, &[0.0; 5], delta, rule(), true)
+            .replaced
+            .is_some());
+        // the target itself is close to the templates: no update
+        let mut d = dictionary();
+        let t = d.atom(0).to_vec();
+        let out = update_templates(&mut d, &t, &[1.0, 0.0, 0.0, 0.0, 0.0], 0, rule(), true);
+        assert!(
+            out.mean_angle_deg < 35.0 && out.replaced.is_none(),
+            "{out:?}"
+        );
+        // ζ ← ζ·exp(α): the used template gains weight
+        assert!(d.weights[0] > d.weights[1]);
+    }
+
     #[test]
     fn median_of_odd_and_even() {
         assert_eq!(median(&[3.0, 1.0, 2.0]), 2.0);

@@ -114,6 +114,7 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "relative-radii" => p.extensions.relative_radii = b(),
         "estimate-top" => p.extensions.estimate_top = u(),
         "scale-prior" => p.extensions.scale_prior = f(),
+        "refine-particles" => p.extensions.refine_particles = u(),
         _ => panic!("unknown parameter {name}"),
     }
 }
