@@ -1,0 +1,182 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! `--profile`: the tracker core alone on decoded frames, with the time per step part.
+
+use std::time::{Duration, Instant};
+
+use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::tracking::{
+    BBox, LumaView, Model, Preset, StepProfile, Tracker, TrackerParams,
+};
+
+use super::cli::{Kind, TrackerSpec};
+
+/// Core timing of one tracker over the sequences.
+#[derive(Debug, Clone, Default)]
+pub struct CoreProfile {
+    pub tracker: String,
+    pub frames: usize,
+    /// Wall time of the `step` calls.
+    pub wall: Duration,
+    pub parts: StepProfile,
+    /// Properties that have no core counterpart here (ignored for the profile).
+    pub ignored: Vec<String>,
+}
+
+impl CoreProfile {
+    pub fn fps(&self) -> f64 {
+        self.frames as f64 / self.wall.as_secs_f64().max(1e-9)
+    }
+}
+
+fn parse<T: std::str::FromStr>(name: &str, v: &str) -> Result<T, String> {
+    v.parse()
+        .map_err(|_| format!("bad value `{v}` for `{name}` in the core profile"))
+}
+
+/// Core parameters equivalent to the element configuration `spec` (+ global properties).
+pub fn params_for(
+    spec: &TrackerSpec,
+    seed: u64,
+    global: &[(String, String)],
+) -> Result<(TrackerParams, Vec<String>), String> {
+    let Kind::Sparse { model } = &spec.kind else {
+        return Err("not a sparse tracker".into());
+    };
+    match spec.preset.as_deref() {
+        None | Some("paper") => {}
+        Some(p) => return Err(format!("preset `{p}` unknown to the core profile")),
+    }
+    let mut p = TrackerParams::preset(Preset::Paper);
+    p.model = model_from(model)?;
+    p.seed = seed;
+    let mut ignored = Vec::new();
+    for (k, v) in spec.props.iter().chain(global) {
+        let m = &mut p.motion;
+        match k.as_str() {
+            "model" => p.model = model_from(v)?,
+            "seed" => p.seed = parse(k, v)?,
+            "particles" => p.particles = parse(k, v)?,
+            "lambda" => p.lambda = parse(k, v)?,
+            "gamma" => p.gamma = parse(k, v)?,
+            "tau" => p.tau_deg = parse(k, v)?,
+            "xi" => p.xi = parse(k, v)?,
+            "omega" => p.omega = parse(k, v)?,
+            "r1" => p.r1 = parse(k, v)?,
+            "r2" => p.r2 = parse(k, v)?,
+            "r3" => p.r3 = parse(k, v)?,
+            "beta" => p.beta = parse(k, v)?,
+            "kappa" => p.kappa = parse(k, v)?,
+            "template-size" => p.template_size = parse(k, v)?,
+            "positive-templates" => p.positive_templates = parse(k, v)?,
+            "negative-templates" => p.negative_templates = parse(k, v)?,
+            "threads" => p.threads = parse(k, v)?,
+            "motion-translation" => m.translation = parse(k, v)?,
+            "motion-translation-rel" => m.translation_rel = parse(k, v)?,
+            "motion-scale" => m.scale = parse(k, v)?,
+            "motion-aspect" => m.aspect = parse(k, v)?,
+            "motion-rotation" => m.rotation = parse(k, v)?,
+            "motion-skew" => m.skew = parse(k, v)?,
+            _ => ignored.push(k.clone()),
+        }
+    }
+    Ok((p, ignored))
+}
+
+fn model_from(nick: &str) -> Result<Model, String> {
+    Ok(match nick {
+        "full" => Model::Full,
+        "l1" => Model::L1,
+        "temporal" => Model::Temporal,
+        "occlusion" => Model::Occlusion,
+        _ => return Err(format!("unknown model `{nick}`")),
+    })
+}
+
+/// Decodes the first `n` frames of `seq` to 8-bit luma.
+pub fn decode(seq: &Sequence, n: usize) -> Result<Vec<image::GrayImage>, String> {
+    seq.frames[..n]
+        .iter()
+        .map(|f| {
+            image::open(f)
+                .map(|i| i.to_luma8())
+                .map_err(|e| format!("{}: unreadable image: {e}", f.display()))
+        })
+        .collect()
+}
+
+fn view(img: &image::GrayImage) -> Result<LumaView<'_>, String> {
+    let (w, h) = img.dimensions();
+    LumaView::from_u8(img.as_raw(), w as usize, h as usize, w as usize)
+        .map_err(|e| format!("frame view: {e}"))
+}
+
+/// Runs the core on `frames`, adding to `acc`.
+pub fn run_core(
+    params: TrackerParams,
+    frames: &[image::GrayImage],
+    init: BBox,
+    acc: &mut CoreProfile,
+) -> Result<(), String> {
+    let first = frames.first().ok_or("no frames")?;
+    let mut tracker = Tracker::new(params, &view(first)?, init).map_err(|e| e.to_string())?;
+    for img in &frames[1..] {
+        let v = view(img)?;
+        let t0 = Instant::now();
+        let out = tracker.step(&v);
+        acc.wall += t0.elapsed();
+        acc.parts += out.profile;
+        acc.frames += 1;
+    }
+    Ok(())
+}
+
+/// The profile table.
+pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
+    let mut s = String::from(
+        "## Speed profile (tracker core alone, one thread pool, decoded frames in memory)\n\n\
+         | tracker | core frames/s | pipeline frames/s | warp | APG | graph cut | likelihood | template update | prepare | other |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for (p, pipe_fps) in profiles {
+        let parts = p.parts;
+        let named = [
+            parts.warp,
+            parts.apg,
+            parts.graph_cut,
+            parts.likelihood,
+            parts.update,
+            parts.prepare,
+        ];
+        let sum: Duration = named.iter().sum();
+        // Particle parts are summed over threads, so they can exceed wall time: shares are
+        // relative to the sum of the parts plus the unaccounted rest of `total`.
+        let other = parts.total.saturating_sub(sum);
+        let denom = (sum + other).as_secs_f64().max(1e-12);
+        let pct = |d: Duration| format!("{:.1}%", 100.0 * d.as_secs_f64() / denom);
+        s.push_str(&format!(
+            "| {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            p.tracker,
+            p.fps(),
+            pipe_fps.map_or("–".into(), |f| format!("{f:.1}")),
+            pct(parts.warp),
+            pct(parts.apg),
+            pct(parts.graph_cut),
+            pct(parts.likelihood),
+            pct(parts.update),
+            pct(parts.prepare),
+            pct(other),
+        ));
+        if !p.ignored.is_empty() {
+            s.push_str(&format!(
+                "\n(properties not mapped to the core for {}: {})\n",
+                p.tracker,
+                p.ignored.join(", ")
+            ));
+        }
+    }
+    s.push_str(
+        "\nShares: time per part of `Tracker::step` (StepProfile; per-particle parts summed over \
+         threads) over the sum of all parts. Core frames/s: frames / wall time of `step`.\n",
+    );
+    s
+}
