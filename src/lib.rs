@@ -6,12 +6,34 @@
 //!
 //! - [`tracking`]: the pure tracker core (no GStreamer types).
 //! - [`eval`]: OTB sequence reading and metrics.
-//! - the `sparsetracker` element, registered by [`plugin_register_static`].
+//! - the `sparsetracker` element, registered by [`plugin_register_static`]; its public types
+//!   (enums, typed bus messages) are in [`sparsetracker`].
 
 /**
  * plugin-sparsetrack:
  *
  * Since: plugins-rs-0.1.0
  */
+use gst::glib;
+
 pub mod eval;
+pub mod sparsetracker;
 pub mod tracking;
+
+fn plugin_init(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
+    sparsetracker::register(plugin)?;
+    Ok(())
+}
+
+gst::plugin_define!(
+    sparsetrack,
+    env!("CARGO_PKG_DESCRIPTION"),
+    plugin_init,
+    concat!(env!("CARGO_PKG_VERSION"), "-", env!("COMMIT_ID")),
+    // MIT OR Apache-2.0; GStreamer's licence list knows "MIT/X11" (as gst-plugins-rs uses)
+    "MIT/X11",
+    env!("CARGO_PKG_NAME"),
+    env!("CARGO_PKG_NAME"),
+    env!("CARGO_PKG_REPOSITORY"),
+    env!("BUILD_REL_DATE")
+);

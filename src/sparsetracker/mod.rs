@@ -1,0 +1,646 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! The `sparsetracker` element: public wrapper, enums and typed bus messages.
+
+/**
+ * SECTION:element-sparsetracker
+ * @see_also: cvtracker, facedetect
+ *
+ * Follows one target through a video with the sparse-representation tracker of the
+ * [`tracking`](crate::tracking) core, in place: pixels are only written when `draw=true`.
+ *
+ * The target is given by the `init-box` property ("x,y,w,h", frame pixels, top-left origin;
+ * settable while PLAYING, applied on the next frame), the `set-target` action signal
+ * (four doubles x, y, w, h), an upstream `GstVideoRegionOfInterestMeta` of type `seed-roi-type`
+ * while the element is idle, or a mouse drag (button 1 press, move, release) in a video sink
+ * window. `reset` drops the target. A box outside the frame, empty or smaller than `min-size`
+ * is refused with a warning and a `sparsetracker-init-rejected` message; frames then pass
+ * through untouched.
+ *
+ * ## Example launch lines
+ * |[
+ * gst-launch-1.0 multifilesrc location=img/%05d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec ! sparsetracker init-box=539,253,355,255 results-location=track.csv ! fakesink
+ * gst-launch-1.0 filesrc location=in.mp4 ! decodebin ! sparsetracker init-box=100,80,40,30 draw=true ! videoconvert ! x264enc ! mp4mux ! filesink location=out.mp4
+ * gst-launch-1.0 v4l2src ! videoconvert ! sparsetracker draw=true ! videoconvert ! autovideosink
+ * ]|
+ *
+ * ## Output on every tracked buffer
+ * A `GstVideoRegionOfInterestMeta` with roi_type = `label`, id = track id, parent_id = id of
+ * the ROI that seeded the track (0 otherwise), the box clamped to the frame and never smaller
+ * than `min-size`, and one params structure:
+ * |[
+ * sparsetracker, confidence=(double), occlusion=(double), state=(string)tracking, track-id=(int)
+ * ]|
+ * No ROI is added while idle or lost. Note that videoscale/videoconvertscale rescale the box and
+ * keep id/parent_id but drop the params.
+ *
+ * ## Bus messages (element messages)
+ * Per frame, when `post-messages=true`, from the first buffer:
+ * |[
+ * sparsetracker, timestamp=(guint64), stream-time=(guint64), running-time=(guint64),
+ *   duration=(guint64), frame=(guint64), track-id=(int), x=(double), y=(double),
+ *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string)
+ * ]|
+ * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN while not tracking;
+ * `frame` counts buffers from 1 since the element started.
+ *
+ * Always, on each change of state:
+ * |[
+ * sparsetracker-acquired      (new target; field source = init-box|set-target|roi|navigation|resize|flush)
+ * sparsetracker-lost          (tracking -> lost)
+ * sparsetracker-reacquired    (lost -> tracking)
+ * sparsetracker-init-rejected (field reason; the box fields hold the refused box)
+ * sparsetracker-resized       (caps changed size; old-frame-width/old-frame-height; box rescaled)
+ * sparsetracker-reset         (reset signal or a new stream)
+ * ]|
+ * each with timestamp, running-time, frame, track-id, x, y, width, height, confidence,
+ * frame-width, frame-height and parent-id.
+ *
+ * ## State machine
+ * idle -> tracking on a new target; tracking -> lost when the confidence stays under
+ * `lost-confidence` for `lost-frames` frames, or the box leaves the frame or gets smaller than
+ * `min-size`; lost -> tracking (reacquired) when confidence reaches `reacquire-confidence`.
+ *
+ * ## Stream events
+ * A size change rescales the box and re-initialises the tracker there on the next frame (same
+ * track id). FLUSH_STOP (flushing seek) re-initialises from the last reported box (same track
+ * id; from `init-box` when there was none). A STREAM_START with a new stream id resets the
+ * element to idle, then `init-box` applies again. EOS before any target is fine. GAP and
+ * DISCONT are passed on; the tracker simply searches the next frame it gets.
+ *
+ * The `qos` property defaults to FALSE: a tracker needs every frame, and a dropped frame is a
+ * larger jump for the motion model.
+ *
+ * Since: plugins-rs-0.1.0
+ */
+use gst::glib;
+use gst::prelude::*;
+
+use crate::tracking::{Model, Preset};
+
+mod frame;
+mod imp;
+mod meta;
+mod overlay;
+
+/// Name of the per-frame message structure and of the ROI params structure.
+pub const MESSAGE_NAME: &str = "sparsetracker";
+
+glib::wrapper! {
+    pub struct SparseTracker(ObjectSubclass<imp::SparseTracker>)
+        @extends gst_video::VideoFilter, gst_base::BaseTransform, gst::Element, gst::Object;
+}
+
+/// Parameter presets (the `preset` property).
+#[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerPreset")]
+#[non_exhaustive]
+pub enum SparseTrackerPreset {
+    #[enum_value(name = "Paper: Table III of Wan et al.", nick = "paper")]
+    Paper = 0,
+}
+
+impl From<SparseTrackerPreset> for Preset {
+    fn from(p: SparseTrackerPreset) -> Self {
+        match p {
+            SparseTrackerPreset::Paper => Preset::Paper,
+        }
+    }
+}
+
+impl From<Preset> for SparseTrackerPreset {
+    fn from(p: Preset) -> Self {
+        #[allow(unreachable_patterns)]
+        match p {
+            Preset::Paper => SparseTrackerPreset::Paper,
+            _ => SparseTrackerPreset::Paper,
+        }
+    }
+}
+
+/// The paper's ablation models (the `model` property).
+#[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerModel")]
+pub enum SparseTrackerModel {
+    #[enum_value(name = "Model A: L1 + temporal consistency + occlusion", nick = "full")]
+    Full = 0,
+    #[enum_value(name = "Model B: plain non-negative L1", nick = "l1")]
+    L1 = 1,
+    #[enum_value(name = "Model C: L1 + temporal consistency", nick = "temporal")]
+    Temporal = 2,
+    #[enum_value(name = "Model D: L1 + contiguous occlusion", nick = "occlusion")]
+    Occlusion = 3,
+}
+
+impl From<SparseTrackerModel> for Model {
+    fn from(m: SparseTrackerModel) -> Self {
+        match m {
+            SparseTrackerModel::Full => Model::Full,
+            SparseTrackerModel::L1 => Model::L1,
+            SparseTrackerModel::Temporal => Model::Temporal,
+            SparseTrackerModel::Occlusion => Model::Occlusion,
+        }
+    }
+}
+
+impl From<Model> for SparseTrackerModel {
+    fn from(m: Model) -> Self {
+        match m {
+            Model::Full => SparseTrackerModel::Full,
+            Model::L1 => SparseTrackerModel::L1,
+            Model::Temporal => SparseTrackerModel::Temporal,
+            Model::Occlusion => SparseTrackerModel::Occlusion,
+        }
+    }
+}
+
+/// What the element is doing (the read-only `state` property and the `state` message field).
+#[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, Default, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerState")]
+pub enum SparseTrackerState {
+    #[default]
+    #[enum_value(name = "Idle: no target", nick = "idle")]
+    Idle = 0,
+    #[enum_value(name = "Tracking: the target is reported", nick = "tracking")]
+    Tracking = 1,
+    #[enum_value(name = "Lost: searching, nothing reported", nick = "lost")]
+    Lost = 2,
+}
+
+impl SparseTrackerState {
+    pub fn nick(self) -> &'static str {
+        match self {
+            SparseTrackerState::Idle => "idle",
+            SparseTrackerState::Tracking => "tracking",
+            SparseTrackerState::Lost => "lost",
+        }
+    }
+
+    pub fn from_nick(s: &str) -> Option<Self> {
+        match s {
+            "idle" => Some(SparseTrackerState::Idle),
+            "tracking" => Some(SparseTrackerState::Tracking),
+            "lost" => Some(SparseTrackerState::Lost),
+            _ => None,
+        }
+    }
+}
+
+pub fn register(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
+    SparseTrackerPreset::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    SparseTrackerModel::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    SparseTrackerState::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    gst::Element::register(
+        Some(plugin),
+        "sparsetracker",
+        gst::Rank::NONE,
+        SparseTracker::static_type(),
+    )
+}
+
+/// A box in frame pixels as carried by messages: top-left corner and size.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MessageBox {
+    pub x: f64,
+    pub y: f64,
+    pub width: f64,
+    pub height: f64,
+}
+
+fn box_fields(b: Option<MessageBox>) -> [f64; 4] {
+    match b {
+        Some(b) => [b.x, b.y, b.width, b.height],
+        None => [f64::NAN; 4],
+    }
+}
+
+fn box_from_structure(s: &gst::StructureRef) -> Result<Option<MessageBox>, glib::BoolError> {
+    let get = |f: &str| {
+        s.get::<f64>(f)
+            .map_err(|e| glib::bool_error!("field {f}: {e}"))
+    };
+    let (x, y, width, height) = (get("x")?, get("y")?, get("width")?, get("height")?);
+    if [x, y, width, height].iter().all(|v| v.is_finite()) {
+        Ok(Some(MessageBox {
+            x,
+            y,
+            width,
+            height,
+        }))
+    } else {
+        Ok(None)
+    }
+}
+
+fn time_field(s: &gst::StructureRef, f: &str) -> Result<Option<gst::ClockTime>, glib::BoolError> {
+    s.get::<Option<gst::ClockTime>>(f)
+        .map_err(|e| glib::bool_error!("field {f}: {e}"))
+}
+
+/// The per-frame element message `sparsetracker` (posted when `post-messages=true`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerMessage {
+    pub timestamp: Option<gst::ClockTime>,
+    pub stream_time: Option<gst::ClockTime>,
+    pub running_time: Option<gst::ClockTime>,
+    pub duration: Option<gst::ClockTime>,
+    /// Buffer number since the element started, from 1.
+    pub frame: u64,
+    /// 0 while idle.
+    pub track_id: i32,
+    /// `None` (NaN fields) while not tracking.
+    pub bbox: Option<MessageBox>,
+    pub confidence: f64,
+    pub occlusion: f64,
+    pub state: SparseTrackerState,
+}
+
+impl From<TrackerMessage> for gst::Structure {
+    fn from(m: TrackerMessage) -> gst::Structure {
+        let [x, y, w, h] = box_fields(m.bbox);
+        gst::Structure::builder(MESSAGE_NAME)
+            .field("timestamp", m.timestamp)
+            .field("stream-time", m.stream_time)
+            .field("running-time", m.running_time)
+            .field("duration", m.duration)
+            .field("frame", m.frame)
+            .field("track-id", m.track_id)
+            .field("x", x)
+            .field("y", y)
+            .field("width", w)
+            .field("height", h)
+            .field("confidence", m.confidence)
+            .field("occlusion", m.occlusion)
+            .field("state", m.state.nick())
+            .build()
+    }
+}
+
+impl TryFrom<&gst::StructureRef> for TrackerMessage {
+    type Error = glib::BoolError;
+
+    fn try_from(s: &gst::StructureRef) -> Result<Self, Self::Error> {
+        if s.name() != MESSAGE_NAME {
+            return Err(glib::bool_error!(
+                "not a {MESSAGE_NAME} message: {}",
+                s.name()
+            ));
+        }
+        let state = s
+            .get::<&str>("state")
+            .map_err(|e| glib::bool_error!("field state: {e}"))?;
+        Ok(TrackerMessage {
+            timestamp: time_field(s, "timestamp")?,
+            stream_time: time_field(s, "stream-time")?,
+            running_time: time_field(s, "running-time")?,
+            duration: time_field(s, "duration")?,
+            frame: s
+                .get("frame")
+                .map_err(|e| glib::bool_error!("field frame: {e}"))?,
+            track_id: s
+                .get("track-id")
+                .map_err(|e| glib::bool_error!("field track-id: {e}"))?,
+            bbox: box_from_structure(s)?,
+            confidence: s
+                .get("confidence")
+                .map_err(|e| glib::bool_error!("field confidence: {e}"))?,
+            occlusion: s
+                .get("occlusion")
+                .map_err(|e| glib::bool_error!("field occlusion: {e}"))?,
+            state: SparseTrackerState::from_nick(state)
+                .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
+        })
+    }
+}
+
+impl TryFrom<gst::Structure> for TrackerMessage {
+    type Error = glib::BoolError;
+
+    fn try_from(s: gst::Structure) -> Result<Self, Self::Error> {
+        TrackerMessage::try_from(s.as_ref())
+    }
+}
+
+/// Which state change a [`TrackerEvent`] reports; the message structure is named
+/// `sparsetracker-<nick>`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TrackerEventKind {
+    Acquired,
+    Lost,
+    Reacquired,
+    InitRejected,
+    Resized,
+    Reset,
+}
+
+impl TrackerEventKind {
+    pub const ALL: [TrackerEventKind; 6] = [
+        TrackerEventKind::Acquired,
+        TrackerEventKind::Lost,
+        TrackerEventKind::Reacquired,
+        TrackerEventKind::InitRejected,
+        TrackerEventKind::Resized,
+        TrackerEventKind::Reset,
+    ];
+
+    /// The full structure name, e.g. `sparsetracker-lost`.
+    pub fn structure_name(self) -> &'static str {
+        match self {
+            TrackerEventKind::Acquired => "sparsetracker-acquired",
+            TrackerEventKind::Lost => "sparsetracker-lost",
+            TrackerEventKind::Reacquired => "sparsetracker-reacquired",
+            TrackerEventKind::InitRejected => "sparsetracker-init-rejected",
+            TrackerEventKind::Resized => "sparsetracker-resized",
+            TrackerEventKind::Reset => "sparsetracker-reset",
+        }
+    }
+
+    pub fn from_structure_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.structure_name() == name)
+    }
+}
+
+/// Where a target came from (the `source` field of `sparsetracker-acquired` and
+/// `sparsetracker-init-rejected`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TargetSource {
+    /// The `init-box` property.
+    InitBox,
+    /// The `set-target` action signal.
+    SetTarget,
+    /// An upstream GstVideoRegionOfInterestMeta.
+    Roi,
+    /// A mouse drag (navigation events).
+    Navigation,
+    /// Re-initialisation after a caps size change.
+    Resize,
+    /// Re-initialisation after a flushing seek.
+    Flush,
+}
+
+impl TargetSource {
+    pub fn nick(self) -> &'static str {
+        match self {
+            TargetSource::InitBox => "init-box",
+            TargetSource::SetTarget => "set-target",
+            TargetSource::Roi => "roi",
+            TargetSource::Navigation => "navigation",
+            TargetSource::Resize => "resize",
+            TargetSource::Flush => "flush",
+        }
+    }
+
+    pub fn from_nick(s: &str) -> Option<Self> {
+        [
+            TargetSource::InitBox,
+            TargetSource::SetTarget,
+            TargetSource::Roi,
+            TargetSource::Navigation,
+            TargetSource::Resize,
+            TargetSource::Flush,
+        ]
+        .into_iter()
+        .find(|v| v.nick() == s)
+    }
+}
+
+/// A state-change message (always posted, whatever `post-messages` says).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackerEvent {
+    pub kind: TrackerEventKind,
+    pub timestamp: Option<gst::ClockTime>,
+    pub running_time: Option<gst::ClockTime>,
+    pub frame: u64,
+    pub track_id: i32,
+    /// The new or last box; for init-rejected the refused box (as given, unclamped).
+    pub bbox: Option<MessageBox>,
+    pub confidence: f64,
+    pub frame_width: u32,
+    pub frame_height: u32,
+    /// The seeding ROI's id, 0 otherwise.
+    pub parent_id: i32,
+    /// acquired / init-rejected: where the box came from.
+    pub source: Option<TargetSource>,
+    /// init-rejected: why.
+    pub reason: Option<String>,
+    /// resized: the previous frame size.
+    pub old_frame_size: Option<(u32, u32)>,
+}
+
+impl TrackerEvent {
+    pub fn new(kind: TrackerEventKind) -> Self {
+        TrackerEvent {
+            kind,
+            timestamp: None,
+            running_time: None,
+            frame: 0,
+            track_id: 0,
+            bbox: None,
+            confidence: f64::NAN,
+            frame_width: 0,
+            frame_height: 0,
+            parent_id: 0,
+            source: None,
+            reason: None,
+            old_frame_size: None,
+        }
+    }
+}
+
+impl From<TrackerEvent> for gst::Structure {
+    fn from(e: TrackerEvent) -> gst::Structure {
+        let [x, y, w, h] = box_fields(e.bbox);
+        let mut b = gst::Structure::builder(e.kind.structure_name())
+            .field("timestamp", e.timestamp)
+            .field("running-time", e.running_time)
+            .field("frame", e.frame)
+            .field("track-id", e.track_id)
+            .field("x", x)
+            .field("y", y)
+            .field("width", w)
+            .field("height", h)
+            .field("confidence", e.confidence)
+            .field("frame-width", e.frame_width)
+            .field("frame-height", e.frame_height)
+            .field("parent-id", e.parent_id);
+        if let Some(src) = e.source {
+            b = b.field("source", src.nick());
+        }
+        if let Some(r) = e.reason {
+            b = b.field("reason", r);
+        }
+        if let Some((w, h)) = e.old_frame_size {
+            b = b.field("old-frame-width", w).field("old-frame-height", h);
+        }
+        b.build()
+    }
+}
+
+impl TryFrom<&gst::StructureRef> for TrackerEvent {
+    type Error = glib::BoolError;
+
+    fn try_from(s: &gst::StructureRef) -> Result<Self, Self::Error> {
+        let kind = TrackerEventKind::from_structure_name(s.name())
+            .ok_or_else(|| glib::bool_error!("not a sparsetracker event: {}", s.name()))?;
+        let req = |f: &str| glib::bool_error!("field {f} missing or mistyped");
+        let source = match s.get_optional::<&str>("source") {
+            Ok(Some(v)) => {
+                Some(TargetSource::from_nick(v).ok_or_else(|| glib::bool_error!("source {v}"))?)
+            }
+            Ok(None) => None,
+            Err(_) => return Err(req("source")),
+        };
+        let old_frame_size = match (
+            s.get_optional::<u32>("old-frame-width"),
+            s.get_optional::<u32>("old-frame-height"),
+        ) {
+            (Ok(Some(w)), Ok(Some(h))) => Some((w, h)),
+            _ => None,
+        };
+        Ok(TrackerEvent {
+            kind,
+            timestamp: time_field(s, "timestamp")?,
+            running_time: time_field(s, "running-time")?,
+            frame: s.get("frame").map_err(|_| req("frame"))?,
+            track_id: s.get("track-id").map_err(|_| req("track-id"))?,
+            bbox: box_from_structure(s)?,
+            confidence: s.get("confidence").map_err(|_| req("confidence"))?,
+            frame_width: s.get("frame-width").map_err(|_| req("frame-width"))?,
+            frame_height: s.get("frame-height").map_err(|_| req("frame-height"))?,
+            parent_id: s.get("parent-id").map_err(|_| req("parent-id"))?,
+            source,
+            reason: s
+                .get_optional::<String>("reason")
+                .map_err(|_| req("reason"))?,
+            old_frame_size,
+        })
+    }
+}
+
+impl TryFrom<gst::Structure> for TrackerEvent {
+    type Error = glib::BoolError;
+
+    fn try_from(s: gst::Structure) -> Result<Self, Self::Error> {
+        TrackerEvent::try_from(s.as_ref())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn init() {
+        let _ = gst::init();
+    }
+
+    #[test]
+    fn frame_message_round_trip() {
+        init();
+        let m = TrackerMessage {
+            timestamp: Some(gst::ClockTime::from_mseconds(40)),
+            stream_time: Some(gst::ClockTime::from_mseconds(40)),
+            running_time: None,
+            duration: Some(gst::ClockTime::from_mseconds(33)),
+            frame: 2,
+            track_id: 1,
+            bbox: Some(MessageBox {
+                x: 1.5,
+                y: 2.0,
+                width: 30.0,
+                height: 20.0,
+            }),
+            confidence: 0.8,
+            occlusion: 0.1,
+            state: SparseTrackerState::Tracking,
+        };
+        let s: gst::Structure = m.clone().into();
+        assert_eq!(s.name(), "sparsetracker");
+        assert_eq!(s.get::<&str>("state").unwrap(), "tracking");
+        // NONE times are u64::MAX, as GST_CLOCK_TIME_NONE
+        assert_eq!(s.get::<u64>("running-time").unwrap(), u64::MAX);
+        assert_eq!(TrackerMessage::try_from(s).unwrap(), m);
+    }
+
+    #[test]
+    fn frame_message_without_box_uses_nan() {
+        init();
+        let m = TrackerMessage {
+            timestamp: None,
+            stream_time: None,
+            running_time: None,
+            duration: None,
+            frame: 1,
+            track_id: 0,
+            bbox: None,
+            confidence: 0.0,
+            occlusion: 0.0,
+            state: SparseTrackerState::Idle,
+        };
+        let s: gst::Structure = m.clone().into();
+        assert!(s.get::<f64>("x").unwrap().is_nan());
+        assert_eq!(TrackerMessage::try_from(s).unwrap(), m);
+    }
+
+    #[test]
+    fn event_round_trip_and_names() {
+        init();
+        for kind in TrackerEventKind::ALL {
+            let mut e = TrackerEvent::new(kind);
+            e.frame = 7;
+            e.track_id = 3;
+            e.frame_width = 64;
+            e.frame_height = 48;
+            e.confidence = 0.5;
+            e.bbox = Some(MessageBox {
+                x: 1.0,
+                y: 2.0,
+                width: 3.0,
+                height: 4.0,
+            });
+            if kind == TrackerEventKind::InitRejected {
+                e.source = Some(TargetSource::SetTarget);
+                e.reason = Some("box outside".into());
+            }
+            if kind == TrackerEventKind::Resized {
+                e.old_frame_size = Some((128, 96));
+            }
+            let s: gst::Structure = e.clone().into();
+            assert!(s.name().starts_with("sparsetracker-"));
+            assert_eq!(TrackerEvent::try_from(s).unwrap(), e);
+        }
+    }
+
+    #[test]
+    fn wrong_structures_are_refused() {
+        init();
+        let s = gst::Structure::builder("other").build();
+        assert!(TrackerMessage::try_from(s.clone()).is_err());
+        assert!(TrackerEvent::try_from(s).is_err());
+        let s = gst::Structure::builder("sparsetracker")
+            .field("x", 1.0)
+            .build();
+        assert!(TrackerMessage::try_from(s).is_err());
+    }
+
+    #[test]
+    fn enums_map_to_core() {
+        assert_eq!(Model::from(SparseTrackerModel::L1), Model::L1);
+        assert_eq!(
+            SparseTrackerModel::from(Model::Occlusion),
+            SparseTrackerModel::Occlusion
+        );
+        assert_eq!(
+            SparseTrackerPreset::from(Preset::default()),
+            SparseTrackerPreset::Paper
+        );
+        for s in [
+            SparseTrackerState::Idle,
+            SparseTrackerState::Tracking,
+            SparseTrackerState::Lost,
+        ] {
+            assert_eq!(SparseTrackerState::from_nick(s.nick()), Some(s));
+        }
+    }
+}

@@ -1,0 +1,157 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Drawing into a writable frame of any accepted format: the box outline and an occlusion
+//! gauge. One routine walks every component through the format description (plane, offset,
+//! pixel stride, subsampling, depth), so there is no per-format kernel.
+
+use gst_video::prelude::*;
+
+/// A colour given per colour model; alpha is always opaque.
+#[derive(Debug, Clone, Copy)]
+pub struct Colour {
+    pub rgb: [u8; 3],
+    pub yuv: [u8; 3],
+    pub grey: u8,
+}
+
+pub const BOX: Colour = Colour {
+    rgb: [0, 255, 0],
+    yuv: [149, 43, 21],
+    grey: 255,
+};
+
+pub const OCCLUSION: Colour = Colour {
+    rgb: [255, 0, 0],
+    yuv: [76, 84, 255],
+    grey: 0,
+};
+
+pub const SELECTION: Colour = Colour {
+    rgb: [255, 255, 0],
+    yuv: [226, 0, 149],
+    grey: 192,
+};
+
+/// Pixel-space rectangle, `x0..x1` × `y0..y1` (exclusive ends).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rect {
+    pub x0: i64,
+    pub y0: i64,
+    pub x1: i64,
+    pub y1: i64,
+}
+
+fn component_value(finfo: &gst_video::VideoFormatInfo, c: usize, colour: &Colour) -> u8 {
+    if finfo.is_rgb() {
+        if c < 3 {
+            colour.rgb[c]
+        } else {
+            255
+        }
+    } else if finfo.is_yuv() {
+        if c < 3 {
+            colour.yuv[c]
+        } else {
+            255
+        }
+    } else {
+        colour.grey
+    }
+}
+
+/// Fills `r` (clipped to the frame) with `colour`.
+pub fn fill_rect(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    r: Rect,
+    colour: &Colour,
+) {
+    let (fw, fh) = (frame.width() as i64, frame.height() as i64);
+    let r = Rect {
+        x0: r.x0.clamp(0, fw),
+        y0: r.y0.clamp(0, fh),
+        x1: r.x1.clamp(0, fw),
+        y1: r.y1.clamp(0, fh),
+    };
+    if r.x1 <= r.x0 || r.y1 <= r.y0 {
+        return;
+    }
+    let finfo = frame.format_info();
+    let strides: Vec<i32> = frame.plane_stride().to_vec();
+    for c in 0..finfo.n_components() as usize {
+        let plane = finfo.plane()[c];
+        let poff = finfo.poffset()[c] as usize;
+        let ps = finfo.pixel_stride()[c] as usize;
+        let (ws, hs) = (finfo.w_sub()[c], finfo.h_sub()[c]);
+        let wide = finfo.depth()[c] > 8;
+        let value = component_value(&finfo, c, colour);
+        let stride = strides[plane as usize] as usize;
+        // component-space bounds, rounding outwards so thin lines survive subsampling
+        let cx0 = (r.x0 >> ws) as usize;
+        let cy0 = (r.y0 >> hs) as usize;
+        let cx1 = ((r.x1 + (1 << ws) - 1) >> ws) as usize;
+        let cy1 = ((r.y1 + (1 << hs) - 1) >> hs) as usize;
+        let Ok(data) = frame.plane_data_mut(plane) else {
+            continue;
+        };
+        for y in cy0..cy1 {
+            for x in cx0..cx1 {
+                let o = y * stride + x * ps + poff;
+                if wide {
+                    if let Some(px) = data.get_mut(o..o + 2) {
+                        // 8-bit colour scaled to 16 bits; both bytes equal, so no endianness
+                        px[0] = value;
+                        px[1] = value;
+                    }
+                } else if let Some(px) = data.get_mut(o) {
+                    *px = value;
+                }
+            }
+        }
+    }
+}
+
+/// Outline of `r`, `t` pixels thick, inside `r`.
+pub fn outline(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    r: Rect,
+    t: i64,
+    colour: &Colour,
+) {
+    let t = t.max(1);
+    let sides = [
+        Rect { y1: r.y0 + t, ..r },
+        Rect { y0: r.y1 - t, ..r },
+        Rect { x1: r.x0 + t, ..r },
+        Rect { x0: r.x1 - t, ..r },
+    ];
+    for s in sides {
+        fill_rect(frame, s, colour);
+    }
+}
+
+/// Line thickness for a frame: 2 px, more on large frames.
+pub fn thickness(width: u32, height: u32) -> i64 {
+    (width.max(height) as i64 / 400).max(2)
+}
+
+/// The tracked box; with `occlusion` a red gauge along the inside of the top edge whose
+/// length is the occluded fraction of the target template.
+pub fn draw_target(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    r: Rect,
+    occlusion: Option<f32>,
+) {
+    let t = thickness(frame.width(), frame.height());
+    outline(frame, r, t, &BOX);
+    if let Some(occ) = occlusion {
+        let len = ((r.x1 - r.x0) as f32 * occ.clamp(0.0, 1.0)).round() as i64;
+        if len > 0 {
+            let gauge = Rect {
+                x0: r.x0,
+                y0: r.y0 + t,
+                x1: r.x0 + len,
+                y1: (r.y0 + 3 * t).min(r.y1),
+            };
+            fill_rect(frame, gauge, &OCCLUSION);
+        }
+    }
+}
