@@ -128,11 +128,12 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
         let seq = Sequence::open(dir).map_err(|e| e.to_string())?;
         let n = opts.max_frames.map_or(seq.len(), |m| m.min(seq.len()));
         pipeline::check_frames(&seq.frames[..n])?;
-        seqs.push((seq, n));
+        let decoder = pipeline::choose_decoder(&seq.frames[0], opts.decoder.as_deref())?;
+        seqs.push((seq, n, decoder));
     }
     {
         let mut names = std::collections::HashSet::new();
-        for (s, _) in &seqs {
+        for (s, _, _) in &seqs {
             if !names.insert(s.name.clone()) {
                 return Err(format!(
                     "two sequences are named `{}`: output files would collide",
@@ -146,7 +147,7 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
     let pt = precision_thresholds();
     let st = success_thresholds();
     let mut results = Vec::new();
-    for (seq, n) in &seqs {
+    for (seq, n, decoder) in &seqs {
         let truth = &seq.groundtruth[..*n];
         let mut cells = Vec::new();
         for spec in &opts.trackers {
@@ -171,8 +172,11 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
                     *n,
                     spec,
                     seed.unwrap_or(0),
-                    &opts.global_props,
-                    &opts.roi_type,
+                    &pipeline::RunSettings {
+                        global_props: &opts.global_props,
+                        roi_type: &opts.roi_type,
+                        decoder,
+                    },
                     &bar,
                 )?;
                 bar.finish_and_clear();
@@ -227,6 +231,7 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
         results.push(SeqResult {
             name: seq.name.clone(),
             frames: *n,
+            decoder: decoder.clone(),
             cells,
         });
     }
@@ -370,7 +375,7 @@ fn plot_name(name: &str) -> String {
 
 fn run_profile(
     opts: &Options,
-    seqs: &[(Sequence, usize)],
+    seqs: &[(Sequence, usize, String)],
     averages: &[report::Average],
 ) -> Result<String, String> {
     let mut specs: Vec<(TrackerSpec, Option<f64>)> = opts
@@ -398,7 +403,7 @@ fn run_profile(
             ignored,
             ..Default::default()
         };
-        for (seq, n) in seqs {
+        for (seq, n, _) in seqs {
             let frames = profile::decode(seq, *n)?;
             let init = pipeline::rounded_init(&seq.init_box().expect("checked on open"));
             let bbox = BBox::new(init.0 as f32, init.1 as f32, init.2 as f32, init.3 as f32);

@@ -39,6 +39,9 @@ OPTIONS:
     --out DIR             output folder (default out/eval)
     --max-frames N        use only the first N frames of each sequence
     --roi-type NAME       ROI meta type to read (default object)
+    --decoder NAME        JPEG decoder element (default: jpegdec; avdec_mjpeg for grey
+                          JPEGs with subsampled luma, e.g. OTB Car4, which jpegdec 1.22
+                          cannot decode)
     --profile             also run the tracker core directly on decoded frames (no
                           GStreamer) and print core frames/s, pipeline frames/s and the share
                           of time in warping, APG, graph cut, likelihood and template update
@@ -244,6 +247,7 @@ pub struct Options {
     pub out: PathBuf,
     pub max_frames: Option<usize>,
     pub roi_type: String,
+    pub decoder: Option<String>,
     pub profile: bool,
     pub plots: bool,
     pub quiet: bool,
@@ -259,6 +263,7 @@ impl Default for Options {
             out: PathBuf::from("out/eval"),
             max_frames: None,
             roi_type: "object".into(),
+            decoder: None,
             profile: false,
             plots: true,
             quiet: false,
@@ -375,6 +380,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
                 o.max_frames = Some(n);
             }
             "--roi-type" => o.roi_type = take(&mut args)?,
+            "--decoder" => o.decoder = Some(take(&mut args)?),
             "--profile" => o.profile = true,
             "--no-plots" => o.plots = false,
             "--quiet" => o.quiet = true,

@@ -41,27 +41,11 @@ pub fn init() -> Result<(), String> {
     Ok(())
 }
 
-/// Registers the element from this crate.
+/// Registers the element from this crate (statically linked, no plugin path needed).
 fn register_sparsetracker() {
-    if gst::ElementFactory::find("sparsetracker").is_some() {
-        return;
-    }
-    // The plugin built by this crate, next to the example/test binary (target/<profile>/).
-    let mut candidates: Vec<PathBuf> = Vec::new();
-    if let Ok(p) = std::env::var("SPARSETRACK_PLUGIN") {
-        candidates.push(p.into());
-    }
-    if let Ok(exe) = std::env::current_exe() {
-        for dir in exe.ancestors().skip(1).take(2) {
-            candidates.push(dir.join("libgstsparsetrack.so"));
-        }
-    }
-    for c in candidates {
-        if c.is_file() && gst::Plugin::load_file(&c).is_ok() {
-            // loading registers the element features
-            if gst::ElementFactory::find("sparsetracker").is_some() {
-                return;
-            }
+    if gst::ElementFactory::find("sparsetracker").is_none() {
+        if let Err(e) = gstsparsetrack::plugin_register_static() {
+            eprintln!("warning: registering sparsetracker failed: {e}");
         }
     }
 }
@@ -205,16 +189,30 @@ fn frame_duration() -> gst::ClockTime {
     gst::ClockTime::SECOND / FPS_N as u64
 }
 
+/// Settings shared by every run on one sequence.
+pub struct RunSettings<'a> {
+    /// sparsetracker properties applied to every sparse tracker.
+    pub global_props: &'a [(String, String)],
+    /// ROI meta type holding the tracker's box.
+    pub roi_type: &'a str,
+    /// JPEG decoder element.
+    pub decoder: &'a str,
+}
+
 /// Runs `spec` on the first `n` frames of `seq`.
 pub fn run(
     seq: &Sequence,
     n: usize,
     spec: &TrackerSpec,
     seed: u64,
-    global_props: &[(String, String)],
-    roi_type: &str,
+    settings: &RunSettings<'_>,
     bar: &ProgressBar,
 ) -> Result<RunResult, String> {
+    let RunSettings {
+        global_props,
+        roi_type,
+        decoder,
+    } = *settings;
     let init_rect = seq
         .init_box()
         .ok_or_else(|| format!("{}: no initial box", seq.dir.display()))?;
@@ -222,7 +220,10 @@ pub fn run(
     let frames: Vec<PathBuf> = seq.frames[..n].to_vec();
 
     let pipeline = gst::Pipeline::new();
+    // One whole JPEG file per buffer: tell jpegdec it need not parse (its own parser trips
+    // on some files, e.g. OTB Car4: "Buffer passed to JPEG library is too small").
     let caps = gst::Caps::builder("image/jpeg")
+        .field("parsed", true)
         .field("framerate", gst::Fraction::new(FPS_N, 1))
         .build();
     let src = gst_app::AppSrc::builder()
@@ -231,7 +232,7 @@ pub fn run(
         .block(true)
         .max_buffers(4)
         .build();
-    let dec = make("jpegdec")?;
+    let dec = make(decoder)?;
     let tracker = tracker_elements(spec, init, seed, global_props)?;
     let sink = gst_app::AppSink::builder().sync(false).build();
 
@@ -384,5 +385,53 @@ fn bus_error(pipeline: &gst::Pipeline) -> Option<String> {
     match msg.view() {
         gst::MessageView::Error(e) => Some(describe_error(e)),
         _ => None,
+    }
+}
+
+/// `(components, max horizontal, max vertical sampling factor)` from a JPEG's SOF marker.
+pub fn jpeg_layout(path: &std::path::Path) -> Option<(u8, u8, u8)> {
+    let d = std::fs::read(path).ok()?;
+    let mut i = 2;
+    while i + 9 < d.len() && d[i] == 0xff {
+        let marker = d[i + 1];
+        let len = usize::from(d[i + 2]) << 8 | usize::from(d[i + 3]);
+        if matches!(marker, 0xc0..=0xc3 | 0xc5..=0xc7 | 0xc9..=0xcb | 0xcd..=0xcf) {
+            let n = d[i + 9];
+            let (mut h, mut v) = (1, 1);
+            for k in 0..usize::from(n) {
+                let f = *d.get(i + 11 + 3 * k)?;
+                h = h.max(f >> 4);
+                v = v.max(f & 15);
+            }
+            return Some((n, h, v));
+        }
+        i += 2 + len;
+    }
+    None
+}
+
+/// The JPEG decoder for a sequence: `jpegdec`, except for single-component (grey) JPEGs with
+/// a sampling factor above 1, which GStreamer 1.22's jpegdec cannot decode ("Buffer passed
+/// to JPEG library is too small", every frame dropped; OTB Car4 is such a sequence): those
+/// go through `avdec_mjpeg` (gstreamer1.0-libav).
+pub fn choose_decoder(
+    first_frame: &std::path::Path,
+    forced: Option<&str>,
+) -> Result<String, String> {
+    if let Some(f) = forced {
+        return Ok(f.to_string());
+    }
+    let grey_subsampled = matches!(jpeg_layout(first_frame), Some((1, h, v)) if h > 1 || v > 1);
+    if !grey_subsampled {
+        return Ok("jpegdec".into());
+    }
+    if gst::ElementFactory::find("avdec_mjpeg").is_some() {
+        Ok("avdec_mjpeg".into())
+    } else {
+        Err(format!(
+            "{}: grey JPEG with subsampled luma, which jpegdec (GStreamer 1.22) cannot decode; \
+             install gstreamer1.0-libav (avdec_mjpeg) or pass --decoder",
+            first_frame.display()
+        ))
     }
 }

@@ -32,6 +32,8 @@ pub struct Run {
 pub struct SeqResult {
     pub name: String,
     pub frames: usize,
+    /// JPEG decoder element used.
+    pub decoder: String,
     pub cells: Vec<Cell>,
 }
 
@@ -141,7 +143,14 @@ pub fn markdown(seqs: &[SeqResult], avg: &[Average], seeds: &[u64], command: &st
     }
     md.push('\n');
     for s in seqs {
-        md.push_str(&format!("## {} ({} frames)\n\n", s.name, s.frames));
+        if s.decoder == "jpegdec" {
+            md.push_str(&format!("## {} ({} frames)\n\n", s.name, s.frames));
+        } else {
+            md.push_str(&format!(
+                "## {} ({} frames, decoded with {})\n\n",
+                s.name, s.frames, s.decoder
+            ));
+        }
         md.push_str(HEADER);
         for c in &s.cells {
             md.push_str(&row(&c.tracker, &c.summary, c.fps));
@@ -211,6 +220,7 @@ struct JsonCell {
 struct JsonSeq {
     name: String,
     frames: usize,
+    decoder: String,
     results: Vec<JsonCell>,
 }
 
@@ -267,6 +277,7 @@ pub fn json(
             .map(|s| JsonSeq {
                 name: s.name.clone(),
                 frames: s.frames,
+                decoder: s.decoder.clone(),
                 results: s
                     .cells
                     .iter()
