@@ -726,11 +726,9 @@ fn starts_from_a_mouse_drag() {
     r.push_scene(0);
     let (x, y) = target_at(1);
     let nav = |e: gst_video::NavigationEvent| e.build();
-    assert!(
-        r.h.push_upstream_event(nav(gst_video::NavigationEvent::new_mouse_button_press(
-            1, x as f64, y as f64
-        ))) || true
-    );
+    r.h.push_upstream_event(nav(gst_video::NavigationEvent::new_mouse_button_press(
+        1, x as f64, y as f64,
+    )));
     r.h.push_upstream_event(nav(gst_video::NavigationEvent::new_mouse_move(
         (x + 10) as f64,
         (y + 10) as f64,
@@ -1060,4 +1058,26 @@ fn ready_to_playing_twice_restarts_cleanly() {
         t.property::<SparseTrackerState>("state"),
         SparseTrackerState::Idle
     );
+}
+
+#[test]
+fn set_target_before_start_is_kept() {
+    init();
+    let elem = tracker(&[]);
+    let (x, y) = target_at(0);
+    elem.emit_by_name::<()>(
+        "set-target",
+        &[&(x as f64), &(y as f64), &(TS as f64), &(TS as f64)],
+    );
+    let bus = gst::Bus::new();
+    elem.set_bus(Some(&bus));
+    let mut h = Harness::with_element(&elem, Some("sink"), Some("src"));
+    h.play();
+    let info = info(VideoFormat::Gray8, W, H);
+    h.set_src_caps(info.to_caps().unwrap());
+    h.push(buffer(&info, &scene(W, H, x, y, TS), 0)).unwrap();
+    let out = h.pull().unwrap();
+    assert_eq!(rois(&out, W, H).len(), 1);
+    let c = drain(&bus);
+    assert_eq!(c.events[0].source, Some(TargetSource::SetTarget));
 }

@@ -856,13 +856,17 @@ impl BaseTransformImpl for SparseTracker {
         };
         *self.state.lock().unwrap() = Some(State::new(csv));
         {
+            // a set-target emitted before start is kept; otherwise init-box applies
             let mut c = self.control.lock().unwrap();
-            *c = Control::default();
-            c.pending = settings.init_box.map(|bbox| Request {
-                bbox,
-                source: TargetSource::InitBox,
-                parent_id: 0,
-            });
+            c.reset = false;
+            c.drag = None;
+            if c.pending.is_none() {
+                c.pending = settings.init_box.map(|bbox| Request {
+                    bbox,
+                    source: TargetSource::InitBox,
+                    parent_id: 0,
+                });
+            }
         }
         self.publish(Public::default());
         gst::info!(CAT, imp = self, "started");
