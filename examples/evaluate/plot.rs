@@ -82,7 +82,7 @@ pub fn draw(
     order.sort_by(|a, b| key(a).total_cmp(&key(b)));
     let err = |e: &dyn std::fmt::Display| format!("{}: plotting failed: {e}", path.display());
 
-    let root = BitMapBackend::new(path, (520, 390)).into_drawing_area();
+    let root = BitMapBackend::new(path, (480, 360)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
     let mut builder = ChartBuilder::on(&root);
     builder.margin(12);
@@ -96,7 +96,8 @@ pub fn draw(
         .build_cartesian_2d(0f64..x_max, 0f64..1f64)
         .map_err(|e| err(&e))?;
     let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(RGBColor(235, 235, 235));
+    // no minor grid: keeps the PNGs small
+    mesh.light_line_style(TRANSPARENT);
     if text {
         mesh.x_desc(x_desc)
             .y_desc(y_desc)

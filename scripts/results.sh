@@ -1,0 +1,74 @@
+#!/bin/sh
+# Regenerates docs/RESULTS.md and docs/plots/*.png: sparsetracker Models A-D (over seeds) and
+# cvtracker CSRT, KCF, MOSSE, MedianFlow on every shared sequence, through real pipelines.
+#
+#   scripts/results.sh                      # all shared sequences, seeds 1,2,3
+#   SEEDS=1 scripts/results.sh              # quicker: one seed
+#   SPARSETRACK_SEQUENCES=/path scripts/results.sh
+#
+# Raw outputs (boxes per frame, results.md, results.json, all plots) stay in out/results/.
+set -eu
+cd "$(dirname "$0")/.."
+SEQ_ROOT=${SPARSETRACK_SEQUENCES:-../shared/data/sequences}
+SEEDS=${SEEDS:-1,2,3}
+OUT=${OUT:-out/results}
+SEQS="Car4 jogging CarChase2 person11 truck2 S0601 horse"
+DIRS=""
+for s in $SEQS; do
+    [ -d "$SEQ_ROOT/$s" ] || { echo "missing sequence $SEQ_ROOT/$s" >&2; exit 1; }
+    DIRS="$DIRS $SEQ_ROOT/$s"
+done
+rm -rf "$OUT"
+# shellcheck disable=SC2086
+cargo run --release --example evaluate -- --ablation --cv-baselines --seeds "$SEEDS" \
+    --profile --out "$OUT" $DIRS
+
+mkdir -p docs/plots
+rm -f docs/plots/*.png
+cp "$OUT"/plots/*.png docs/plots/
+{
+    cat <<HEADER
+# Results
+
+sparsetracker (the paper's Models A-D) and GStreamer's own \`cvtracker\` (OpenCV 4.6, Debian 12
+package gstreamer1.0-opencv) on the shared sequences, one-pass evaluation, every tracker in a
+real pipeline on the same decoded frames:
+
+    appsrc (image/jpeg, 30/1) ! jpegdec ! sparsetracker init-box=... model=... seed=... ! appsink
+    appsrc (image/jpeg, 30/1) ! jpegdec ! videoconvert ! video/x-raw,format=RGB
+        ! cvtracker algorithm=... object-initial-x/y/width/height=... draw-rect=false qos=false ! appsink
+
+Regenerate everything (tables, JSON, plots; about 15-40 minutes on 2 cores, depending on seeds):
+
+    scripts/results.sh            # = cargo run --release --example evaluate -- --ablation \\
+                                  #     --cv-baselines --seeds $SEEDS --profile --out $OUT SEQ_DIR...
+
+- Models: A = full (L1 + temporal + occlusion), B = l1, C = temporal, D = occlusion
+  (the paper's Table VII/VIII ablation). Sparse rows are the mean over seeds $SEEDS.
+- Boxes start from the first ground-truth box, rounded. A frame where a tracker reports no box
+  keeps the previous box and counts as a failure (cvtracker's first frame carries no box by
+  design: the initial box is used there).
+- frames/s is the whole pipeline (file read, JPEG decode, conversion, tracking) on this 2-core
+  machine; "Speed profile" below times the tracker core alone.
+- Car4 is a grey JPEG with 2x2-sampled luma, which jpegdec 1.22 cannot decode (every frame
+  dropped, "Buffer passed to JPEG library is too small"): the tool uses avdec_mjpeg
+  (gstreamer1.0-libav) for it.
+- Raw per-frame boxes: \`$OUT/TRACKER/SEQUENCE.txt\` (OTB format), numbers also in
+  \`$OUT/results.json\`.
+
+Overall plots (mean of the per-sequence curves; legend: precision at 20 px / success AUC):
+
+![overall precision](plots/overall_precision.png) ![overall success](plots/overall_success.png)
+
+HEADER
+    # the generated report without its title and command line
+    sed -e '1,/^## Average/{/^## Average/!d}' "$OUT/results.md"
+    echo
+    echo "## Per-sequence plots"
+    echo
+    for s in $SEQS; do
+        echo "$s: ![$s precision](plots/${s}_precision.png) ![$s success](plots/${s}_success.png)"
+        echo
+    done
+} > docs/RESULTS.md
+echo "wrote docs/RESULTS.md and docs/plots/"
