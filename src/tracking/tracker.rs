@@ -39,6 +39,10 @@ pub struct StepProfile {
     pub likelihood: Duration,
     pub update: Duration,
     pub total: Duration,
+    /// APG iterations and α/S rounds summed over the candidates coded.
+    pub apg_iterations: u64,
+    pub rounds: u64,
+    pub candidates: u64,
 }
 
 impl std::ops::AddAssign for StepProfile {
@@ -50,6 +54,9 @@ impl std::ops::AddAssign for StepProfile {
         self.likelihood += o.likelihood;
         self.update += o.update;
         self.total += o.total;
+        self.apg_iterations += o.apg_iterations;
+        self.rounds += o.rounds;
+        self.candidates += o.candidates;
     }
 }
 
@@ -62,7 +69,7 @@ pub struct TrackOutput {
     pub bbox: BBox,
     /// The MAP particle's affine state.
     pub state: AffineState,
-    /// `exp(−β · max(0, ε_p − κ ε_n − b))` in [0, 1], see [`Tracker::confidence`].
+    /// In [0, 1], see [`Tracker::confidence`].
     pub confidence: f32,
     /// Occluded fraction of the result's template, ones(S) / q.
     pub occlusion: f32,
@@ -93,9 +100,11 @@ pub struct Tracker {
     pool: Option<rayon::ThreadPool>,
     track_state: TrackState,
     low_frames: u32,
-    /// Likelihood exponent of the initial target, the confidence baseline.
-    baseline: f32,
     log_w: Vec<f32>,
+    /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
+    velocity: (f32, f32),
+    /// r1, r2, r3 after the optional scaling with the target size.
+    radii: (f32, f32, f32),
 }
 
 impl std::fmt::Debug for Tracker {
@@ -175,6 +184,12 @@ impl Tracker {
         };
         let mut rng = TrackerRng::new(params.seed);
         let state = AffineState::from_box(&init);
+        let rs = if params.extensions.relative_radii {
+            (init.w * init.h).sqrt() / 32.0
+        } else {
+            1.0
+        };
+        let radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
         let mut plane = Plane::default();
         let factor = if params.antialias {
             decimation_factor(init.w, init.h, params.template_size)
@@ -190,12 +205,12 @@ impl Tracker {
             params.template_size,
             params.positive_templates,
             params.negative_templates,
-            params.r1,
-            params.r2,
-            params.r3,
+            radii.0,
+            radii.1,
+            radii.2,
             &mut rng,
         );
-        let mut t = Tracker {
+        let t = Tracker {
             particles: ParticleSet::new(state, params.particles),
             w0: init.w,
             h0: init.h,
@@ -211,15 +226,11 @@ impl Tracker {
             pool,
             track_state: TrackState::Tracking,
             low_frames: 0,
-            baseline: 0.0,
             log_w: Vec::with_capacity(params.particles),
+            velocity: (0.0, 0.0),
+            radii,
             params,
         };
-        // the target coded on its own dictionary sets the confidence scale
-        let mut s = CodingScratch::new(t.dict.q, t.dict.n());
-        warp_patch(&t.plane, &state, t.w0, t.h0, t.dict.side, &mut s.y);
-        let c = code_candidate(&t.dict, &t.coding_options(false), &[], &mut s);
-        t.baseline = c.eps_p - t.params.kappa * c.eps_n;
         Ok(t)
     }
 
@@ -264,13 +275,46 @@ impl Tracker {
         }
     }
 
-    /// Confidence of a result: `exp(−β · max(0, (ε_p − κ ε_n) − b))`, where `b` is the same
-    /// exponent for the initial target on its own dictionary. It is 1 when the result explains
-    /// as well as the first frame did, and falls by e^{−1} for every 1/β of extra error, the
-    /// likelihood of eq. 26 relative to the first frame's.
-    pub fn confidence(&self, eps_p: f32, eps_n: f32) -> f32 {
-        let x = (eps_p - self.params.kappa * eps_n) - self.baseline;
-        let c = (-self.params.beta * x.max(0.0)).exp();
+    /// Confidence of a result patch `y` (occluded pixels in `mask` left out): the zero-mean
+    /// normalised correlation between `y` and its best non-negative reconstruction from the
+    /// positive templates alone, clamped to [0, 1].
+    ///
+    /// Why not the likelihood of eq. 26 itself: its scale moves with the negative templates,
+    /// which are redrawn every frame, so ε_p − κ ε_n of a well-tracked target drifts by more
+    /// than the gap between target and background (measured on Car4). The positive-only
+    /// reconstruction is the likelihood's ε_p term with the background removed; correlating
+    /// after removing the mean makes it insensitive to the brightness offset that unit-L2
+    /// patches keep.
+    pub fn confidence(&self, y: &[f32], mask: &[bool]) -> f32 {
+        let d = &self.dict;
+        let (n, np) = (d.n(), d.np);
+        let mut gram = vec![0.0; np * np];
+        for i in 0..np {
+            gram[i * np..(i + 1) * np].copy_from_slice(&d.gram[i * n..i * n + np]);
+        }
+        let mut corr = vec![0.0; np];
+        for (k, c) in corr.iter_mut().enumerate() {
+            *c = super::apg::dot(d.atom(k), y);
+        }
+        let norm = super::apg::spectral_norm(&gram, np, &mut Vec::new());
+        let problem = super::apg::ApgProblem {
+            gram: &gram,
+            corr: &corr,
+            ctc: 1.0,
+            gram_norm: norm,
+            lambda: self.params.lambda,
+            gamma: 0.0,
+            alpha0: &[],
+        };
+        let mut alpha = vec![0.0; np];
+        super::apg::solve(&problem, 200, 1e-5, &mut alpha, &mut Default::default());
+        let mut rec = vec![0.0; d.q];
+        for (k, &a) in alpha.iter().enumerate() {
+            for (r, v) in rec.iter_mut().zip(d.atom(k)) {
+                *r += a * v;
+            }
+        }
+        let c = zncc(y, &rec, mask);
         if c.is_finite() {
             c.clamp(0.0, 1.0)
         } else {
@@ -309,14 +353,16 @@ impl Tracker {
         Plane::decimate(frame, factor, &mut self.plane);
 
         // line 4: resample, then the random walk
+        let ext = p.extensions;
         let lost = self.track_state == TrackState::Lost;
-        let widen = 1.0;
+        let widen = if lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
         self.particles.propagate(
             &p.motion,
             (cur.w * cur.h).sqrt(),
             widen,
-            (0.0, 0.0),
+            self.velocity,
+            (ext.wide_fraction, ext.wide_factor),
             &mut self.rng,
         );
         self.constrain_particles();
@@ -341,16 +387,28 @@ impl Tracker {
         }
         let t_lik = Instant::now();
         self.log_w.clear();
-        for (lw, c, warp) in &results {
-            self.log_w.push(*lw);
+        let prev_scale = self.state.scale;
+        for (k, (lw, c, warp)) in results.iter().enumerate() {
+            let mut lw = *lw;
+            if ext.scale_prior > 0.0 {
+                let ds = (self.particles.states[k].scale / prev_scale).ln();
+                lw -= 0.5 * (ds / ext.scale_prior).powi(2);
+            }
+            self.log_w.push(lw);
             prof.warp += *warp;
             prof.apg += c.report_time.0;
             prof.graph_cut += c.report_time.1;
+            prof.apg_iterations += c.apg_iterations as u64;
+            prof.rounds += c.rounds as u64;
+            prof.candidates += 1;
         }
         // line 14 and 16: weights and the MAP particle
         let best = self.particles.weigh(&self.log_w);
-        let best_state = self.particles.states[best];
-        let best_coding = results[best].1;
+        let best_state = if ext.estimate_top > 1 {
+            self.mean_of_top(ext.estimate_top)
+        } else {
+            self.particles.states[best]
+        };
         prof.likelihood = t_lik.elapsed();
 
         // line 15: template update on the result
@@ -370,8 +428,15 @@ impl Tracker {
             .clone()
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
-        debug_assert!((coding.eps_p - best_coding.coding.eps_p).abs() < 1e-4);
-        let confidence = self.confidence(coding.eps_p, coding.eps_n);
+        let confidence = self.confidence(&s.y, &s.mask);
+        if ext.velocity_gain > 0.0 && !lost {
+            let g = ext.velocity_gain;
+            let (dx, dy) = (best_state.cx - self.state.cx, best_state.cy - self.state.cy);
+            self.velocity = (
+                (1.0 - g) * self.velocity.0 + g * dx,
+                (1.0 - g) * self.velocity.1 + g * dy,
+            );
+        }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
@@ -387,14 +452,18 @@ impl Tracker {
             p.tau_deg,
             p.xi,
             p.omega,
-            !lost,
+            !(ext.freeze_when_lost
+                && (lost
+                    || self.track_state == TrackState::Lost
+                    || confidence < p.lost_confidence)),
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
         self.alpha0 = Some(s.alpha.clone());
         let (w0, h0) = (self.w0, self.h0);
+        let (_, r2, r3) = self.radii;
         self.dict
-            .resample_negatives(&self.plane, &self.state, w0, h0, p.r2, p.r3, &mut self.rng);
+            .resample_negatives(&self.plane, &self.state, w0, h0, r2, r3, &mut self.rng);
         prof.update = t_up.elapsed();
         prof.total = t_start.elapsed();
 
@@ -410,6 +479,40 @@ impl Tracker {
             eps_n: coding.eps_n,
             profile: prof,
         }
+    }
+
+    /// Weighted mean state of the `k` heaviest particles (scale and aspect averaged in log).
+    fn mean_of_top(&self, k: usize) -> AffineState {
+        let w = &self.particles.weights;
+        let mut order: Vec<usize> = (0..w.len()).collect();
+        order.sort_by(|&a, &b| w[b].total_cmp(&w[a]).then(a.cmp(&b)));
+        order.truncate(k.max(1));
+        let total: f32 = order.iter().map(|&i| w[i]).sum();
+        let mut m = AffineState {
+            cx: 0.0,
+            cy: 0.0,
+            scale: 0.0,
+            aspect: 0.0,
+            rotation: 0.0,
+            skew: 0.0,
+        };
+        for &i in &order {
+            let s = &self.particles.states[i];
+            let f = if total > 0.0 {
+                w[i] / total
+            } else {
+                1.0 / order.len() as f32
+            };
+            m.cx += f * s.cx;
+            m.cy += f * s.cy;
+            m.scale += f * s.scale.ln();
+            m.aspect += f * s.aspect.ln();
+            m.rotation += f * s.rotation;
+            m.skew += f * s.skew;
+        }
+        m.scale = m.scale.exp();
+        m.aspect = m.aspect.exp();
+        m
     }
 
     /// Keeps particles finite and their boxes between the minimum size and twice the frame.
@@ -511,4 +614,31 @@ impl std::ops::Deref for Scored {
     fn deref(&self) -> &Coding {
         &self.coding
     }
+}
+
+/// Zero-mean normalised cross-correlation of `a` and `b` over the pixels not in `mask`.
+pub fn zncc(a: &[f32], b: &[f32], mask: &[bool]) -> f32 {
+    let keep = |i: usize| !mask.get(i).copied().unwrap_or(false);
+    let mut n = 0.0f32;
+    let (mut sa, mut sb) = (0.0f32, 0.0f32);
+    for i in (0..a.len()).filter(|&i| keep(i)) {
+        sa += a[i];
+        sb += b[i];
+        n += 1.0;
+    }
+    if n < 2.0 {
+        return 0.0;
+    }
+    let (ma, mb) = (sa / n, sb / n);
+    let (mut ab, mut aa, mut bb) = (0.0f32, 0.0f32, 0.0f32);
+    for i in (0..a.len()).filter(|&i| keep(i)) {
+        let (x, y) = (a[i] - ma, b[i] - mb);
+        ab += x * y;
+        aa += x * x;
+        bb += y * y;
+    }
+    if aa <= 0.0 || bb <= 0.0 {
+        return 0.0;
+    }
+    ab / (aa * bb).sqrt()
 }
