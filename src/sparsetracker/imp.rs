@@ -83,6 +83,16 @@ overrides! {
     lost_frames: u32 => lost_frames;
     reacquire_confidence: f32 => reacquire_confidence;
     min_size: f32 => min_box_size;
+    occlusion_candidates: usize => occlusion_candidates;
+    antialias: bool => antialias;
+    velocity_gain: f32 => extensions.velocity_gain;
+    wide_fraction: f32 => extensions.wide_fraction;
+    wide_factor: f32 => extensions.wide_factor;
+    lost_widen: f32 => extensions.lost_widen;
+    freeze_when_lost: bool => extensions.freeze_when_lost;
+    relative_radii: bool => extensions.relative_radii;
+    estimate_top: usize => extensions.estimate_top;
+    scale_prior: f32 => extensions.scale_prior;
 }
 
 #[derive(Debug, Clone)]
@@ -503,6 +513,15 @@ fn uint(name: &str, nick: &str, blurb: &str, min: u32, max: u32, default: u32) -
         .build()
 }
 
+fn boolean(name: &str, nick: &str, blurb: &str, default: bool) -> glib::ParamSpec {
+    glib::ParamSpecBoolean::builder(name)
+        .nick(nick)
+        .blurb(blurb)
+        .default_value(default)
+        .mutable_playing()
+        .build()
+}
+
 const NEXT_INIT: &str = "(takes effect at the next (re)initialisation)";
 
 impl ObjectImpl for SparseTracker {
@@ -553,6 +572,16 @@ impl ObjectImpl for SparseTracker {
                     .mutable_playing()
                     .build(),
                 uint("threads", "Threads", &b("Worker threads for particle scoring; 0 = the shared rayon pool"), 0, 256, d.threads as u32),
+                uint("occlusion-candidates", "Occlusion candidates", &b("Run the occlusion (graph-cut) step only for this many most likely particles; 0 = all, as the paper"), 0, 100_000, d.occlusion_candidates as u32),
+                boolean("antialias", "Anti-alias", &b("Block-average the frame before warping boxes much larger than the template"), d.antialias),
+                double("velocity-gain", "Velocity gain", &b("Extension: constant-velocity prediction, gain of the smoothed velocity; 0 = off"), 0.0, 1.0, d.extensions.velocity_gain),
+                double("wide-fraction", "Wide fraction", &b("Extension: fraction of particles searching with a wider translation spread; 0 = off"), 0.0, 1.0, d.extensions.wide_fraction),
+                double("wide-factor", "Wide factor", &b("Extension: spread multiplier of the wide particles"), 1.0, 100.0, d.extensions.wide_factor),
+                double("lost-widen", "Lost widen", &b("Extension: translation spread multiplier while the target is lost; 1 = off"), 1.0, 100.0, d.extensions.lost_widen),
+                boolean("freeze-when-lost", "Freeze when lost", &b("Extension: no template update while confidence is below lost-confidence"), d.extensions.freeze_when_lost),
+                boolean("relative-radii", "Relative radii", &b("Extension: scale r1, r2, r3 by sqrt(w*h)/32 of the initial box"), d.extensions.relative_radii),
+                uint("estimate-top", "Estimate top", &b("Extension: report the weighted mean of the best N particles; 0 = the MAP particle (paper)"), 0, 100_000, d.extensions.estimate_top as u32),
+                double("scale-prior", "Scale prior", &b("Extension: std-dev of a Gaussian prior on the per-frame log-scale change; 0 = off"), 0.0, 10.0, d.extensions.scale_prior),
                 glib::ParamSpecBoolean::builder("draw")
                     .nick("Draw")
                     .blurb("Draw the tracked box (and the mouse selection) into the picture")
@@ -719,6 +748,18 @@ impl ObjectImpl for SparseTracker {
             "lost-frames" => o.lost_frames = Some(u()),
             "reacquire-confidence" => o.reacquire_confidence = Some(f()),
             "min-size" => o.min_size = Some(f()),
+            "occlusion-candidates" => o.occlusion_candidates = Some(u() as usize),
+            "antialias" => o.antialias = Some(value.get().expect("type checked upstream")),
+            "velocity-gain" => o.velocity_gain = Some(f()),
+            "wide-fraction" => o.wide_fraction = Some(f()),
+            "wide-factor" => o.wide_factor = Some(f()),
+            "lost-widen" => o.lost_widen = Some(f()),
+            "freeze-when-lost" => {
+                o.freeze_when_lost = Some(value.get().expect("type checked upstream"))
+            }
+            "relative-radii" => o.relative_radii = Some(value.get().expect("type checked upstream")),
+            "estimate-top" => o.estimate_top = Some(u() as usize),
+            "scale-prior" => o.scale_prior = Some(f()),
             "draw" => s.draw = value.get().expect("type checked upstream"),
             "draw-mask" => s.draw_mask = value.get().expect("type checked upstream"),
             "results-location" => {
@@ -784,6 +825,16 @@ impl ObjectImpl for SparseTracker {
             "lost-frames" => p.lost_frames.to_value(),
             "reacquire-confidence" => (p.reacquire_confidence as f64).to_value(),
             "min-size" => (p.min_box_size as f64).to_value(),
+            "occlusion-candidates" => (p.occlusion_candidates as u32).to_value(),
+            "antialias" => p.antialias.to_value(),
+            "velocity-gain" => (p.extensions.velocity_gain as f64).to_value(),
+            "wide-fraction" => (p.extensions.wide_fraction as f64).to_value(),
+            "wide-factor" => (p.extensions.wide_factor as f64).to_value(),
+            "lost-widen" => (p.extensions.lost_widen as f64).to_value(),
+            "freeze-when-lost" => p.extensions.freeze_when_lost.to_value(),
+            "relative-radii" => p.extensions.relative_radii.to_value(),
+            "estimate-top" => (p.extensions.estimate_top as u32).to_value(),
+            "scale-prior" => (p.extensions.scale_prior as f64).to_value(),
             "draw" => s.draw.to_value(),
             "draw-mask" => s.draw_mask.to_value(),
             "results-location" => s.results_location.to_value(),

@@ -98,22 +98,27 @@ glib::wrapper! {
 pub enum SparseTrackerPreset {
     #[enum_value(name = "Paper: Table III of Wan et al.", nick = "paper")]
     Paper = 0,
+    #[enum_value(
+        name = "UAV: the paper's model with motion prediction, loss handling and scale damping",
+        nick = "uav"
+    )]
+    Uav = 1,
 }
 
 impl From<SparseTrackerPreset> for Preset {
     fn from(p: SparseTrackerPreset) -> Self {
         match p {
             SparseTrackerPreset::Paper => Preset::Paper,
+            SparseTrackerPreset::Uav => Preset::Uav,
         }
     }
 }
 
 impl From<Preset> for SparseTrackerPreset {
     fn from(p: Preset) -> Self {
-        #[allow(unreachable_patterns)]
         match p {
             Preset::Paper => SparseTrackerPreset::Paper,
-            _ => SparseTrackerPreset::Paper,
+            Preset::Uav => SparseTrackerPreset::Uav,
         }
     }
 }
@@ -633,7 +638,7 @@ mod tests {
         );
         assert_eq!(
             SparseTrackerPreset::from(Preset::default()),
-            SparseTrackerPreset::Paper
+            SparseTrackerPreset::Uav
         );
         for s in [
             SparseTrackerState::Idle,
