@@ -395,6 +395,10 @@ fn run_profile(
         }
     }
     let seed = opts.seeds[0];
+    let limit = |n: usize| match opts.profile_frames {
+        0 => n,
+        p => n.min(p.max(2)),
+    };
     let mut profiles = Vec::new();
     for (spec, pipe_fps) in specs {
         let (params, ignored) = profile::params_for(&spec, seed, &opts.global_props)?;
@@ -404,10 +408,9 @@ fn run_profile(
             ..Default::default()
         };
         for (seq, n, _) in seqs {
-            let frames = profile::decode(seq, *n)?;
             let init = pipeline::rounded_init(&seq.init_box().expect("checked on open"));
             let bbox = BBox::new(init.0 as f32, init.1 as f32, init.2 as f32, init.3 as f32);
-            profile::run_core(params.clone(), &frames, bbox, &mut acc)
+            profile::run_core(params.clone(), seq, limit(*n), bbox, &mut acc)
                 .map_err(|e| format!("core profile on {}: {e}", seq.name))?;
         }
         profiles.push((acc, pipe_fps));

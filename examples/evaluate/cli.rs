@@ -45,6 +45,7 @@ OPTIONS:
     --profile             also run the tracker core directly on decoded frames (no
                           GStreamer) and print core frames/s, pipeline frames/s and the share
                           of time in warping, APG, graph cut, likelihood and template update
+    --profile-frames N    frames per sequence for the core profile (default 100; 0 = all)
     --no-plots            skip the PNG plots
     --quiet               no progress bars
     -h, --help            this text
@@ -249,6 +250,7 @@ pub struct Options {
     pub roi_type: String,
     pub decoder: Option<String>,
     pub profile: bool,
+    pub profile_frames: usize,
     pub plots: bool,
     pub quiet: bool,
     pub sequences: Vec<PathBuf>,
@@ -265,6 +267,7 @@ impl Default for Options {
             roi_type: "object".into(),
             decoder: None,
             profile: false,
+            profile_frames: 100,
             plots: true,
             quiet: false,
             sequences: Vec::new(),
@@ -382,6 +385,12 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
             "--roi-type" => o.roi_type = take(&mut args)?,
             "--decoder" => o.decoder = Some(take(&mut args)?),
             "--profile" => o.profile = true,
+            "--profile-frames" => {
+                let v = take(&mut args)?;
+                o.profile_frames = v
+                    .parse()
+                    .map_err(|_| CliError(format!("bad --profile-frames `{v}`")))?;
+            }
             "--no-plots" => o.plots = false,
             "--quiet" => o.quiet = true,
             s if s.starts_with('-') && s.len() > 1 => {

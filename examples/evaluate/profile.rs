@@ -92,16 +92,10 @@ fn model_from(nick: &str) -> Result<Model, String> {
     })
 }
 
-/// Decodes the first `n` frames of `seq` to 8-bit luma.
-pub fn decode(seq: &Sequence, n: usize) -> Result<Vec<image::GrayImage>, String> {
-    seq.frames[..n]
-        .iter()
-        .map(|f| {
-            image::open(f)
-                .map(|i| i.to_luma8())
-                .map_err(|e| format!("{}: unreadable image: {e}", f.display()))
-        })
-        .collect()
+fn decode(path: &std::path::Path) -> Result<image::GrayImage, String> {
+    image::open(path)
+        .map(|i| i.to_luma8())
+        .map_err(|e| format!("{}: unreadable image: {e}", path.display()))
 }
 
 fn view(img: &image::GrayImage) -> Result<LumaView<'_>, String> {
@@ -110,17 +104,20 @@ fn view(img: &image::GrayImage) -> Result<LumaView<'_>, String> {
         .map_err(|e| format!("frame view: {e}"))
 }
 
-/// Runs the core on `frames`, adding to `acc`.
+/// Runs the core on the first `n` frames of `seq` (decoded one at a time, not timed), adding
+/// to `acc`.
 pub fn run_core(
     params: TrackerParams,
-    frames: &[image::GrayImage],
+    seq: &Sequence,
+    n: usize,
     init: BBox,
     acc: &mut CoreProfile,
 ) -> Result<(), String> {
-    let first = frames.first().ok_or("no frames")?;
-    let mut tracker = Tracker::new(params, &view(first)?, init).map_err(|e| e.to_string())?;
-    for img in &frames[1..] {
-        let v = view(img)?;
+    let first = decode(&seq.frames[0])?;
+    let mut tracker = Tracker::new(params, &view(&first)?, init).map_err(|e| e.to_string())?;
+    for path in &seq.frames[1..n] {
+        let img = decode(path)?;
+        let v = view(&img)?;
         let t0 = Instant::now();
         let out = tracker.step(&v);
         acc.wall += t0.elapsed();
@@ -133,7 +130,7 @@ pub fn run_core(
 /// The profile table.
 pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
     let mut s = String::from(
-        "## Speed profile (tracker core alone, one thread pool, decoded frames in memory)\n\n\
+        "## Speed profile (tracker core alone on decoded frames, no GStreamer)\n\n\
          | tracker | core frames/s | pipeline frames/s | warp | APG | graph cut | likelihood | template update | prepare | other |\n\
          |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
