@@ -82,6 +82,7 @@ overrides! {
     lost_confidence: f32 => lost_confidence;
     lost_frames: u32 => lost_frames;
     reacquire_confidence: f32 => reacquire_confidence;
+    lost_relative: f32 => lost_relative;
     min_size: f32 => min_box_size;
     occlusion_candidates: usize => occlusion_candidates;
     antialias: bool => antialias;
@@ -617,9 +618,10 @@ impl ObjectImpl for SparseTracker {
                     .default_value(Some(DEFAULT_SEED_ROI_TYPE))
                     .mutable_playing()
                     .build(),
-                double("lost-confidence", "Lost confidence", &b("Confidence below which a frame counts towards losing the target"), 0.0, 1.0, d.lost_confidence),
+                double("lost-confidence", "Lost confidence", &b("Absolute floor of the loss threshold: a frame whose confidence is below max(lost-confidence, lost-relative x typical confidence) counts towards losing the target"), 0.0, 1.0, d.lost_confidence),
+                double("lost-relative", "Lost relative", &b("Loss threshold as a fraction of the running typical confidence while tracking; 0 = absolute threshold only"), 0.0, 1.0, d.lost_relative),
                 uint("lost-frames", "Lost frames", &b("Consecutive low-confidence frames before the target is lost"), 1, 100_000, d.lost_frames),
-                double("reacquire-confidence", "Reacquire confidence", &b("Confidence at which a lost target is reacquired"), 0.0, 1.0, d.reacquire_confidence),
+                double("reacquire-confidence", "Reacquire confidence", &b("Floor of the confidence at which a lost target is reacquired (the loss threshold + 0.1 at least)"), 0.0, 1.0, d.reacquire_confidence),
                 double("min-size", "Minimum size", &b("Smallest box side in pixels accepted or reported as tracked"), 1.0, 65536.0, d.min_box_size),
                 glib::ParamSpecEnum::builder_with_default("state", SparseTrackerState::Idle)
                     .nick("State")
@@ -747,6 +749,7 @@ impl ObjectImpl for SparseTracker {
             "lost-confidence" => o.lost_confidence = Some(f()),
             "lost-frames" => o.lost_frames = Some(u()),
             "reacquire-confidence" => o.reacquire_confidence = Some(f()),
+            "lost-relative" => o.lost_relative = Some(f()),
             "min-size" => o.min_size = Some(f()),
             "occlusion-candidates" => o.occlusion_candidates = Some(u() as usize),
             "antialias" => o.antialias = Some(value.get().expect("type checked upstream")),
@@ -824,6 +827,7 @@ impl ObjectImpl for SparseTracker {
             "lost-confidence" => (p.lost_confidence as f64).to_value(),
             "lost-frames" => p.lost_frames.to_value(),
             "reacquire-confidence" => (p.reacquire_confidence as f64).to_value(),
+            "lost-relative" => (p.lost_relative as f64).to_value(),
             "min-size" => (p.min_box_size as f64).to_value(),
             "occlusion-candidates" => (p.occlusion_candidates as u32).to_value(),
             "antialias" => p.antialias.to_value(),
