@@ -51,12 +51,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // OTB names frames 0001.jpg or 00001.jpg: use the same number of digits
     let digits = first.trim_end_matches(".jpg").len();
 
-    // lost-confidence=0.01: the core's confidence is still conservative on real footage, and
-    // the demo should show the box (see README, "Demo").
     let launch = format!(
         "multifilesrc location={img}/%0{digits}d.jpg index=1 caps=image/jpeg,framerate=30/1 \
          ! jpegdec ! sparsetracker name=tracker init-box={x},{y},{w},{h} draw=true draw-mask=true \
-         lost-confidence=0.01 results-location={csv} post-messages=false \
+         results-location={csv} post-messages=false \
          ! videoconvert ! x264enc speed-preset=veryfast tune=zerolatency ! mp4mux \
          ! filesink location={video}",
         img = seq.join("img").display(),

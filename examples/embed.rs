@@ -55,7 +55,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let tracker = gst::ElementFactory::make("sparsetracker")
         .property("label", "car")
         .property("particles", 300u32)
-        .property("lost-confidence", 0.01f64)
         .property("post-messages", false)
         .build()?;
     let sink = gst_app::AppSink::builder().sync(false).build();

@@ -17,7 +17,7 @@ fn bundled_clip_is_followed() {
     let csv = std::env::temp_dir().join(format!("sparsetrack-clip-{}.csv", std::process::id()));
     let launch = format!(
         "multifilesrc location={}/img/%04d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec \
-         ! sparsetracker init-box={},{},{},{} lost-confidence=0.01 particles=300 seed=3 \
+         ! sparsetracker init-box={},{},{},{} particles=300 seed=3 \
          results-location={} post-messages=false ! fakesink",
         dir.display(),
         init.x,
