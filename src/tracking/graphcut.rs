@@ -20,6 +20,12 @@
 //! sister pairs (`a ^ 1` is the reverse of `a`) with per-node singly linked adjacency lists, and
 //! the active set is an intrusive FIFO, so a solve allocates nothing beyond what [`Graph`] owns.
 //!
+//! Additions that leave the flow and the reported cut unchanged: [`Graph::maxflow`] first
+//! saturates all paths source -> j -> i -> sink in one cheap sweep. [`grid_min_cut`] grows only
+//! the sink tree when at most half of the pixels have negative unaries (see `Graph::solve`), so
+//! the large unoccluded part of the template is hardly scanned, and it keeps the grid topology
+//! in the [`Graph`] so that the next call of the same shape only rewrites capacities.
+//!
 //! Numerics: capacities are taken as `f32` and stored as `f64` residuals. NaN and negative
 //! capacities are treated as 0 and `+inf` is clamped to `f32::MAX`, so every residual stays finite
 //! and no input can produce NaN. The algorithm is exact in the sense that it stops only when no
@@ -127,6 +133,11 @@ pub struct Graph {
     queue_last: u32,
     time: u32,
     flow: f64,
+    /// False while running sink-tree-only BK (see `solve`).
+    grow_source: bool,
+    /// `Some((w, h))` while nodes and arcs hold exactly the topology of `build_grid_arcs`, so the
+    /// next `grid_min_cut` of that shape only resets capacities. Cleared by `clear`/`add_edge`.
+    grid_shape: Option<(u32, u32)>,
 }
 
 impl Default for Graph {
@@ -146,6 +157,8 @@ impl Graph {
             queue_last: NONE,
             time: 0,
             flow: 0.0,
+            grow_source: true,
+            grid_shape: None,
         };
         g.clear(n_nodes);
         g
@@ -164,6 +177,7 @@ impl Graph {
         self.queue_last = NONE;
         self.time = 0;
         self.flow = 0.0;
+        self.grid_shape = None;
     }
 
     /// Number of nodes (terminals excluded).
@@ -216,15 +230,16 @@ impl Graph {
         if i == j || (cap == 0.0 && rev_cap == 0.0) {
             return;
         }
+        assert!(self.arcs.len() + 2 <= MAX_ITEMS, "graphcut: too many edges");
+        self.grid_shape = None;
         self.push_arc_pair(i as u32, j as u32, cap, rev_cap);
     }
 
-    /// Appends sister arcs i->j (even index) and j->i (odd index); inputs already sanitised.
+    /// Appends sister arcs i->j (even index) and j->i (odd index). Callers have sanitised the
+    /// capacities and checked the arc count against `MAX_ITEMS`.
     #[inline]
     fn push_arc_pair(&mut self, i: u32, j: u32, cap: f64, rev_cap: f64) {
-        let a = self.arcs.len();
-        assert!(a + 2 <= MAX_ITEMS, "graphcut: too many edges");
-        let a = a as u32;
+        let a = self.arcs.len() as u32;
         self.arcs.push(Arc {
             head: j,
             next: self.nodes[ix(i)].first,
@@ -239,8 +254,59 @@ impl Graph {
         self.nodes[ix(j)].first = a + 1;
     }
 
+    /// Appends the 4-connected n-links of a `w x h` grid (capacity `lambda` both ways) to a
+    /// graph whose nodes exist but have no arcs yet. Same arc pairs as `push_arc_pair` on each
+    /// right/down pair in row-major order, but `first`/`next` are computed in closed form, which
+    /// avoids a serial read-modify-write chain through the nodes.
+    fn build_grid_arcs(&mut self, w: u32, h: u32, lambda: f64) {
+        // Pairs created before (x, y): 2w - 1 per full row, then 2 per node (1 in the last row).
+        let pairs_before = |x: u32, y: u32| y * (2 * w - 1) + if y + 1 < h { 2 * x } else { x };
+        let right = |x: u32, y: u32| 2 * pairs_before(x, y); // (x, y) -> (x + 1, y)
+        let down = |x: u32, y: u32| 2 * pairs_before(x, y) + if x + 1 < w { 2 } else { 0 };
+        // Adjacency list order of every node: right, down, left, up.
+        let left = |x: u32, y: u32| if x > 0 { right(x - 1, y) + 1 } else { NONE };
+        let up = |x: u32, y: u32| if y > 0 { down(x, y - 1) + 1 } else { NONE };
+        let after_down = |x: u32, y: u32| if x > 0 { left(x, y) } else { up(x, y) };
+        let arc = |head: u32, next: u32| Arc {
+            head,
+            next,
+            r_cap: lambda,
+        };
+        for y in 0..h {
+            for x in 0..w {
+                let i = y * w + x;
+                let has_down = y + 1 < h;
+                let after_right = if has_down {
+                    down(x, y)
+                } else {
+                    after_down(x, y)
+                };
+                self.nodes[ix(i)].first = if x + 1 < w { right(x, y) } else { after_right };
+                if x + 1 < w {
+                    self.arcs.push(arc(i + 1, after_right));
+                    self.arcs.push(arc(i, up(x + 1, y))); // left arc of (x + 1, y)
+                }
+                if has_down {
+                    self.arcs.push(arc(i + w, after_down(x, y)));
+                    self.arcs.push(arc(i, NONE)); // up arc of (x, y + 1): last in its list
+                }
+            }
+        }
+    }
+
     /// Runs BK and returns the max-flow value (f64 accumulation is fine).
     pub fn maxflow(&mut self) -> f64 {
+        self.solve(true)
+    }
+
+    /// BK main loop. With `grow_source == false` only the sink tree is ever active (the source
+    /// tree is just its terminal children plus adoptions). Termination still proves optimality,
+    /// because a sink tree closed under residual in-arcs separates every s-t path, and the cut
+    /// reported by `is_source_side` is the same. It pays off when sink t-links are few, as for
+    /// occlusion masks, since most of the grid is then never scanned.
+    fn solve(&mut self, grow_source: bool) -> f64 {
+        self.grow_source = grow_source;
+        self.push_short_paths();
         self.init_trees();
         // Node whose growth found the last path: it is resumed first because its remaining arcs
         // are likely to give further paths (as in the reference implementation).
@@ -285,23 +351,62 @@ impl Graph {
         !(n.is_sink && n.parent != NONE)
     }
 
+    /// Saturates the paths source -> j -> i -> sink in one cheap sweep before BK starts, the
+    /// bulk of the flow on occlusion grids, sparing the trees most augment/adopt rounds.
+    fn push_short_paths(&mut self) {
+        for i in 0..self.nodes.len() {
+            let mut need = -self.nodes[i].tr_cap;
+            if need <= 0.0 {
+                continue;
+            }
+            let mut a = self.nodes[i].first;
+            while a != NONE {
+                let Arc { head: j, next, .. } = self.arcs[ix(a)];
+                let (supply, cap) = (self.nodes[ix(j)].tr_cap, self.arcs[ix(a ^ 1)].r_cap);
+                if supply > 0.0 && cap > 0.0 {
+                    let b = need.min(supply).min(cap);
+                    self.nodes[ix(j)].tr_cap = supply - b;
+                    self.arcs[ix(a ^ 1)].r_cap = cap - b;
+                    self.arcs[ix(a)].r_cap += b;
+                    self.flow += b;
+                    need -= b;
+                    if need == 0.0 {
+                        break;
+                    }
+                }
+                a = next;
+            }
+            self.nodes[i].tr_cap = -need;
+        }
+    }
+
     fn init_trees(&mut self) {
         self.queue_first = NONE;
         self.queue_last = NONE;
         self.orphans.clear();
         self.time = 0;
-        for n in &mut self.nodes {
-            n.next = NONE;
+        // One pass: reset marks and queue the terminal children that may grow, in index order.
+        let (mut first, mut last) = (NONE, NONE);
+        for i in 0..self.nodes.len() {
+            let n = &mut self.nodes[i];
             n.ts = 0;
             n.dist = 1;
-            n.parent = if n.tr_cap != 0.0 { TERMINAL } else { NONE };
+            n.next = NONE;
             n.is_sink = n.tr_cap < 0.0;
-        }
-        for i in 0..self.nodes.len() as u32 {
-            if self.nodes[ix(i)].parent == TERMINAL {
-                self.set_active(i);
+            n.parent = if n.tr_cap != 0.0 { TERMINAL } else { NONE };
+            if n.parent == TERMINAL && (n.is_sink || self.grow_source) {
+                let i = i as u32;
+                n.next = i;
+                if last == NONE {
+                    first = i;
+                } else {
+                    self.nodes[ix(last)].next = i;
+                }
+                last = i;
             }
         }
+        self.queue_first = first;
+        self.queue_last = last;
     }
 
     /// Advances the timestamp. On wrap-around every mark is reset: stale marks equal to the
@@ -319,7 +424,8 @@ impl Graph {
 
     #[inline]
     fn set_active(&mut self, i: u32) {
-        if self.nodes[ix(i)].next == NONE {
+        let n = &self.nodes[ix(i)];
+        if n.next == NONE && (n.is_sink || self.grow_source) {
             if self.queue_last != NONE {
                 self.nodes[ix(self.queue_last)].next = i;
             } else {
@@ -607,10 +713,11 @@ fn grid_len(width: usize, height: usize, unary_len: usize, mask_len: usize) -> u
     n
 }
 
-/// Minimises E(S) = sum_i unary[i] * S_i + smoothness * sum_{4-neighbour pairs (i,j)} |S_i - S_j|
+/// Minimises `E(S) = sum_i unary[i] * S_i + smoothness * sum_{4-neighbour pairs (i,j)} |S_i - S_j|`
 /// over binary masks S on a width x height grid stored row-major (index = y*width + x).
 /// Writes the optimal mask into `mask` (true = 1), returns the minimum energy.
-/// Shortcut: when every unary[i] >= 0 the all-zero mask is optimal (energy 0) — return it without building a graph.
+/// Shortcut: when every `unary[i] >= 0` the all-zero mask is optimal (energy 0) and is returned
+/// without building a graph.
 ///
 /// Construction (one node per pixel, S_i = 1 ⇔ node i on the **sink** side):
 /// * `u_i >= 0`: source t-link of capacity `u_i`, cut exactly when S_i = 1.
@@ -626,7 +733,9 @@ fn grid_len(width: usize, height: usize, unary_len: usize, mask_len: usize) -> u
 ///
 /// Inputs: NaN unaries count as 0 and infinite ones are clamped to `±f32::MAX`; NaN or negative
 /// `smoothness` counts as 0 (then pixels are independent and no graph is built either). When a
-/// shortcut is taken `graph` is left untouched; otherwise it holds the solved grid graph.
+/// shortcut is taken `graph` is left untouched; otherwise it holds the solved grid graph, whose
+/// topology is reused by the next call of the same shape (any `clear`/`add_edge` in between
+/// simply forces a rebuild).
 ///
 /// # Panics
 /// If `width * height` overflows, `unary` / `mask` do not have `width * height` elements, or
@@ -641,7 +750,8 @@ pub fn grid_min_cut(
 ) -> f64 {
     let n = grid_len(width, height, unary.len(), mask.len());
     // NaN compares false, so it counts as non-negative.
-    if !unary.iter().any(|&u| u < 0.0) {
+    let n_neg = unary.iter().filter(|&&u| u < 0.0).count();
+    if n_neg == 0 {
         mask.fill(false);
         return 0.0;
     }
@@ -654,28 +764,38 @@ pub fn grid_min_cut(
     }
 
     // n > 0 here, so width, height >= 1.
-    graph.clear(n);
-    graph.reserve_edges((width - 1) * height + width * (height - 1));
+    let n_edges = (width - 1) * height + width * (height - 1);
+    assert!(
+        n <= MAX_ITEMS && n_edges <= MAX_ITEMS / 2,
+        "graphcut: grid too large"
+    );
+    let shape = (width as u32, height as u32);
     // Net t-link = u_i: positive means source capacity, negative means sink capacity (see above).
-    for (node, &u) in graph.nodes.iter_mut().zip(unary) {
-        node.tr_cap = sanitize_unary(u);
-    }
-    let (w, h) = (width as u32, height as u32);
-    for y in 0..h {
-        let row = y * w;
-        for x in 0..w {
-            let i = row + x;
-            if x + 1 < w {
-                graph.push_arc_pair(i, i + 1, lambda, lambda);
-            }
-            if y + 1 < h {
-                graph.push_arc_pair(i, i + w, lambda, lambda);
-            }
+    if graph.grid_shape == Some(shape) {
+        // Same topology as last time: only the capacities need resetting (tree state is reset
+        // by `solve`).
+        for (node, &u) in graph.nodes.iter_mut().zip(unary) {
+            node.tr_cap = sanitize_unary(u);
         }
+        for arc in &mut graph.arcs {
+            arc.r_cap = lambda;
+        }
+        graph.flow = 0.0;
+    } else {
+        graph.clear(0);
+        graph.orphans.reserve(n);
+        graph.reserve_edges(n_edges);
+        graph.nodes.extend(unary.iter().map(|&u| Node {
+            tr_cap: sanitize_unary(u),
+            ..Node::EMPTY
+        }));
+        graph.build_grid_arcs(shape.0, shape.1, lambda);
+        graph.grid_shape = Some(shape);
     }
-    graph.maxflow();
-    for (i, m) in mask.iter_mut().enumerate() {
-        *m = !graph.is_source_side(i);
+    // Occluded pixels are usually the minority, so grow only the sink tree then.
+    graph.solve(n_neg * 2 > n);
+    for (m, node) in mask.iter_mut().zip(&graph.nodes) {
+        *m = node.is_sink && node.parent != NONE; // = !is_source_side
     }
     grid_energy(width, height, unary, smoothness, mask)
 }
@@ -1118,13 +1238,14 @@ mod tests {
         for trial in 0..40 {
             let (w, h) = [(12, 12), (32, 32), (7, 19), (32, 8)][trial % 4];
             let integer = trial % 2 == 0;
+            // Every third problem is mostly negative, which runs bidirectional BK.
+            let mostly_negative = trial % 3 == 0;
             let unary: Vec<f32> = (0..w * h)
-                .map(|_| {
-                    if integer {
-                        rng.below(9) as f32 - 3.0
-                    } else {
-                        rng.range(-0.6, 1.0)
-                    }
+                .map(|_| match (integer, mostly_negative) {
+                    (true, false) => rng.below(9) as f32 - 3.0,
+                    (true, true) => rng.below(9) as f32 - 5.0,
+                    (false, false) => rng.range(-0.6, 1.0),
+                    (false, true) => rng.range(-1.0, 0.5),
                 })
                 .collect();
             let lambda = if integer { 1.0 } else { rng.range(0.05, 1.0) };
@@ -1221,6 +1342,101 @@ mod tests {
                 graph.orphans.capacity(),
             );
             assert_eq!(now, caps, "steady-state solve reallocated");
+        }
+    }
+
+    #[test]
+    fn grid_cache_is_invalidated_by_other_uses() {
+        let mut rng = Rng::new(9);
+        let mut graph = Graph::new(0, 0);
+        let random_unary = |rng: &mut Rng, n: usize| -> Vec<f32> {
+            (0..n).map(|_| rng.range(-1.0, 1.0)).collect()
+        };
+        let check = |graph: &mut Graph, w: usize, h: usize, unary: &[f32]| {
+            let (mut m1, mut m2) = (vec![false; w * h], vec![false; w * h]);
+            let mut fresh = Graph::new(0, 0);
+            let e1 = grid_min_cut(graph, w, h, unary, 0.6, &mut m1);
+            let e2 = grid_min_cut(&mut fresh, w, h, unary, 0.6, &mut m2);
+            assert_eq!((e1, m1), (e2, m2));
+            // The flow also sees stale extra arcs even when the mask does not change.
+            assert_eq!(graph.flow(), fresh.flow());
+        };
+        for _ in 0..20 {
+            let mut u = random_unary(&mut rng, 16);
+            // Corners 0 and 15 on opposite sides, so a stale 0-15 edge would carry flow.
+            u[0] = -3.0;
+            u[15] = 3.0;
+            check(&mut graph, 4, 4, &u);
+            check(&mut graph, 2, 8, &u); // same node count, other shape
+            check(&mut graph, 4, 4, &u);
+            // General use in between: clear + edges, or edges added to the grid graph.
+            graph.clear(16);
+            graph.add_edge(0, 5, 1.0, 2.0);
+            graph.add_tweights(3, 1.0, 0.0);
+            graph.maxflow();
+            check(&mut graph, 4, 4, &u);
+            graph.add_edge(0, 15, 3.0, 3.0);
+            graph.add_tweights(7, 0.0, 2.0);
+            check(&mut graph, 4, 4, &u);
+            graph.add_tweights(2, 5.0, 0.0); // t-links are always rewritten
+            check(&mut graph, 4, 4, &u);
+        }
+    }
+
+    #[test]
+    fn grid_topology_is_4_connected() {
+        for &(w, h) in &[(1, 1), (1, 5), (6, 1), (2, 2), (3, 4), (5, 3), (32, 32)] {
+            let mut g = Graph::new(0, 0);
+            g.nodes.resize(w * h, Node::EMPTY);
+            g.build_grid_arcs(w as u32, h as u32, 0.25);
+            assert_eq!(g.num_edges(), (w - 1) * h + w * (h - 1));
+            for i in 0..w * h {
+                let (x, y) = (i % w, i / w);
+                let mut expected = Vec::new();
+                if x + 1 < w {
+                    expected.push(i + 1);
+                }
+                if y + 1 < h {
+                    expected.push(i + w);
+                }
+                if x > 0 {
+                    expected.push(i - 1);
+                }
+                if y > 0 {
+                    expected.push(i - w);
+                }
+                let mut got = Vec::new();
+                let mut a = g.nodes[i].first;
+                while a != NONE {
+                    let arc = g.arcs[ix(a)];
+                    assert_eq!(ix(g.arcs[ix(a ^ 1)].head), i, "sister must point back");
+                    assert_eq!(arc.r_cap, 0.25);
+                    got.push(ix(arc.head));
+                    a = arc.next;
+                }
+                assert_eq!(got, expected, "{w}x{h} node {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn sink_tree_only_matches_bidirectional() {
+        let mut rng = Rng::new(10);
+        for trial in 0..2000 {
+            let n = 1 + rng.below(12) as usize;
+            let (tlinks, edges) = random_network(&mut rng, n, trial % 2 == 0);
+            let mut a = Graph::new(n, edges.len());
+            build(&mut a, &tlinks, &edges);
+            let mut b = a.clone();
+            let (fa, fb) = (a.solve(true), b.solve(false));
+            if trial % 2 == 0 {
+                assert_eq!(fa, fb, "trial {trial}");
+            } else {
+                assert!(close(fa, fb), "trial {trial}");
+            }
+            for i in 0..n {
+                assert_eq!(a.is_source_side(i), b.is_source_side(i), "trial {trial}");
+            }
         }
     }
 
