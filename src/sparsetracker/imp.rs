@@ -760,7 +760,9 @@ impl ObjectImpl for SparseTracker {
             "freeze-when-lost" => {
                 o.freeze_when_lost = Some(value.get().expect("type checked upstream"))
             }
-            "relative-radii" => o.relative_radii = Some(value.get().expect("type checked upstream")),
+            "relative-radii" => {
+                o.relative_radii = Some(value.get().expect("type checked upstream"))
+            }
             "estimate-top" => o.estimate_top = Some(u() as usize),
             "scale-prior" => o.scale_prior = Some(f()),
             "draw" => s.draw = value.get().expect("type checked upstream"),

@@ -161,6 +161,10 @@ pub struct Extensions {
     /// so sudden jumps are still covered without blurring the fine search; 0 = off.
     pub wide_fraction: f32,
     pub wide_factor: f32,
+    /// Draw the wide particles on every frame; when false they are drawn only after a frame
+    /// whose confidence fell below the loss threshold (and while lost), so a well-tracked
+    /// target is searched locally, as in the paper.
+    pub wide_always: bool,
     /// Translation spread multiplier while the target is lost (a wider search to reacquire).
     pub lost_widen: f32,
     /// No template update while lost (an occluder must not enter the dictionary).
@@ -177,6 +181,10 @@ pub struct Extensions {
     /// A second, fine search (a quarter of the translation spread) with this many particles
     /// around the MAP particle; 0 = off.
     pub refine_particles: usize,
+    /// Gaussian prior on the distance from the predicted centre, its standard deviation in
+    /// units of the translation spread, added to the log-likelihood so that a far (wide)
+    /// particle must explain the target clearly better to win; 0 = off.
+    pub position_prior: f32,
 }
 
 impl Extensions {
@@ -185,12 +193,14 @@ impl Extensions {
         velocity_gain: 0.0,
         wide_fraction: 0.0,
         wide_factor: 1.0,
+        wide_always: false,
         lost_widen: 1.0,
         freeze_when_lost: false,
         relative_radii: false,
         estimate_top: 0,
         scale_prior: 0.0,
         refine_particles: 0,
+        position_prior: 0.0,
     };
 }
 
@@ -245,12 +255,14 @@ impl TrackerParams {
                     velocity_gain: 0.5,
                     wide_fraction: 0.2,
                     wide_factor: 4.0,
+                    wide_always: false,
                     lost_widen: 2.5,
                     freeze_when_lost: true,
                     relative_radii: false,
                     estimate_top: 10,
                     scale_prior: 0.02,
                     refine_particles: 0,
+                    position_prior: 0.0,
                 },
                 ..Self::preset(Preset::Paper)
             },
@@ -335,6 +347,7 @@ impl TrackerParams {
         count("estimate-top", e.estimate_top, 0, self.particles)?;
         finite_min("scale-prior", e.scale_prior, 0.0)?;
         count("refine-particles", e.refine_particles, 0, 100_000)?;
+        finite_min("position-prior", e.position_prior, 0.0)?;
         Ok(())
     }
 }

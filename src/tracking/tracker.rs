@@ -104,6 +104,8 @@ pub struct Tracker {
     low_frames: u32,
     /// Running mean of the confidence over tracked frames.
     typical_confidence: f32,
+    /// The last frame's confidence was below the loss threshold.
+    last_low: bool,
     log_w: Vec<f32>,
     /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
     velocity: (f32, f32),
@@ -231,6 +233,7 @@ impl Tracker {
             track_state: TrackState::Tracking,
             low_frames: 0,
             typical_confidence: 1.0,
+            last_low: false,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
             radii,
@@ -367,7 +370,11 @@ impl Tracker {
             (cur.w * cur.h).sqrt(),
             widen,
             self.velocity,
-            (ext.wide_fraction, ext.wide_factor),
+            if ext.wide_always || lost || self.last_low {
+                (ext.wide_fraction, ext.wide_factor)
+            } else {
+                (0.0, 1.0)
+            },
             &mut self.rng,
         );
         self.constrain_particles();
@@ -392,13 +399,8 @@ impl Tracker {
         }
         let t_lik = Instant::now();
         self.log_w.clear();
-        let prev_scale = self.state.scale;
         for (k, (lw, c, warp)) in results.iter().enumerate() {
-            let mut lw = *lw;
-            if ext.scale_prior > 0.0 {
-                let ds = (self.particles.states[k].scale / prev_scale).ln();
-                lw -= 0.5 * (ds / ext.scale_prior).powi(2);
-            }
+            let lw = *lw + self.log_prior(&self.particles.states[k]);
             self.log_w.push(lw);
             prof.warp += *warp;
             prof.apg += c.report_time.0;
@@ -438,6 +440,7 @@ impl Tracker {
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
         let low = confidence < self.loss_threshold();
+        self.last_low = low;
         if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
@@ -496,6 +499,30 @@ impl Tracker {
         }
     }
 
+    /// Log-priors added to the likelihood by the extensions `scale_prior` (on the log-scale
+    /// change) and `position_prior` (on the distance from the predicted centre, in units of the
+    /// translation spread); 0 in the paper.
+    fn log_prior(&self, s: &AffineState) -> f32 {
+        let e = &self.params.extensions;
+        let mut lp = 0.0;
+        if e.scale_prior > 0.0 {
+            let ds = (s.scale / self.state.scale).ln();
+            lp -= 0.5 * (ds / e.scale_prior).powi(2);
+        }
+        if e.position_prior > 0.0 {
+            let cur = self.state.to_box(self.w0, self.h0);
+            let m = &self.params.motion;
+            let sigma = m
+                .translation
+                .max(m.translation_rel * (cur.w * cur.h).sqrt())
+                * e.position_prior;
+            let dx = s.cx - (self.state.cx + self.velocity.0);
+            let dy = s.cy - (self.state.cy + self.velocity.1);
+            lp -= 0.5 * (dx * dx + dy * dy) / (sigma * sigma);
+        }
+        lp
+    }
+
     /// Extension `refine_particles`: a second, fine search around the MAP particle. The refined
     /// candidates replace the lightest particles (so the next frame's resampling sees them) and
     /// the weights are recomputed; returns the new MAP index.
@@ -526,13 +553,8 @@ impl Tracker {
         let w = &self.particles.weights;
         let mut order: Vec<usize> = (0..w.len()).collect();
         order.sort_by(|&a, &b| w[a].total_cmp(&w[b]).then(a.cmp(&b)));
-        let prev_scale = self.state.scale;
         for (k, &slot) in order.iter().filter(|&&i| i != best).take(count).enumerate() {
-            let mut lw = scored[k].0;
-            if p.extensions.scale_prior > 0.0 {
-                let ds = (states[k].scale / prev_scale).ln();
-                lw -= 0.5 * (ds / p.extensions.scale_prior).powi(2);
-            }
+            let lw = scored[k].0 + self.log_prior(&states[k]);
             self.particles.states[slot] = states[k];
             self.log_w[slot] = lw;
             prof.warp += scored[k].2;

@@ -109,12 +109,14 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "velocity-gain" => p.extensions.velocity_gain = f(),
         "wide-fraction" => p.extensions.wide_fraction = f(),
         "wide-factor" => p.extensions.wide_factor = f(),
+        "wide-always" => p.extensions.wide_always = b(),
         "lost-widen" => p.extensions.lost_widen = f(),
         "freeze-when-lost" => p.extensions.freeze_when_lost = b(),
         "relative-radii" => p.extensions.relative_radii = b(),
         "estimate-top" => p.extensions.estimate_top = u(),
         "scale-prior" => p.extensions.scale_prior = f(),
         "refine-particles" => p.extensions.refine_particles = u(),
+        "position-prior" => p.extensions.position_prior = f(),
         _ => panic!("unknown parameter {name}"),
     }
 }
