@@ -94,6 +94,9 @@ overrides! {
     relative_radii: bool => extensions.relative_radii;
     estimate_top: usize => extensions.estimate_top;
     scale_prior: f32 => extensions.scale_prior;
+    wide_always: bool => extensions.wide_always;
+    refine_particles: usize => extensions.refine_particles;
+    position_prior: f32 => extensions.position_prior;
 }
 
 #[derive(Debug, Clone)]
@@ -583,6 +586,9 @@ impl ObjectImpl for SparseTracker {
                 boolean("relative-radii", "Relative radii", &b("Extension: scale r1, r2, r3 by sqrt(w*h)/32 of the initial box"), d.extensions.relative_radii),
                 uint("estimate-top", "Estimate top", &b("Extension: report the weighted mean of the best N particles; 0 = the MAP particle (paper)"), 0, 100_000, d.extensions.estimate_top as u32),
                 double("scale-prior", "Scale prior", &b("Extension: std-dev of a Gaussian prior on the per-frame log-scale change; 0 = off"), 0.0, 10.0, d.extensions.scale_prior),
+                boolean("wide-always", "Wide always", &b("Extension: draw the wide particles on every frame, not only after a low-confidence frame"), d.extensions.wide_always),
+                uint("refine-particles", "Refine particles", &b("Extension: particles of a second, fine search around the best particle; 0 = off"), 0, 100_000, d.extensions.refine_particles as u32),
+                double("position-prior", "Position prior", &b("Extension: std-dev of a Gaussian prior on the distance from the predicted centre, in translation spreads; 0 = off"), 0.0, 1000.0, d.extensions.position_prior),
                 glib::ParamSpecBoolean::builder("draw")
                     .nick("Draw")
                     .blurb("Draw the tracked box (and the mouse selection) into the picture")
@@ -765,6 +771,9 @@ impl ObjectImpl for SparseTracker {
             }
             "estimate-top" => o.estimate_top = Some(u() as usize),
             "scale-prior" => o.scale_prior = Some(f()),
+            "wide-always" => o.wide_always = Some(value.get().expect("type checked upstream")),
+            "refine-particles" => o.refine_particles = Some(u() as usize),
+            "position-prior" => o.position_prior = Some(f()),
             "draw" => s.draw = value.get().expect("type checked upstream"),
             "draw-mask" => s.draw_mask = value.get().expect("type checked upstream"),
             "results-location" => {
@@ -841,6 +850,9 @@ impl ObjectImpl for SparseTracker {
             "relative-radii" => p.extensions.relative_radii.to_value(),
             "estimate-top" => (p.extensions.estimate_top as u32).to_value(),
             "scale-prior" => (p.extensions.scale_prior as f64).to_value(),
+            "wide-always" => p.extensions.wide_always.to_value(),
+            "refine-particles" => (p.extensions.refine_particles as u32).to_value(),
+            "position-prior" => (p.extensions.position_prior as f64).to_value(),
             "draw" => s.draw.to_value(),
             "draw-mask" => s.draw_mask.to_value(),
             "results-location" => s.results_location.to_value(),
