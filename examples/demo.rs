@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 use gst::prelude::*;
 use gstsparsetrack::eval::metrics::summarize;
-use gstsparsetrack::eval::otb::{read_boxes, Rect};
+use gstsparsetrack::eval::otb::{read_boxes, read_results_csv};
 use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerEventKind};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -93,21 +93,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let elapsed = t0.elapsed();
 
     // score the CSV against the ground truth
-    let text = std::fs::read_to_string(&csv)?;
-    let results: Vec<Option<Rect>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<f64> = l
-                .split(',')
-                .skip(2)
-                .take(4)
-                .map(|v| v.parse().unwrap_or(f64::NAN))
-                .collect();
-            let r = Rect::new(f[0], f[1], f[2], f[3]);
-            r.is_finite().then_some(r)
-        })
-        .collect();
+    let results = read_results_csv(&csv)?;
     let n = results.len();
     let s = summarize(&results, &truth[..n.min(truth.len())]);
     println!(

@@ -5,7 +5,7 @@
 
 use gst::prelude::*;
 use gstsparsetrack::eval::metrics::summarize;
-use gstsparsetrack::eval::otb::{read_boxes, Rect};
+use gstsparsetrack::eval::otb::{read_boxes, read_results_csv};
 
 #[test]
 fn bundled_clip_is_followed() {
@@ -37,27 +37,11 @@ fn bundled_clip_is_followed() {
         }
     }
     p.set_state(gst::State::Null).unwrap();
-    let text = std::fs::read_to_string(&csv).unwrap();
+    let results = read_results_csv(&csv).unwrap();
     std::fs::remove_file(&csv).ok();
-    let results: Vec<Option<Rect>> = text
-        .lines()
-        .skip(1)
-        .map(|l| {
-            let f: Vec<f64> = l
-                .split(',')
-                .skip(2)
-                .take(4)
-                .map(|v| v.parse().unwrap())
-                .collect();
-            let r = Rect::new(f[0], f[1], f[2], f[3]);
-            if r.is_finite() {
-                assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= 640.0 && r.y + r.h <= 360.0);
-                Some(r)
-            } else {
-                None
-            }
-        })
-        .collect();
+    for r in results.iter().flatten() {
+        assert!(r.x >= 0.0 && r.y >= 0.0 && r.x + r.w <= 640.0 && r.y + r.h <= 360.0);
+    }
     assert_eq!(results.len(), 80);
     let s = summarize(&results, &truth);
     assert!(s.failures <= 8, "{s:?}");

@@ -20,4 +20,6 @@ pub use metrics::{
     auc, centre_error, iou, precision_curve, precision_thresholds, score_frames, success_curve,
     success_thresholds, summarize, FrameScores, Summary, PRECISION_THRESHOLD_PX, SUCCESS_THRESHOLD,
 };
-pub use otb::{parse_groundtruth, read_boxes, write_boxes, OtbError, Rect, Sequence};
+pub use otb::{
+    parse_groundtruth, read_boxes, read_results_csv, write_boxes, OtbError, Rect, Sequence,
+};

@@ -241,6 +241,31 @@ pub fn read_boxes(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
     })
 }
 
+/// Reads the boxes of a `sparsetracker` results CSV (`frame,pts_ns,x,y,w,h,...` with a header
+/// line); rows whose box fields are NaN (not tracking) become `None`.
+pub fn read_results_csv(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
+    let text = fs::read_to_string(path).map_err(|source| OtbError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut boxes = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let parse = |k: usize| -> Result<f64, OtbError> {
+            f.get(k)
+                .and_then(|v| v.trim().parse::<f64>().ok())
+                .ok_or_else(|| OtbError::Parse {
+                    path: path.to_path_buf(),
+                    line: i + 1,
+                    msg: format!("expected a number in column {}", k + 1),
+                })
+        };
+        let r = Rect::new(parse(2)?, parse(3)?, parse(4)?, parse(5)?);
+        boxes.push(r.is_finite().then_some(r));
+    }
+    Ok(boxes)
+}
+
 /// Writes results in the OTB format, one `x,y,w,h` line per frame.
 ///
 /// `None` (and any box with a non-finite value) is written as `NaN,NaN,NaN,NaN`, which
@@ -362,6 +387,26 @@ mod tests {
             fs::write(dir.join(GROUNDTRUTH_FILE), gt).unwrap();
         }
         dir
+    }
+
+    #[test]
+    fn results_csv_reads_boxes_and_nan_rows() {
+        let dir = std::env::temp_dir().join(format!("sparsetrack-csv-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("r.csv");
+        fs::write(
+            &p,
+            "frame,pts_ns,x,y,w,h,confidence,occlusion,state\n1,0,1,2,3,4,1,0,tracking\n2,,NaN,NaN,NaN,NaN,0.1,0,lost\n",
+        )
+        .unwrap();
+        let b = read_results_csv(&p).unwrap();
+        assert_eq!(b, vec![Some(Rect::new(1.0, 2.0, 3.0, 4.0)), None]);
+        fs::write(&p, "header\n1,0,x,2,3,4\n").unwrap();
+        assert!(matches!(
+            read_results_csv(&p),
+            Err(OtbError::Parse { line: 2, .. })
+        ));
+        fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
