@@ -4,8 +4,10 @@
 //!
 //! ```text
 //! cargo run --release --example track_core -- [--preset paper|uav] [--models full,l1,temporal,occlusion]
-//!     [--seeds 1,2,3] [--set name=value]... [--threads N] SEQ_DIR...
+//!     [--seeds 1,2,3] [--set name=value]... [--threads N] [--table FILE --label NAME] SEQ_DIR...
 //! ```
+//!
+//! `--table` appends one markdown row per model (3-seed mean AUC per sequence and their mean).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -33,6 +35,8 @@ fn main() {
     let mut sets: Vec<(String, String)> = Vec::new();
     let mut threads = 0;
     let mut dirs = Vec::new();
+    let mut table: Option<PathBuf> = None;
+    let mut label = String::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         match a.as_str() {
@@ -59,6 +63,8 @@ fn main() {
                 sets.push((k.to_string(), v.to_string()));
             }
             "--threads" => threads = args.next().expect("--threads N").parse().expect("N"),
+            "--table" => table = Some(PathBuf::from(args.next().expect("--table FILE"))),
+            "--label" => label = args.next().expect("--label NAME"),
             _ => dirs.push(PathBuf::from(a)),
         }
     }
@@ -163,6 +169,25 @@ fn main() {
                 m.mean_centre_error
             );
             acc.push(m);
+        }
+    }
+    if let Some(path) = &table {
+        // one markdown row per model: 3-seed mean AUC per sequence, then the mean
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .expect("table file");
+        for (model, acc) in &means {
+            let cells: String = acc.iter().map(|m| format!(" {:.3} |", m.auc)).collect();
+            let mean = acc.iter().map(|m| m.auc).sum::<f64>() / acc.len().max(1) as f64;
+            let name = if label.is_empty() {
+                format!("{model:?}")
+            } else {
+                label.clone()
+            };
+            writeln!(f, "| {name} |{cells} **{mean:.3}** |").expect("write table");
         }
     }
     for (model, acc) in &means {

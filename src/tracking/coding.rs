@@ -51,6 +51,8 @@ pub struct Coding {
 #[derive(Debug)]
 pub struct CodingScratch {
     pub y: Vec<f32>,
+    /// Free buffer of q values for callers (a reconstruction).
+    pub rec: Vec<f32>,
     pub alpha: Vec<f32>,
     pub mask: Vec<bool>,
     corr: Vec<f32>,
@@ -67,6 +69,7 @@ impl CodingScratch {
     pub fn new(q: usize, n: usize) -> Self {
         CodingScratch {
             y: vec![0.0; q],
+            rec: vec![0.0; q],
             alpha: vec![0.0; n],
             mask: vec![false; q],
             corr: vec![0.0; n],

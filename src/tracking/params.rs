@@ -161,10 +161,10 @@ pub struct Extensions {
     /// so sudden jumps are still covered without blurring the fine search; 0 = off.
     pub wide_fraction: f32,
     pub wide_factor: f32,
-    /// Draw the wide particles on every frame; when false they are drawn only after a frame
-    /// whose confidence fell below the loss threshold (and while lost), so a well-tracked
-    /// target is searched locally, as in the paper.
-    pub wide_always: bool,
+    /// Draw the wide particles only after this many consecutive frames below the loss
+    /// threshold (and while lost), so a well-tracked target is searched locally as in the
+    /// paper; 0 = on every frame.
+    pub wide_after: u32,
     /// Translation spread multiplier while the target is lost (a wider search to reacquire).
     pub lost_widen: f32,
     /// No template update while lost (an occluder must not enter the dictionary).
@@ -185,6 +185,9 @@ pub struct Extensions {
     /// units of the translation spread, added to the log-likelihood so that a far (wide)
     /// particle must explain the target clearly better to win; 0 = off.
     pub position_prior: f32,
+    /// Weight of a structure term in the likelihood: `−β w (1 − ZNCC(y, Dp α_p))`, which
+    /// rejects flat candidates that unit-norm patches cannot tell from the target; 0 = off.
+    pub structure_weight: f32,
 }
 
 impl Extensions {
@@ -193,7 +196,7 @@ impl Extensions {
         velocity_gain: 0.0,
         wide_fraction: 0.0,
         wide_factor: 1.0,
-        wide_always: false,
+        wide_after: 1,
         lost_widen: 1.0,
         freeze_when_lost: false,
         relative_radii: false,
@@ -201,6 +204,7 @@ impl Extensions {
         scale_prior: 0.0,
         refine_particles: 0,
         position_prior: 0.0,
+        structure_weight: 0.0,
     };
 }
 
@@ -255,7 +259,7 @@ impl TrackerParams {
                     velocity_gain: 0.5,
                     wide_fraction: 0.2,
                     wide_factor: 4.0,
-                    wide_always: false,
+                    wide_after: 1,
                     lost_widen: 2.5,
                     freeze_when_lost: true,
                     relative_radii: false,
@@ -263,6 +267,7 @@ impl TrackerParams {
                     scale_prior: 0.02,
                     refine_particles: 0,
                     position_prior: 0.0,
+                    structure_weight: 0.0,
                 },
                 ..Self::preset(Preset::Paper)
             },
@@ -348,6 +353,7 @@ impl TrackerParams {
         finite_min("scale-prior", e.scale_prior, 0.0)?;
         count("refine-particles", e.refine_particles, 0, 100_000)?;
         finite_min("position-prior", e.position_prior, 0.0)?;
+        finite_min("structure-weight", e.structure_weight, 0.0)?;
         Ok(())
     }
 }

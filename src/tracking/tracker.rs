@@ -104,8 +104,6 @@ pub struct Tracker {
     low_frames: u32,
     /// Running mean of the confidence over tracked frames.
     typical_confidence: f32,
-    /// The last frame's confidence was below the loss threshold.
-    last_low: bool,
     log_w: Vec<f32>,
     /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
     velocity: (f32, f32),
@@ -233,7 +231,6 @@ impl Tracker {
             track_state: TrackState::Tracking,
             low_frames: 0,
             typical_confidence: 1.0,
-            last_low: false,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
             radii,
@@ -370,7 +367,7 @@ impl Tracker {
             (cur.w * cur.h).sqrt(),
             widen,
             self.velocity,
-            if ext.wide_always || lost || self.last_low {
+            if lost || self.low_frames >= ext.wide_after {
                 (ext.wide_fraction, ext.wide_factor)
             } else {
                 (0.0, 1.0)
@@ -440,7 +437,6 @@ impl Tracker {
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
         let low = confidence < self.loss_threshold();
-        self.last_low = low;
         if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
@@ -662,6 +658,7 @@ impl Tracker {
         let plane = &self.plane;
         let (w0, h0) = (self.w0, self.h0);
         let (beta, kappa) = (self.params.beta, self.params.kappa);
+        let structure = self.params.extensions.structure_weight;
         let zeros;
         let alpha0: &[f32] = match &self.alpha0 {
             Some(a) => a,
@@ -680,11 +677,11 @@ impl Tracker {
                         warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
                         let warp = t0.elapsed();
                         let c = code_candidate(dict, &opts, alpha0, s);
-                        (
-                            log_likelihood(c.eps_p, c.eps_n, beta, kappa),
-                            Scored::from(c),
-                            warp,
-                        )
+                        let mut lw = log_likelihood(c.eps_p, c.eps_n, beta, kappa);
+                        if structure > 0.0 {
+                            lw -= beta * structure * (1.0 - positive_structure(dict, s));
+                        }
+                        (lw, Scored::from(c), warp)
                     },
                 )
                 .collect()
@@ -717,6 +714,25 @@ impl std::ops::Deref for Scored {
     fn deref(&self) -> &Coding {
         &self.coding
     }
+}
+
+/// Extension `structure_weight`: the zero-mean correlation (in [0, 1]) between a coded
+/// candidate (`s.y`, masked pixels left out) and its positive part `Dp α_p`. Unit-L2 patches
+/// without mean removal make a flat patch (sky, road, the smeared border outside the frame)
+/// look like any template; its structure is ~0, a real target's 0.5-0.9.
+fn positive_structure(dict: &Dictionary, s: &mut CodingScratch) -> f32 {
+    let q = dict.q;
+    s.rec.clear();
+    s.rec.resize(q, 0.0);
+    for k in 0..dict.np {
+        let a = s.alpha[k];
+        if a != 0.0 {
+            for (r, d) in s.rec.iter_mut().zip(dict.atom(k)) {
+                *r += a * d;
+            }
+        }
+    }
+    zncc(&s.y, &s.rec, &s.mask).clamp(0.0, 1.0)
 }
 
 /// Zero-mean normalised cross-correlation of `a` and `b` over the pixels not in `mask`.

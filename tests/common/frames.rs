@@ -109,7 +109,7 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "velocity-gain" => p.extensions.velocity_gain = f(),
         "wide-fraction" => p.extensions.wide_fraction = f(),
         "wide-factor" => p.extensions.wide_factor = f(),
-        "wide-always" => p.extensions.wide_always = b(),
+        "wide-after" => p.extensions.wide_after = u() as u32,
         "lost-widen" => p.extensions.lost_widen = f(),
         "freeze-when-lost" => p.extensions.freeze_when_lost = b(),
         "relative-radii" => p.extensions.relative_radii = b(),
@@ -117,6 +117,7 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
         "scale-prior" => p.extensions.scale_prior = f(),
         "refine-particles" => p.extensions.refine_particles = u(),
         "position-prior" => p.extensions.position_prior = f(),
+        "structure-weight" => p.extensions.structure_weight = f(),
         _ => panic!("unknown parameter {name}"),
     }
 }
