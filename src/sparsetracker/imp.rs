@@ -94,7 +94,8 @@ overrides! {
     relative_radii: bool => extensions.relative_radii;
     estimate_top: usize => extensions.estimate_top;
     scale_prior: f32 => extensions.scale_prior;
-    wide_always: bool => extensions.wide_always;
+    wide_after: u32 => extensions.wide_after;
+    structure_weight: f32 => extensions.structure_weight;
     refine_particles: usize => extensions.refine_particles;
     position_prior: f32 => extensions.position_prior;
 }
@@ -586,7 +587,8 @@ impl ObjectImpl for SparseTracker {
                 boolean("relative-radii", "Relative radii", &b("Extension: scale r1, r2, r3 by sqrt(w*h)/32 of the initial box"), d.extensions.relative_radii),
                 uint("estimate-top", "Estimate top", &b("Extension: report the weighted mean of the best N particles; 0 = the MAP particle (paper)"), 0, 100_000, d.extensions.estimate_top as u32),
                 double("scale-prior", "Scale prior", &b("Extension: std-dev of a Gaussian prior on the per-frame log-scale change; 0 = off"), 0.0, 10.0, d.extensions.scale_prior),
-                boolean("wide-always", "Wide always", &b("Extension: draw the wide particles on every frame, not only after a low-confidence frame"), d.extensions.wide_always),
+                uint("wide-after", "Wide after", &b("Extension: use the wide particles only after this many consecutive low-confidence frames (and while lost); 0 = every frame"), 0, 100_000, d.extensions.wide_after),
+                double("structure-weight", "Structure weight", &b("Extension: weight of a zero-mean correlation term in the likelihood that rejects flat candidates; 0 = off"), 0.0, 100.0, d.extensions.structure_weight),
                 uint("refine-particles", "Refine particles", &b("Extension: particles of a second, fine search around the best particle; 0 = off"), 0, 100_000, d.extensions.refine_particles as u32),
                 double("position-prior", "Position prior", &b("Extension: std-dev of a Gaussian prior on the distance from the predicted centre, in translation spreads; 0 = off"), 0.0, 1000.0, d.extensions.position_prior),
                 glib::ParamSpecBoolean::builder("draw")
@@ -771,7 +773,8 @@ impl ObjectImpl for SparseTracker {
             }
             "estimate-top" => o.estimate_top = Some(u() as usize),
             "scale-prior" => o.scale_prior = Some(f()),
-            "wide-always" => o.wide_always = Some(value.get().expect("type checked upstream")),
+            "wide-after" => o.wide_after = Some(u()),
+            "structure-weight" => o.structure_weight = Some(f()),
             "refine-particles" => o.refine_particles = Some(u() as usize),
             "position-prior" => o.position_prior = Some(f()),
             "draw" => s.draw = value.get().expect("type checked upstream"),
@@ -850,7 +853,8 @@ impl ObjectImpl for SparseTracker {
             "relative-radii" => p.extensions.relative_radii.to_value(),
             "estimate-top" => (p.extensions.estimate_top as u32).to_value(),
             "scale-prior" => (p.extensions.scale_prior as f64).to_value(),
-            "wide-always" => p.extensions.wide_always.to_value(),
+            "wide-after" => p.extensions.wide_after.to_value(),
+            "structure-weight" => (p.extensions.structure_weight as f64).to_value(),
             "refine-particles" => (p.extensions.refine_particles as u32).to_value(),
             "position-prior" => (p.extensions.position_prior as f64).to_value(),
             "draw" => s.draw.to_value(),
