@@ -240,7 +240,10 @@ impl TrackerParams {
                 apg_tol: 1e-4,
                 occlusion_rounds: 2,
                 occlusion_smoothness: 0.1,
-                occlusion_candidates: 0,
+                // 0 runs the S-step for every particle as the paper does; the 30 most likely
+                // give the same 3-seed mean AUC on the shared set (0.502 vs 0.497) at twice
+                // the speed (README, "Choices the paper leaves open")
+                occlusion_candidates: 30,
                 antialias: true,
                 min_box_size: 4.0,
                 lost_confidence: 0.3,
@@ -250,7 +253,6 @@ impl TrackerParams {
                 extensions: Extensions::NONE,
             },
             Preset::Uav => TrackerParams {
-                occlusion_candidates: 30,
                 motion: MotionParams {
                     translation_rel: 0.05,
                     ..MotionParams::default()

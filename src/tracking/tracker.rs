@@ -109,6 +109,8 @@ pub struct Tracker {
     velocity: (f32, f32),
     /// r1, r2, r3 after the optional scaling with the target size.
     radii: (f32, f32, f32),
+    /// Occlusion mask S of the last result, template grid, row-major.
+    mask: Vec<bool>,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -234,6 +236,7 @@ impl Tracker {
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
             radii,
+            mask: vec![false; params.template_size * params.template_size],
             params,
         };
         Ok(t)
@@ -262,6 +265,29 @@ impl Tracker {
     /// The current box, unclamped.
     pub fn bbox(&self) -> BBox {
         self.state.to_box(self.w0, self.h0)
+    }
+
+    /// The occlusion mask S of the last result on the `side x side` template grid (row-major),
+    /// and `side`.
+    pub fn occlusion_mask(&self) -> (&[bool], usize) {
+        (&self.mask, self.dict.side)
+    }
+
+    /// The occluded template cells of the last result as frame-pixel boxes (the axis-aligned
+    /// box split into `side x side` cells; rotation and skew are ignored), for drawing.
+    pub fn occluded_cells(&self) -> Vec<BBox> {
+        let b = self.bbox();
+        let side = self.dict.side;
+        let (cw, ch) = (b.w / side as f32, b.h / side as f32);
+        self.mask
+            .iter()
+            .enumerate()
+            .filter(|(_, &m)| m)
+            .map(|(i, _)| {
+                let (cx, cy) = ((i % side) as f32, (i / side) as f32);
+                BBox::new(b.x + cx * cw, b.y + cy * ch, cw, ch)
+            })
+            .collect()
     }
 
     /// The output for the initialisation frame (reports the initial box).
@@ -436,6 +462,8 @@ impl Tracker {
             .unwrap_or_else(|| vec![0.0; self.dict.n()]);
         let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
+        self.mask.clear();
+        self.mask.extend_from_slice(&s.mask);
         let low = confidence < self.loss_threshold();
         if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
