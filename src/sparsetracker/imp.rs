@@ -267,6 +267,8 @@ type Processed = (FrameReport, Vec<TrackerEvent>, Vec<(TrackerEvent, String)>);
 /// The result for one buffer, decided under the state lock and acted on after it.
 struct FrameReport {
     bbox: Option<BBox>,
+    /// Occluded template cells in frame pixels, filled only when drawing the mask.
+    mask_cells: Vec<BBox>,
     confidence: f32,
     occlusion: f32,
     status: SparseTrackerState,
@@ -416,6 +418,7 @@ impl SparseTracker {
 
         let mut report = FrameReport {
             bbox: None,
+            mask_cells: Vec::new(),
             confidence: 0.0,
             occlusion: 0.0,
             status: state.status,
@@ -440,6 +443,9 @@ impl SparseTracker {
             } else {
                 0.0
             };
+            if settings.draw && settings.draw_mask {
+                report.mask_cells = t.occluded_cells();
+            }
             report.occlusion = if out.occlusion.is_finite() {
                 out.occlusion
             } else {
@@ -599,7 +605,7 @@ impl ObjectImpl for SparseTracker {
                     .build(),
                 glib::ParamSpecBoolean::builder("draw-mask")
                     .nick("Draw occlusion")
-                    .blurb("With draw, also draw the occluded fraction as a red gauge inside the top edge of the box")
+                    .blurb("With draw, also paint the occluded template cells (the occlusion mask S) in red, and the occluded fraction as a red gauge inside the top edge of the box")
                     .default_value(DEFAULT_DRAW_MASK)
                     .mutable_playing()
                     .build(),
@@ -1109,6 +1115,15 @@ impl BaseTransformImpl for SparseTracker {
                             x1: (x + w) as i64,
                             y1: (y + h) as i64,
                         };
+                        for c in &report.mask_cells {
+                            let cell = Rect {
+                                x0: c.x.floor() as i64,
+                                y0: c.y.floor() as i64,
+                                x1: (c.x + c.w).ceil() as i64,
+                                y1: (c.y + c.h).ceil() as i64,
+                            };
+                            overlay::fill_rect(&mut vf, cell, &overlay::OCCLUSION);
+                        }
                         overlay::draw_target(
                             &mut vf,
                             r,
