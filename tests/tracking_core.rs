@@ -179,3 +179,42 @@ fn a_target_that_vanishes_is_reported_lost_and_boxes_stay_in_the_frame() {
     );
     assert_eq!(*states.last().unwrap(), TrackState::Lost, "{states:?}");
 }
+
+#[test]
+fn an_occluder_on_the_target_shows_in_the_mask_and_its_cells() {
+    let (w, h) = (160, 120);
+    let (mut frames, truth) = moving_square(12, w, h, w);
+    // from frame 6 a flat bright bar covers the left quarter of the target
+    for (k, f) in frames.iter_mut().enumerate().skip(6) {
+        let b = truth[k];
+        for y in b.y as usize..(b.y + b.h) as usize {
+            for x in b.x as usize..(b.x + 6.0) as usize {
+                f[y * w + x] = 255;
+            }
+        }
+    }
+    let params = TrackerParams {
+        model: Model::Occlusion,
+        ..small_params()
+    };
+    let view = |i: usize| LumaView::from_u8(&frames[i], w, h, w).unwrap();
+    let mut t = Tracker::new(params, &view(0), truth[0]).unwrap();
+    let mut seen = 0;
+    for i in 1..frames.len() {
+        let out = t.step(&view(i));
+        let (mask, side) = t.occlusion_mask();
+        assert_eq!(mask.len(), side * side);
+        let n = mask.iter().filter(|&&m| m).count();
+        assert_eq!((out.occlusion * (side * side) as f32).round() as usize, n);
+        let cells = t.occluded_cells();
+        assert_eq!(cells.len(), n);
+        let b = t.bbox();
+        for c in &cells {
+            assert!(c.x >= b.x - 1e-3 && c.x + c.w <= b.x + b.w + 1e-3);
+        }
+        if i >= 6 && n > 0 {
+            seen += 1;
+        }
+    }
+    assert!(seen > 0, "the occluder never showed in the mask");
+}
