@@ -252,23 +252,27 @@ impl TrackerParams {
                 lost_relative: 0.75,
                 extensions: Extensions::NONE,
             },
+            // Chosen by 3-seed means over the seven shared sequences (docs/RESULTS.md):
+            // velocity and loss handling helped everywhere; wide particles only pay while lost
+            // (on every frame they pull Car4 onto look-alike background); the top-k mean
+            // estimate, relative radii and the refinement pass measured worse and stay off.
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
-                    translation_rel: 0.05,
+                    translation_rel: 0.1,
                     ..MotionParams::default()
                 },
                 extensions: Extensions {
-                    velocity_gain: 0.5,
+                    velocity_gain: 0.3,
                     wide_fraction: 0.2,
                     wide_factor: 4.0,
-                    wide_after: 1,
+                    wide_after: 5,
                     lost_widen: 2.5,
                     freeze_when_lost: true,
                     relative_radii: false,
-                    estimate_top: 10,
+                    estimate_top: 0,
                     scale_prior: 0.02,
                     refine_particles: 0,
-                    position_prior: 0.0,
+                    position_prior: 2.0,
                     structure_weight: 0.0,
                 },
                 ..Self::preset(Preset::Paper)
