@@ -49,7 +49,6 @@ position-prior position-prior=0
 scale-prior scale-prior=0
 freeze-when-lost freeze-when-lost=false
 lost-widen lost-widen=1
-estimate-top estimate-top=0
 OPTIONS
 
 mkdir -p docs/plots
