@@ -42,11 +42,12 @@ pub fn params_for(
     let Kind::Sparse { model } = &spec.kind else {
         return Err("not a sparse tracker".into());
     };
-    match spec.preset.as_deref() {
-        None | Some("paper") => {}
-        Some(p) => return Err(format!("preset `{p}` unknown to the core profile")),
-    }
-    let mut p = TrackerParams::preset(Preset::Paper);
+    let preset = match spec.preset.as_deref() {
+        None => Preset::default(),
+        Some(name) => Preset::from_name(name)
+            .ok_or_else(|| format!("preset `{name}` unknown to the core profile"))?,
+    };
+    let mut p = TrackerParams::preset(preset);
     p.model = model_from(model)?;
     p.seed = seed;
     let mut ignored = Vec::new();
