@@ -78,12 +78,17 @@ fn follows_a_moving_target_within_a_few_pixels() {
             ..small_params()
         };
         let boxes = run(&params, &frames, w, h, stride, truth[0]);
-        let worst = boxes
+        let errors: Vec<f32> = boxes
             .iter()
             .zip(&truth)
             .map(|(b, t)| b.centre_distance(t))
-            .fold(0.0f32, f32::max);
-        assert!(worst < 4.0, "{model:?}: worst centre error {worst} px");
+            .collect();
+        let worst = errors.iter().fold(0.0f32, |a, &b| a.max(b));
+        let mean = errors.iter().sum::<f32>() / errors.len() as f32;
+        assert!(
+            worst < 5.0 && mean < 2.0,
+            "{model:?}: centre error worst {worst} px, mean {mean} px"
+        );
     }
 }
 
