@@ -58,7 +58,7 @@ cp "$OUT"/plots/*.png docs/plots/
     cat <<HEADER
 # Results
 
-sparsetracker (the paper preset's Models A-D and the default `uav` preset) and GStreamer's own \`cvtracker\` (OpenCV 4.6, Debian 12
+sparsetracker (the paper preset's Models A-D and the default \`uav\` preset) and GStreamer's own \`cvtracker\` (OpenCV 4.6, Debian 12
 package gstreamer1.0-opencv) on the shared sequences, one-pass evaluation, every tracker in a
 real pipeline on the same decoded frames:
 
@@ -68,8 +68,9 @@ real pipeline on the same decoded frames:
 
 Regenerate everything (tables, JSON, plots; about 15-40 minutes on 2 cores, depending on seeds):
 
-    scripts/results.sh            # = cargo run --release --example evaluate -- --ablation \\
+    scripts/results.sh            # = cargo run --release --example evaluate -- --tracker ... \\
                                   #     --cv-baselines --seeds $SEEDS --profile --out $OUT SEQ_DIR...
+                                  #   then examples/track_core for the extension ablation
 
 - paper-A..D: the \`paper\` preset (Table III, no extensions) with Model A = full (L1 + temporal
   + occlusion), B = l1, C = temporal, D = occlusion (the paper's Table VII/VIII ablation);
@@ -104,6 +105,8 @@ decoded once with the \`image\` crate), the default preset minus one extension p
 ABLATION
     cat "$ABL"
     echo
+    # hand-kept notes of the exploration (kept across regenerations)
+    [ -f docs/results-notes.md ] && cat docs/results-notes.md
     echo "## Per-sequence plots"
     echo
     for s in $SEQS; do
