@@ -1123,3 +1123,29 @@ fn concurrent_retargeting_while_playing() {
         }
     }
 }
+
+#[test]
+fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", boxed(&init_box_for(0)))],
+    );
+    r.push_scene(0);
+    r.push_scene(1);
+    // a concealed frame: garbage pixels flagged CORRUPTED
+    let mut b = buffer(&r.info, &vec![0u8; (W * H) as usize], 2);
+    b.get_mut().unwrap().set_flags(gst::BufferFlags::CORRUPTED);
+    r.h.push(b).unwrap();
+    let out = r.h.pull().unwrap();
+    assert!(rois(&out, W, H).is_empty(), "a corrupted buffer got a ROI");
+    for i in 3..8 {
+        r.push_scene(i);
+    }
+    let c = drain(&r.bus);
+    assert_eq!(c.errors, 0);
+    let last = c.frames.last().unwrap();
+    assert_eq!(last.state, SparseTrackerState::Tracking);
+    assert!(centre_err(last, 7) < 5.0, "{last:?}");
+}

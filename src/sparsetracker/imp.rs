@@ -408,7 +408,10 @@ impl SparseTracker {
                 }
             }
         }
-        if output.is_none() {
+        // a buffer flagged CORRUPTED (a decoder's concealed frame) is passed through untracked:
+        // no ROI, a NaN CSV row, and nothing of it reaches the tracker's templates
+        let corrupted = buf.flags().contains(gst::BufferFlags::CORRUPTED);
+        if output.is_none() && !corrupted {
             if let Some(t) = state.tracker.as_mut() {
                 output = Some(t.step(&luma));
             }
