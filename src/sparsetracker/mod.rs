@@ -81,6 +81,7 @@ mod frame;
 mod imp;
 mod meta;
 mod overlay;
+mod settings;
 
 /// Name of the per-frame message structure and of the ROI params structure.
 pub const MESSAGE_NAME: &str = "sparsetracker";
