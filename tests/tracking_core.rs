@@ -223,3 +223,59 @@ fn an_occluder_on_the_target_shows_in_the_mask_and_its_cells() {
     }
     assert!(seen > 0, "the occluder never showed in the mask");
 }
+
+/// Random geometry, strides, bit depths, boxes and frame content: `Tracker::new` is Ok or a
+/// typed error, `step` never panics, and every reported box is finite and inside the frame.
+#[test]
+fn random_geometry_never_panics_and_boxes_stay_in_the_frame() {
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed
+    };
+    let params = TrackerParams {
+        particles: 40,
+        template_size: 8,
+        ..TrackerParams::default()
+    };
+    let mut accepted = 0;
+    for _ in 0..150 {
+        let w = 1 + (next() % 90) as usize;
+        let h = 1 + (next() % 70) as usize;
+        let stride = w + (next() % 9) as usize;
+        let sixteen = next() % 3 == 0;
+        let rnd = |n: u64| (n % 2000) as f32 / 10.0 - 50.0;
+        let b = BBox::new(rnd(next()), rnd(next()), rnd(next()), rnd(next()));
+        let frames: Vec<Vec<u16>> = (0..4)
+            .map(|_| (0..stride * h).map(|_| (next() % 65536) as u16).collect())
+            .collect();
+        let bytes: Vec<Vec<u8>> = frames
+            .iter()
+            .map(|f| f.iter().map(|&v| (v >> 8) as u8).collect())
+            .collect();
+        let view = |i: usize| {
+            if sixteen {
+                LumaView::from_u16(&frames[i], w, h, stride).unwrap()
+            } else {
+                LumaView::from_u8(&bytes[i], w, h, stride).unwrap()
+            }
+        };
+        let Ok(mut t) = Tracker::new(params.clone(), &view(0), b) else {
+            continue;
+        };
+        accepted += 1;
+        for i in 1..4 {
+            let out = t.step(&view(i));
+            let o = out.bbox;
+            assert!(o.is_finite() && out.confidence.is_finite(), "{out:?}");
+            assert!(o.x >= 0.0 && o.y >= 0.0, "{o:?} in {w}x{h}");
+            assert!(
+                o.x + o.w <= w as f32 + 1e-3 && o.y + o.h <= h as f32 + 1e-3,
+                "{o:?} in {w}x{h}"
+            );
+        }
+    }
+    assert!(accepted > 10, "only {accepted} random boxes were accepted");
+}
