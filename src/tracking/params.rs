@@ -86,6 +86,13 @@ pub struct MotionParams {
     pub skew: f32,
 }
 
+impl MotionParams {
+    /// Translation spread in pixels for a target of geometric size `size` = sqrt(w h).
+    pub fn translation_sigma(&self, size: f32) -> f32 {
+        self.translation.max(self.translation_rel * size)
+    }
+}
+
 impl Default for MotionParams {
     fn default() -> Self {
         // The paper gives no spreads ("adjusting the translation parameters"); these are the

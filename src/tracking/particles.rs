@@ -85,7 +85,7 @@ impl ParticleSet {
         wide: (f32, f32),
         rng: &mut TrackerRng,
     ) {
-        let sigma_t = m.translation.max(m.translation_rel * size) * widen;
+        let sigma_t = m.translation_sigma(size) * widen;
         let n = self.states.len();
         let n_wide = ((wide.0 * n as f32).round() as usize).min(n);
         for (i, s) in self.states.iter_mut().enumerate() {

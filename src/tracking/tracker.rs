@@ -47,6 +47,18 @@ pub struct StepProfile {
     pub candidates: u64,
 }
 
+impl StepProfile {
+    /// Adds one coded candidate's time and iteration counts.
+    fn count(&mut self, c: &Candidate) {
+        self.warp += c.warp;
+        self.apg += c.coding.apg_time;
+        self.graph_cut += c.coding.cut_time;
+        self.apg_iterations += c.coding.apg_iterations as u64;
+        self.rounds += c.coding.rounds as u64;
+        self.candidates += 1;
+    }
+}
+
 impl std::ops::AddAssign for StepProfile {
     fn add_assign(&mut self, o: Self) {
         self.prepare += o.prepare;
@@ -411,7 +423,12 @@ impl Tracker {
         if occlusion && !all_occ {
             // second pass: the occlusion alternation for the most likely candidates only
             let mut order: Vec<usize> = (0..results.len()).collect();
-            order.sort_by(|&a, &b| results[b].0.total_cmp(&results[a].0).then(a.cmp(&b)));
+            order.sort_by(|&a, &b| {
+                results[b]
+                    .log_w
+                    .total_cmp(&results[a].log_w)
+                    .then(a.cmp(&b))
+            });
             order.truncate(p.occlusion_candidates);
             let states: Vec<AffineState> =
                 order.iter().map(|&i| self.particles.states[i]).collect();
@@ -421,16 +438,11 @@ impl Tracker {
             }
         }
         let t_lik = Instant::now();
+        let prior = self.log_prior();
         self.log_w.clear();
-        for (k, (lw, c, warp)) in results.iter().enumerate() {
-            let lw = *lw + self.log_prior(&self.particles.states[k]);
-            self.log_w.push(lw);
-            prof.warp += *warp;
-            prof.apg += c.report_time.0;
-            prof.graph_cut += c.report_time.1;
-            prof.apg_iterations += c.apg_iterations as u64;
-            prof.rounds += c.rounds as u64;
-            prof.candidates += 1;
+        for (c, st) in results.iter().zip(&self.particles.states) {
+            self.log_w.push(c.log_w + prior.at(st));
+            prof.count(c);
         }
         // line 14 and 16: weights and the MAP particle
         let mut best = self.particles.weigh(&self.log_w);
@@ -523,28 +535,22 @@ impl Tracker {
         }
     }
 
-    /// Log-priors added to the likelihood by the extensions `scale_prior` (on the log-scale
-    /// change) and `position_prior` (on the distance from the predicted centre, in units of the
-    /// translation spread); 0 in the paper.
-    fn log_prior(&self, s: &AffineState) -> f32 {
+    /// The log-priors that the extensions `scale_prior` (on the log-scale change) and
+    /// `position_prior` (on the distance from the predicted centre, in units of the translation
+    /// spread) add to the likelihood; both 0 in the paper. Built once per frame.
+    fn log_prior(&self) -> LogPrior {
         let e = &self.params.extensions;
-        let mut lp = 0.0;
-        if e.scale_prior > 0.0 {
-            let ds = (s.scale / self.state.scale).ln();
-            lp -= 0.5 * (ds / e.scale_prior).powi(2);
+        let cur = self.state.to_box(self.w0, self.h0);
+        let sigma = self.params.motion.translation_sigma((cur.w * cur.h).sqrt()) * e.position_prior;
+        LogPrior {
+            scale: self.state.scale,
+            scale_sigma: e.scale_prior,
+            centre: (
+                self.state.cx + self.velocity.0,
+                self.state.cy + self.velocity.1,
+            ),
+            position_sigma: sigma,
         }
-        if e.position_prior > 0.0 {
-            let cur = self.state.to_box(self.w0, self.h0);
-            let m = &self.params.motion;
-            let sigma = m
-                .translation
-                .max(m.translation_rel * (cur.w * cur.h).sqrt())
-                * e.position_prior;
-            let dx = s.cx - (self.state.cx + self.velocity.0);
-            let dy = s.cy - (self.state.cy + self.velocity.1);
-            lp -= 0.5 * (dx * dx + dy * dy) / (sigma * sigma);
-        }
-        lp
     }
 
     /// Extension `refine_particles`: a second, fine search around the MAP particle. The refined
@@ -560,10 +566,7 @@ impl Tracker {
         let p = &self.params;
         let centre = self.particles.states[best];
         let cur = centre.to_box(self.w0, self.h0);
-        let sigma_t = 0.25
-            * p.motion
-                .translation
-                .max(p.motion.translation_rel * (cur.w * cur.h).sqrt());
+        let sigma_t = 0.25 * p.motion.translation_sigma((cur.w * cur.h).sqrt());
         let count = count.min(self.particles.len());
         let mut states = Vec::with_capacity(count);
         for _ in 0..count {
@@ -574,17 +577,14 @@ impl Tracker {
             states.push(s);
         }
         let scored = self.score(&states, self.coding_options(occlusion));
+        let prior = self.log_prior();
         let w = &self.particles.weights;
         let mut order: Vec<usize> = (0..w.len()).collect();
         order.sort_by(|&a, &b| w[a].total_cmp(&w[b]).then(a.cmp(&b)));
         for (k, &slot) in order.iter().filter(|&&i| i != best).take(count).enumerate() {
-            let lw = scored[k].0 + self.log_prior(&states[k]);
+            self.log_w[slot] = scored[k].log_w + prior.at(&states[k]);
             self.particles.states[slot] = states[k];
-            self.log_w[slot] = lw;
-            prof.warp += scored[k].2;
-            prof.apg += scored[k].1.report_time.0;
-            prof.graph_cut += scored[k].1.report_time.1;
-            prof.candidates += 1;
+            prof.count(&scored[k]);
         }
         self.particles.weigh(&self.log_w)
     }
@@ -681,7 +681,7 @@ impl Tracker {
 
     /// Scores candidate states in parallel. Each is independent and written to its own slot,
     /// so the result does not depend on the thread count.
-    fn score(&self, states: &[AffineState], opts: CodingOptions) -> Vec<(f32, Scored, Duration)> {
+    fn score(&self, states: &[AffineState], opts: CodingOptions) -> Vec<Candidate> {
         let dict = &self.dict;
         let plane = &self.plane;
         let (w0, h0) = (self.w0, self.h0);
@@ -704,12 +704,16 @@ impl Tracker {
                         let t0 = Instant::now();
                         warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
                         let warp = t0.elapsed();
-                        let c = code_candidate(dict, &opts, alpha0, s);
-                        let mut lw = log_likelihood(c.eps_p, c.eps_n, beta, kappa);
+                        let coding = code_candidate(dict, &opts, alpha0, s);
+                        let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
                         if structure > 0.0 {
-                            lw -= beta * structure * (1.0 - positive_structure(dict, s));
+                            log_w -= beta * structure * (1.0 - positive_structure(dict, s));
                         }
-                        (lw, Scored::from(c), warp)
+                        Candidate {
+                            log_w,
+                            coding,
+                            warp,
+                        }
                     },
                 )
                 .collect()
@@ -721,27 +725,37 @@ impl Tracker {
     }
 }
 
-/// A coding result with its time split.
+/// Per-frame constants of the extension priors, see [`Tracker::log_prior`].
 #[derive(Debug, Clone, Copy)]
-struct Scored {
-    coding: Coding,
-    report_time: (Duration, Duration),
+struct LogPrior {
+    scale: f32,
+    scale_sigma: f32,
+    centre: (f32, f32),
+    position_sigma: f32,
 }
 
-impl From<Coding> for Scored {
-    fn from(c: Coding) -> Self {
-        Scored {
-            coding: c,
-            report_time: (c.apg_time, c.cut_time),
+impl LogPrior {
+    fn at(&self, s: &AffineState) -> f32 {
+        let mut lp = 0.0;
+        if self.scale_sigma > 0.0 {
+            let ds = (s.scale / self.scale).ln();
+            lp -= 0.5 * (ds / self.scale_sigma).powi(2);
         }
+        if self.position_sigma > 0.0 {
+            let (dx, dy) = (s.cx - self.centre.0, s.cy - self.centre.1);
+            lp -= 0.5 * (dx * dx + dy * dy) / (self.position_sigma * self.position_sigma);
+        }
+        lp
     }
 }
 
-impl std::ops::Deref for Scored {
-    type Target = Coding;
-    fn deref(&self) -> &Coding {
-        &self.coding
-    }
+/// A scored candidate: log-weight (likelihood of eq. 26 plus any extension terms), its coding
+/// and the time its warp took.
+#[derive(Debug, Clone, Copy)]
+struct Candidate {
+    log_w: f32,
+    coding: Coding,
+    warp: Duration,
 }
 
 /// Extension `structure_weight`: the zero-mean correlation (in [0, 1]) between a coded
