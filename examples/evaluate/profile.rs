@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use gstsparsetrack::eval::Sequence;
 use gstsparsetrack::tracking::{
-    BBox, LumaView, Model, Preset, StepProfile, Tracker, TrackerParams,
+    BBox, LumaView, Model, Preset, StepProfile, Tracker, TrackerError, TrackerParams,
 };
 
 use super::cli::{Kind, TrackerSpec};
@@ -28,11 +28,6 @@ impl CoreProfile {
     }
 }
 
-fn parse<T: std::str::FromStr>(name: &str, v: &str) -> Result<T, String> {
-    v.parse()
-        .map_err(|_| format!("bad value `{v}` for `{name}` in the core profile"))
-}
-
 /// Core parameters equivalent to the element configuration `spec` (+ global properties).
 pub fn params_for(
     spec: &TrackerSpec,
@@ -48,49 +43,18 @@ pub fn params_for(
             .ok_or_else(|| format!("preset `{name}` unknown to the core profile"))?,
     };
     let mut p = TrackerParams::preset(preset);
-    p.model = model_from(model)?;
+    p.model = Model::from_name(model).ok_or_else(|| format!("unknown model `{model}`"))?;
     p.seed = seed;
     let mut ignored = Vec::new();
     for (k, v) in spec.props.iter().chain(global) {
-        let m = &mut p.motion;
-        match k.as_str() {
-            "model" => p.model = model_from(v)?,
-            "seed" => p.seed = parse(k, v)?,
-            "particles" => p.particles = parse(k, v)?,
-            "lambda" => p.lambda = parse(k, v)?,
-            "gamma" => p.gamma = parse(k, v)?,
-            "tau" => p.tau_deg = parse(k, v)?,
-            "xi" => p.xi = parse(k, v)?,
-            "omega" => p.omega = parse(k, v)?,
-            "r1" => p.r1 = parse(k, v)?,
-            "r2" => p.r2 = parse(k, v)?,
-            "r3" => p.r3 = parse(k, v)?,
-            "beta" => p.beta = parse(k, v)?,
-            "kappa" => p.kappa = parse(k, v)?,
-            "template-size" => p.template_size = parse(k, v)?,
-            "positive-templates" => p.positive_templates = parse(k, v)?,
-            "negative-templates" => p.negative_templates = parse(k, v)?,
-            "threads" => p.threads = parse(k, v)?,
-            "motion-translation" => m.translation = parse(k, v)?,
-            "motion-translation-rel" => m.translation_rel = parse(k, v)?,
-            "motion-scale" => m.scale = parse(k, v)?,
-            "motion-aspect" => m.aspect = parse(k, v)?,
-            "motion-rotation" => m.rotation = parse(k, v)?,
-            "motion-skew" => m.skew = parse(k, v)?,
-            _ => ignored.push(k.clone()),
+        match p.set(k, v) {
+            Ok(()) => {}
+            // element-only properties (draw, label, ...) do not concern the core
+            Err(TrackerError::UnknownParameter(_)) => ignored.push(k.clone()),
+            Err(e) => return Err(format!("{e} in the core profile")),
         }
     }
     Ok((p, ignored))
-}
-
-fn model_from(nick: &str) -> Result<Model, String> {
-    Ok(match nick {
-        "full" => Model::Full,
-        "l1" => Model::L1,
-        "temporal" => Model::Temporal,
-        "occlusion" => Model::Occlusion,
-        _ => return Err(format!("unknown model `{nick}`")),
-    })
 }
 
 fn decode(path: &std::path::Path) -> Result<image::GrayImage, String> {

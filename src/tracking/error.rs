@@ -11,6 +11,10 @@ pub enum TrackerError {
         value: f64,
         reason: &'static str,
     },
+    /// No parameter has this name.
+    UnknownParameter(String),
+    /// The text is not a valid value for the parameter.
+    BadValue { name: String, value: String },
     /// The pixel buffer does not hold `height` rows of `stride` elements, or stride < width.
     InvalidView {
         width: usize,
@@ -46,6 +50,10 @@ impl fmt::Display for TrackerError {
                 reason,
             } => {
                 write!(f, "invalid parameter {name} = {value}: {reason}")
+            }
+            TrackerError::UnknownParameter(name) => write!(f, "unknown parameter {name}"),
+            TrackerError::BadValue { name, value } => {
+                write!(f, "bad value {value:?} for parameter {name}")
             }
             TrackerError::InvalidView {
                 width,

@@ -35,6 +35,17 @@ pub enum Model {
 }
 
 impl Model {
+    /// The element's nick: `full`, `l1`, `temporal`, `occlusion`.
+    pub fn from_name(s: &str) -> Option<Model> {
+        match s {
+            "full" => Some(Model::Full),
+            "l1" => Some(Model::L1),
+            "temporal" => Some(Model::Temporal),
+            "occlusion" => Some(Model::Occlusion),
+            _ => None,
+        }
+    }
+
     pub fn uses_temporal(self) -> bool {
         matches!(self, Model::Full | Model::Temporal)
     }
@@ -287,6 +298,78 @@ impl TrackerParams {
         }
     }
 
+    /// Sets one parameter from text, by the element's property name (`lambda`, `r1`,
+    /// `motion-translation`, `velocity-gain`, ...): the one name-to-field map shared by the
+    /// command-line tools. The element itself maps typed property values in its settings.
+    pub fn set(&mut self, name: &str, value: &str) -> Result<(), TrackerError> {
+        let bad = || TrackerError::BadValue {
+            name: name.to_string(),
+            value: value.to_string(),
+        };
+        fn parse_with<T: std::str::FromStr>(
+            v: &str,
+            bad: impl Fn() -> TrackerError,
+        ) -> Result<T, TrackerError> {
+            v.trim().parse().map_err(|_| bad())
+        }
+        let parse_bool = || match value.trim() {
+            "true" | "1" | "yes" => Ok(true),
+            "false" | "0" | "no" => Ok(false),
+            _ => Err(bad()),
+        };
+        let p = self;
+        match name {
+            "model" => p.model = Model::from_name(value).ok_or_else(bad)?,
+            "seed" => p.seed = parse_with(value, bad)?,
+            "threads" => p.threads = parse_with(value, bad)?,
+            "min-size" => p.min_box_size = parse_with(value, bad)?,
+            "particles" => p.particles = parse_with(value, bad)?,
+            "lambda" => p.lambda = parse_with(value, bad)?,
+            "gamma" => p.gamma = parse_with(value, bad)?,
+            "tau" => p.tau_deg = parse_with(value, bad)?,
+            "xi" => p.xi = parse_with(value, bad)?,
+            "omega" => p.omega = parse_with(value, bad)?,
+            "r1" => p.r1 = parse_with(value, bad)?,
+            "r2" => p.r2 = parse_with(value, bad)?,
+            "r3" => p.r3 = parse_with(value, bad)?,
+            "positive-templates" => p.positive_templates = parse_with(value, bad)?,
+            "negative-templates" => p.negative_templates = parse_with(value, bad)?,
+            "beta" => p.beta = parse_with(value, bad)?,
+            "kappa" => p.kappa = parse_with(value, bad)?,
+            "template-size" => p.template_size = parse_with(value, bad)?,
+            "motion-translation" => p.motion.translation = parse_with(value, bad)?,
+            "motion-translation-rel" => p.motion.translation_rel = parse_with(value, bad)?,
+            "motion-scale" => p.motion.scale = parse_with(value, bad)?,
+            "motion-aspect" => p.motion.aspect = parse_with(value, bad)?,
+            "motion-rotation" => p.motion.rotation = parse_with(value, bad)?,
+            "motion-skew" => p.motion.skew = parse_with(value, bad)?,
+            "apg-max-iters" => p.apg_max_iters = parse_with(value, bad)?,
+            "apg-tol" => p.apg_tol = parse_with(value, bad)?,
+            "occlusion-rounds" => p.occlusion_rounds = parse_with(value, bad)?,
+            "occlusion-smoothness" => p.occlusion_smoothness = parse_with(value, bad)?,
+            "occlusion-candidates" => p.occlusion_candidates = parse_with(value, bad)?,
+            "antialias" => p.antialias = parse_bool()?,
+            "lost-confidence" => p.lost_confidence = parse_with(value, bad)?,
+            "lost-frames" => p.lost_frames = parse_with(value, bad)?,
+            "reacquire-confidence" => p.reacquire_confidence = parse_with(value, bad)?,
+            "lost-relative" => p.lost_relative = parse_with(value, bad)?,
+            "velocity-gain" => p.extensions.velocity_gain = parse_with(value, bad)?,
+            "wide-fraction" => p.extensions.wide_fraction = parse_with(value, bad)?,
+            "wide-factor" => p.extensions.wide_factor = parse_with(value, bad)?,
+            "wide-after" => p.extensions.wide_after = parse_with(value, bad)?,
+            "lost-widen" => p.extensions.lost_widen = parse_with(value, bad)?,
+            "freeze-when-lost" => p.extensions.freeze_when_lost = parse_bool()?,
+            "relative-radii" => p.extensions.relative_radii = parse_bool()?,
+            "estimate-top" => p.extensions.estimate_top = parse_with(value, bad)?,
+            "scale-prior" => p.extensions.scale_prior = parse_with(value, bad)?,
+            "refine-particles" => p.extensions.refine_particles = parse_with(value, bad)?,
+            "position-prior" => p.extensions.position_prior = parse_with(value, bad)?,
+            "structure-weight" => p.extensions.structure_weight = parse_with(value, bad)?,
+            _ => return Err(TrackerError::UnknownParameter(name.to_string())),
+        }
+        Ok(())
+    }
+
     /// Checks every range; the first bad value is reported.
     pub fn validate(&self) -> Result<(), TrackerError> {
         fn bad(name: &'static str, value: f64, reason: &'static str) -> TrackerError {
@@ -390,6 +473,31 @@ mod tests {
         for preset in Preset::ALL {
             assert_eq!(Preset::from_name(preset.name()), Some(preset));
         }
+    }
+
+    #[test]
+    fn set_by_name_reaches_nested_fields_and_reports_bad_input() {
+        let mut p = TrackerParams::default();
+        p.set("motion-translation", "7.5").unwrap();
+        p.set("velocity-gain", "0.25").unwrap();
+        p.set("freeze-when-lost", "false").unwrap();
+        p.set("model", "l1").unwrap();
+        p.set("particles", " 200 ").unwrap();
+        assert_eq!(p.motion.translation, 7.5);
+        assert_eq!(p.extensions.velocity_gain, 0.25);
+        assert!(!p.extensions.freeze_when_lost);
+        assert_eq!((p.model, p.particles), (Model::L1, 200));
+        assert!(
+            matches!(p.set("draw", "true"), Err(TrackerError::UnknownParameter(n)) if n == "draw")
+        );
+        assert!(matches!(
+            p.set("particles", "-3"),
+            Err(TrackerError::BadValue { .. })
+        ));
+        assert!(matches!(
+            p.set("model", "E"),
+            Err(TrackerError::BadValue { .. })
+        ));
     }
 
     #[test]
