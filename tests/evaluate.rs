@@ -9,30 +9,8 @@ mod app;
 
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use app::cli::{parse_args, Command, Options};
-
-/// A fresh folder under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(tag: &str) -> TempDir {
-        static COUNTER: AtomicUsize = AtomicUsize::new(0);
-        let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let dir =
-            std::env::temp_dir().join(format!("evaluate-test-{}-{tag}-{n}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
-        fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = fs::remove_dir_all(&self.0);
-    }
-}
 
 const W: u32 = 192;
 const H: u32 = 144;
@@ -102,9 +80,12 @@ fn shared_sequences() -> Option<PathBuf> {
 
 #[test]
 fn synthetic_sequence_cvtracker_end_to_end() {
-    let tmp = TempDir::new("synth-cv");
-    let seq = synthetic(&tmp.0, "synth", 40);
-    let out = tmp.0.join("out");
+    let tmp = tempfile::Builder::new()
+        .prefix("synth-cv")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "synth", 40);
+    let out = tmp.path().join("out");
     let opts = options(&[
         "--quiet",
         "--tracker",
@@ -173,9 +154,12 @@ fn synthetic_sequence_sparsetracker() {
         println!("SKIPPED: the sparsetracker element is not registered in this build");
         return;
     }
-    let tmp = TempDir::new("synth-sparse");
-    let seq = synthetic(&tmp.0, "synth", 30);
-    let out = tmp.0.join("out");
+    let tmp = tempfile::Builder::new()
+        .prefix("synth-sparse")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "synth", 30);
+    let out = tmp.path().join("out");
     let opts = options(&[
         "--quiet",
         "--no-plots",
@@ -206,9 +190,12 @@ fn synthetic_sequence_sparsetracker() {
 
 #[test]
 fn core_profile_on_synthetic_sequence() {
-    let tmp = TempDir::new("profile");
-    let seq = synthetic(&tmp.0, "synth", 12);
-    let out = tmp.0.join("out");
+    let tmp = tempfile::Builder::new()
+        .prefix("profile")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "synth", 12);
+    let out = tmp.path().join("out");
     let opts = options(&[
         "--quiet",
         "--no-plots",
@@ -245,8 +232,8 @@ fn shared_sequence_when_present() {
         return;
     }
     app::pipeline::init().unwrap();
-    let tmp = TempDir::new("shared");
-    let out = tmp.0.join("out");
+    let tmp = tempfile::Builder::new().prefix("shared").tempdir().unwrap();
+    let out = tmp.path().join("out");
     let mut args = vec!["--quiet", "--no-plots", "--tracker", "cv:KCF"];
     if app::pipeline::sparsetracker_available() {
         args.extend(["--tracker", "sparse:full", "--max-frames", "40"]);
@@ -264,8 +251,8 @@ fn shared_sequence_when_present() {
     }
 }
 
-fn run_err(seq: &Path, tmp: &TempDir) -> String {
-    let out = tmp.0.join("out");
+fn run_err(seq: &Path, tmp: &tempfile::TempDir) -> String {
+    let out = tmp.path().join("out");
     let opts = options(&[
         "--quiet",
         "--tracker",
@@ -279,8 +266,8 @@ fn run_err(seq: &Path, tmp: &TempDir) -> String {
 
 #[test]
 fn missing_groundtruth_names_the_file() {
-    let tmp = TempDir::new("nogt");
-    let seq = synthetic(&tmp.0, "bad", 3);
+    let tmp = tempfile::Builder::new().prefix("nogt").tempdir().unwrap();
+    let seq = synthetic(tmp.path(), "bad", 3);
     fs::remove_file(seq.join("groundtruth_rect.txt")).unwrap();
     let e = run_err(&seq, &tmp);
     assert!(
@@ -291,8 +278,8 @@ fn missing_groundtruth_names_the_file() {
 
 #[test]
 fn fewer_boxes_than_frames_names_the_file() {
-    let tmp = TempDir::new("short");
-    let seq = synthetic(&tmp.0, "bad", 4);
+    let tmp = tempfile::Builder::new().prefix("short").tempdir().unwrap();
+    let seq = synthetic(tmp.path(), "bad", 4);
     fs::write(seq.join("groundtruth_rect.txt"), "1,2,3,4\n1,2,3,4\n").unwrap();
     let e = run_err(&seq, &tmp);
     assert!(
@@ -303,8 +290,11 @@ fn fewer_boxes_than_frames_names_the_file() {
 
 #[test]
 fn unreadable_image_names_the_file() {
-    let tmp = TempDir::new("garbage");
-    let seq = synthetic(&tmp.0, "bad", 4);
+    let tmp = tempfile::Builder::new()
+        .prefix("garbage")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "bad", 4);
     fs::write(seq.join("img/0003.jpg"), b"this is not a jpeg").unwrap();
     let e = run_err(&seq, &tmp);
     assert!(
@@ -315,8 +305,11 @@ fn unreadable_image_names_the_file() {
 
 #[test]
 fn truncated_image_names_the_file() {
-    let tmp = TempDir::new("truncated");
-    let seq = synthetic(&tmp.0, "bad", 4);
+    let tmp = tempfile::Builder::new()
+        .prefix("truncated")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "bad", 4);
     let f = seq.join("img/0002.jpg");
     let data = fs::read(&f).unwrap();
     fs::write(&f, &data[..data.len() / 3]).unwrap();
@@ -327,7 +320,7 @@ fn truncated_image_names_the_file() {
         "--tracker",
         "cv:KCF",
         "--out",
-        tmp.0.join("out").to_str().unwrap(),
+        tmp.path().join("out").to_str().unwrap(),
         seq.to_str().unwrap(),
     ])) {
         Err(e) => assert!(e.contains("0002.jpg") || e.contains("jpegdec"), "{e}"),
@@ -371,14 +364,17 @@ fn sparse_tracker_missing_is_a_clear_error() {
         println!("SKIPPED: sparsetracker is registered");
         return;
     }
-    let tmp = TempDir::new("nosparse");
-    let seq = synthetic(&tmp.0, "s", 3);
+    let tmp = tempfile::Builder::new()
+        .prefix("nosparse")
+        .tempdir()
+        .unwrap();
+    let seq = synthetic(tmp.path(), "s", 3);
     let e = app::run(&options(&[
         "--quiet",
         "--tracker",
         "sparse:full",
         "--out",
-        tmp.0.join("o").to_str().unwrap(),
+        tmp.path().join("o").to_str().unwrap(),
         seq.to_str().unwrap(),
     ]))
     .unwrap_err();

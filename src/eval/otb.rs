@@ -349,36 +349,14 @@ impl std::error::Error for OtbError {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::{AtomicUsize, Ordering};
 
     fn r(x: f64, y: f64, w: f64, h: f64) -> Option<Rect> {
         Some(Rect::new(x, y, w, h))
     }
 
-    /// A fresh folder under the system temp dir, removed on drop.
-    struct TempDir(PathBuf);
-
-    impl TempDir {
-        fn new(tag: &str) -> TempDir {
-            static COUNTER: AtomicUsize = AtomicUsize::new(0);
-            let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-            let dir =
-                std::env::temp_dir().join(format!("otb-test-{}-{tag}-{n}", std::process::id()));
-            let _ = fs::remove_dir_all(&dir);
-            fs::create_dir_all(&dir).unwrap();
-            TempDir(dir)
-        }
-    }
-
-    impl Drop for TempDir {
-        fn drop(&mut self) {
-            let _ = fs::remove_dir_all(&self.0);
-        }
-    }
-
     /// `root/NAME` with the given frame files (contents are irrelevant) and ground truth.
-    fn make_seq(root: &TempDir, frames: &[&str], gt: Option<&str>) -> PathBuf {
-        let dir = root.0.join("Seq1");
+    fn make_seq(root: &tempfile::TempDir, frames: &[&str], gt: Option<&str>) -> PathBuf {
+        let dir = root.path().join("Seq1");
         fs::create_dir_all(dir.join(FRAMES_DIR)).unwrap();
         for f in frames {
             fs::write(dir.join(FRAMES_DIR).join(f), b"not really a jpeg").unwrap();
@@ -391,9 +369,8 @@ mod tests {
 
     #[test]
     fn results_csv_reads_boxes_and_nan_rows() {
-        let dir = std::env::temp_dir().join(format!("sparsetrack-csv-{}", std::process::id()));
-        fs::create_dir_all(&dir).unwrap();
-        let p = dir.join("r.csv");
+        let dir = tempfile::Builder::new().prefix("csv").tempdir().unwrap();
+        let p = dir.path().join("r.csv");
         fs::write(
             &p,
             "frame,pts_ns,x,y,w,h,confidence,occlusion,state\n1,0,1,2,3,4,1,0,tracking\n2,,NaN,NaN,NaN,NaN,0.1,0,lost\n",
@@ -455,7 +432,7 @@ mod tests {
 
     #[test]
     fn open_success_sorted_by_name_and_filtered() {
-        let root = TempDir::new("ok");
+        let root = tempfile::Builder::new().prefix("ok").tempdir().unwrap();
         let dir = make_seq(
             &root,
             &[
@@ -487,7 +464,7 @@ mod tests {
     #[test]
     fn sort_is_by_file_name_not_number() {
         // Names are compared as strings: unpadded numbers do not sort numerically.
-        let root = TempDir::new("sort");
+        let root = tempfile::Builder::new().prefix("sort").tempdir().unwrap();
         let dir = make_seq(
             &root,
             &["b.jpg", "a.jpg", "10.jpg", "9.jpg"],
@@ -504,7 +481,7 @@ mod tests {
 
     #[test]
     fn open_missing_groundtruth() {
-        let root = TempDir::new("nogt");
+        let root = tempfile::Builder::new().prefix("nogt").tempdir().unwrap();
         let dir = make_seq(&root, &["0001.jpg"], None);
         match Sequence::open(&dir) {
             Err(OtbError::NoGroundTruth(p)) => assert_eq!(p, dir.join(GROUNDTRUTH_FILE)),
@@ -514,7 +491,7 @@ mod tests {
 
     #[test]
     fn open_fewer_boxes_than_frames() {
-        let root = TempDir::new("short");
+        let root = tempfile::Builder::new().prefix("short").tempdir().unwrap();
         let dir = make_seq(
             &root,
             &["1.jpg", "2.jpg", "3.jpg"],
@@ -537,7 +514,7 @@ mod tests {
 
     #[test]
     fn open_more_boxes_than_frames() {
-        let root = TempDir::new("long");
+        let root = tempfile::Builder::new().prefix("long").tempdir().unwrap();
         let dir = make_seq(&root, &["1.jpg"], Some("1,2,3,4\n1,2,3,4\n"));
         let err = Sequence::open(&dir).unwrap_err();
         assert!(
@@ -555,7 +532,10 @@ mod tests {
 
     #[test]
     fn open_no_frames() {
-        let root = TempDir::new("noframes");
+        let root = tempfile::Builder::new()
+            .prefix("noframes")
+            .tempdir()
+            .unwrap();
         // img/ exists but holds no image.
         let dir = make_seq(&root, &["readme.txt"], Some("1,2,3,4\n"));
         match Sequence::open(&dir) {
@@ -569,7 +549,7 @@ mod tests {
 
     #[test]
     fn open_nan_first_box() {
-        let root = TempDir::new("nan0");
+        let root = tempfile::Builder::new().prefix("nan0").tempdir().unwrap();
         let dir = make_seq(
             &root,
             &["1.jpg", "2.jpg"],
@@ -583,7 +563,7 @@ mod tests {
 
     #[test]
     fn open_parse_error_names_file_and_line() {
-        let root = TempDir::new("bad");
+        let root = tempfile::Builder::new().prefix("bad").tempdir().unwrap();
         let dir = make_seq(&root, &["1.jpg", "2.jpg"], Some("1,2,3,4\n1;2;3;4\n"));
         let err = Sequence::open(&dir).unwrap_err();
         assert!(matches!(err, OtbError::Parse { line: 2, .. }), "{err:?}");
@@ -593,8 +573,8 @@ mod tests {
 
     #[test]
     fn write_read_round_trip() {
-        let root = TempDir::new("rt");
-        let path = root.0.join("res.txt");
+        let root = tempfile::Builder::new().prefix("rt").tempdir().unwrap();
+        let path = root.path().join("res.txt");
         let boxes = vec![
             r(1.0, 2.0, 3.0, 4.0),
             None,
@@ -612,8 +592,11 @@ mod tests {
 
     #[test]
     fn read_boxes_missing_file_is_io_error() {
-        let root = TempDir::new("missing");
-        let path = root.0.join("absent.txt");
+        let root = tempfile::Builder::new()
+            .prefix("missing")
+            .tempdir()
+            .unwrap();
+        let path = root.path().join("absent.txt");
         let err = read_boxes(&path).unwrap_err();
         assert!(matches!(err, OtbError::Io { .. }));
         assert!(std::error::Error::source(&err).is_some());
