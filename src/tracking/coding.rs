@@ -56,6 +56,8 @@ pub struct CodingScratch {
     pub alpha: Vec<f32>,
     pub mask: Vec<bool>,
     corr: Vec<f32>,
+    /// Unmasked `Dᵀy`, kept so a new mask starts from it instead of correlating again.
+    corr0: Vec<f32>,
     gram: Vec<f32>,
     resid: Vec<f32>,
     unary: Vec<f32>,
@@ -73,6 +75,7 @@ impl CodingScratch {
             alpha: vec![0.0; n],
             mask: vec![false; q],
             corr: vec![0.0; n],
+            corr0: vec![0.0; n],
             gram: vec![0.0; n * n],
             resid: vec![0.0; q],
             unary: vec![0.0; q],
@@ -94,6 +97,7 @@ impl CodingScratch {
         self.new_mask.resize(q, false);
         self.alpha.resize(n, 0.0);
         self.corr.resize(n, 0.0);
+        self.corr0.resize(n, 0.0);
         self.gram.resize(n * n, 0.0);
     }
 }
@@ -107,8 +111,10 @@ pub fn code_candidate(
 ) -> Coding {
     let n = dict.n();
     s.fit(dict.q, n);
-    dict.correlate(&s.y, &mut s.corr);
-    let mut ctc: f32 = s.y.iter().map(|v| v * v).sum();
+    dict.correlate(&s.y, &mut s.corr0);
+    s.corr.copy_from_slice(&s.corr0);
+    let ctc0: f32 = s.y.iter().map(|v| v * v).sum();
+    let mut ctc = ctc0;
     s.mask.iter_mut().for_each(|m| *m = false);
     let mut masked = false;
     let mut gram_norm = dict.gram_norm;
@@ -167,9 +173,9 @@ pub fn code_candidate(
         std::mem::swap(&mut s.mask, &mut s.new_mask);
         occluded = count;
         // masked Gram, correlation and energy from the unmasked ones
-        dict.correlate(&s.y, &mut s.corr);
+        s.corr.copy_from_slice(&s.corr0);
         s.gram.copy_from_slice(&dict.gram);
-        ctc = s.y.iter().map(|v| v * v).sum();
+        ctc = ctc0;
         let q = dict.q;
         for i in (0..q).filter(|&i| s.mask[i]) {
             let yi = s.y[i];
