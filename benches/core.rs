@@ -50,5 +50,51 @@ fn bench_core(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_core);
+/// The warp alone: 600 particle states around the CarChase2 car on its 2x2-decimated plane,
+/// each warped to a 32x32 template (the per-particle cost that the fast path exists for).
+fn bench_warp(c: &mut Criterion) {
+    use gstsparsetrack::tracking::image::{warp_patch, Plane};
+    use gstsparsetrack::tracking::AffineState;
+    let Some(dir) = frames::sequences_dir() else {
+        eprintln!("SKIPPED warp bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
+        return;
+    };
+    let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
+    let f = &frames::load_grey(&seq.frames[..1])[0];
+    let view = LumaView::from_u8(&f.data, f.width, f.height, f.width).unwrap();
+    let mut plane = Plane::default();
+    Plane::decimate(&view, 8, &mut plane);
+    let r = seq.init_box().unwrap();
+    let base = AffineState::from_box(&BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32));
+    let states: Vec<AffineState> = (0..600)
+        .map(|i| {
+            let t = i as f32;
+            AffineState {
+                cx: base.cx + 30.0 * (t * 0.37).sin(),
+                cy: base.cy + 30.0 * (t * 0.73).cos(),
+                scale: 1.0 + 0.05 * (t * 0.11).sin(),
+                rotation: 0.01 * (t * 0.5).cos(),
+                ..base
+            }
+        })
+        .collect();
+    let mut out = vec![0.0f32; 32 * 32];
+    let mut group = c.benchmark_group("warp");
+    group.bench_function("P600-32x32", |b| {
+        b.iter(|| {
+            for s in &states {
+                warp_patch(&plane, s, r.w as f32, r.h as f32, 32, &mut out);
+                std::hint::black_box(&out);
+            }
+        })
+    });
+    for factor in [1usize, 8] {
+        group.bench_function(format!("decimate-1280x720-by-{factor}"), |b| {
+            b.iter(|| Plane::decimate(&view, factor, std::hint::black_box(&mut plane)))
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_core, bench_warp);
 criterion_main!(benches);

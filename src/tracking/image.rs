@@ -89,21 +89,51 @@ impl<'a> LumaView<'a> {
         self.data
     }
 
-    /// Sums each `factor x factor` block of a row range into `acc`, in [0, 1] units.
-    fn accumulate_row(&self, y: usize, factor: usize, acc: &mut [f32]) {
+    /// Writes every sample into `out` (`width * height`, rows packed) in [0, 1] units, each
+    /// value `v / full` correctly rounded, as the block means of [`Plane::decimate`] are.
+    fn copy_rows(&self, out: &mut [f32]) {
+        static LUT8: std::sync::LazyLock<[f32; 256]> =
+            std::sync::LazyLock::new(|| std::array::from_fn(|v| (v as f64 / 255.0) as f32));
+        let rows = out.chunks_exact_mut(self.width.max(1)).enumerate();
+        match self.data {
+            LumaData::U8(d) => {
+                let lut = &*LUT8;
+                for (y, o) in rows {
+                    let start = y * self.stride;
+                    for (o, &v) in o.iter_mut().zip(&d[start..start + self.width]) {
+                        *o = lut[v as usize];
+                    }
+                }
+            }
+            LumaData::U16(d) => {
+                for (y, o) in rows {
+                    let start = y * self.stride;
+                    for (o, &v) in o.iter_mut().zip(&d[start..start + self.width]) {
+                        *o = (v as f64 / 65535.0) as f32;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Adds the samples of row `y`, `factor` at a time, into the block sums `acc`; returns
+    /// the full-scale value of a sample (255 or 65535).
+    fn accumulate_row(&self, y: usize, factor: usize, acc: &mut [u32]) -> u32 {
         let start = y * self.stride;
         match self.data {
             LumaData::U8(d) => {
                 let row = &d[start..start + self.width];
                 for (a, block) in acc.iter_mut().zip(row.chunks(factor)) {
-                    *a += block.iter().map(|&v| v as u32).sum::<u32>() as f32 * (1.0 / 255.0);
+                    *a += block.iter().map(|&v| v as u32).sum::<u32>();
                 }
+                255
             }
             LumaData::U16(d) => {
                 let row = &d[start..start + self.width];
                 for (a, block) in acc.iter_mut().zip(row.chunks(factor)) {
-                    *a += block.iter().map(|&v| v as u32).sum::<u32>() as f32 * (1.0 / 65535.0);
+                    *a += block.iter().map(|&v| v as u32).sum::<u32>();
                 }
+                65535
             }
         }
     }
@@ -116,13 +146,16 @@ pub struct Plane {
     pub width: usize,
     pub height: usize,
     pub factor: usize,
+    /// Block sums of the last decimation, kept so no frame allocates.
+    sums: Vec<u32>,
 }
 
 impl Plane {
     /// Block-average `view` by `factor`. Averaging before the bilinear warp is the anti-aliasing
     /// step: a 355 px wide car warped to 32 px would otherwise sample every 11th pixel.
     pub fn decimate(view: &LumaView<'_>, factor: usize, out: &mut Plane) {
-        let factor = factor.max(1);
+        // a 64x64 block of 16-bit samples sums to at most 2^28: u32 cannot overflow
+        let factor = factor.clamp(1, 64);
         let w = view.width.div_ceil(factor);
         let h = view.height.div_ceil(factor);
         out.data.clear();
@@ -130,24 +163,42 @@ impl Plane {
         out.width = w;
         out.height = h;
         out.factor = factor;
+        if factor == 1 {
+            view.copy_rows(&mut out.data);
+            return;
+        }
+        let mut sums = std::mem::take(&mut out.sums);
         for by in 0..h {
-            let acc = &mut out.data[by * w..(by + 1) * w];
+            sums.clear();
+            sums.resize(w, 0);
             let y0 = by * factor;
             let y1 = (y0 + factor).min(view.height);
+            let mut full = 255;
             for y in y0..y1 {
-                view.accumulate_row(y, factor, acc);
+                full = view.accumulate_row(y, factor, &mut sums);
             }
-            let rows = (y1 - y0) as f32;
-            for (bx, a) in acc.iter_mut().enumerate() {
-                let cols = (view.width - bx * factor).min(factor) as f32;
-                *a /= rows * cols;
+            let rows = (y1 - y0) as u32;
+            // The mean is one division of exact integers, so an 8-bit plane and the same
+            // plane scaled to 16 bits (v * 257) give bit-identical values: 257 s / (65535 n)
+            // and s / (255 n) are the same real number, rounded once.
+            for (bx, (a, &sum)) in out.data[by * w..(by + 1) * w]
+                .iter_mut()
+                .zip(&sums)
+                .enumerate()
+            {
+                let cols = (view.width - bx * factor).min(factor) as u32;
+                *a = (sum as f64 / (full * rows * cols) as f64) as f32;
             }
         }
+        out.sums = sums;
     }
 
     /// Bilinear sample at plane coordinates, replicating the border (no panic anywhere).
     #[inline]
     fn sample(&self, x: f32, y: f32) -> f32 {
+        if self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
+            return 0.0;
+        }
         let maxx = (self.width - 1) as f32;
         let maxy = (self.height - 1) as f32;
         let x = if x.is_finite() {
@@ -175,16 +226,22 @@ impl Plane {
 }
 
 impl Plane {
-    /// Bilinear sample at `0 <= x < width - 1`, `0 <= y < height - 1`.
+    /// Bilinear sample for the fast path, where the caller has checked that `(x, y)` lies in
+    /// `[0, width - 1) x [0, height - 1)`. The cell indices are clamped to the last full cell
+    /// anyway, so every read is in bounds by construction (the largest index is
+    /// `(h - 2) w + (w - 2) + w + 1 = h w - 1`) whatever the caller passes, NaN included
+    /// (`NaN as usize` is 0). Inside the checked region the clamp changes nothing, so this
+    /// equals [`Plane::sample`] there. Requires `width, height >= 2`.
     #[inline]
     fn sample_inside(&self, x: f32, y: f32) -> f32 {
-        let x0 = x as usize;
-        let y0 = y as usize;
+        let w = self.width;
+        let x0 = (x as usize).min(w - 2);
+        let y0 = (y as usize).min(self.height - 2);
         let fx = x - x0 as f32;
         let fy = y - y0 as f32;
-        let i = y0 * self.width + x0;
+        let i = y0 * w + x0;
         let (a, b) = (self.data[i], self.data[i + 1]);
-        let (c, d) = (self.data[i + self.width], self.data[i + self.width + 1]);
+        let (c, d) = (self.data[i + w], self.data[i + w + 1]);
         let top = a + fx * (b - a);
         let bot = c + fx * (d - c);
         top + fy * (bot - top)
@@ -202,6 +259,76 @@ pub fn decimation_factor(w: f32, h: f32, side: usize) -> usize {
     f
 }
 
+/// Plane coordinates of the template grid of a state: pixel `(i, j)` samples
+/// `origin + i * di + j * dj`, an affine function of the index.
+#[derive(Debug, Clone, Copy)]
+struct WarpGrid {
+    origin: (f32, f32),
+    di: (f32, f32),
+    dj: (f32, f32),
+}
+
+impl WarpGrid {
+    fn new(plane: &Plane, state: &AffineState, w0: f32, h0: f32, side: usize) -> Self {
+        let [a11, a12, a21, a22] = state.matrix(w0, h0);
+        // frame pixel i covers [i, i+1); plane sample b sits at the centre (b + 0.5) f of its
+        // block
+        let inv = 1.0 / plane.factor.max(1) as f32;
+        let step = 1.0 / side as f32;
+        let u0 = 0.5 * step - 0.5;
+        WarpGrid {
+            origin: (
+                (state.cx + (a11 + a12) * u0) * inv - 0.5,
+                (state.cy + (a21 + a22) * u0) * inv - 0.5,
+            ),
+            di: (a11 * step * inv, a21 * step * inv),
+            dj: (a12 * step * inv, a22 * step * inv),
+        }
+    }
+
+    #[inline]
+    fn at(&self, i: usize, j: usize) -> (f32, f32) {
+        let (i, j) = (i as f32, j as f32);
+        (
+            self.origin.0 + self.di.0 * i + self.dj.0 * j,
+            self.origin.1 + self.di.1 * i + self.dj.1 * j,
+        )
+    }
+
+    /// Fills `out` row by row with `sample` at every grid point. Each row starts from its
+    /// index; along a row the step is added (converting every index to float costs a third
+    /// of the warp), so the rounding drift is bounded by `side` additions within one row.
+    #[inline]
+    fn walk(&self, side: usize, out: &mut [f32], sample: impl Fn(f32, f32) -> f32) {
+        for (j, row) in out.chunks_exact_mut(side).enumerate() {
+            let (mut x, mut y) = self.at(0, j);
+            for o in row.iter_mut() {
+                *o = sample(x, y);
+                x += self.di.0;
+                y += self.di.1;
+            }
+        }
+    }
+
+    /// Whether the fast sampler applies: the four corners are strictly inside the last full
+    /// bilinear cell. The grid's image is the convex hull of its corners, so every pixel is
+    /// then inside too, up to the rounding of the row walk; `sample_inside` clamps its cell
+    /// indices, so that rounding can never read out of bounds.
+    fn inside(&self, plane: &Plane, side: usize) -> bool {
+        if plane.width < 2 || plane.height < 2 || plane.data.len() != plane.width * plane.height {
+            return false;
+        }
+        let (maxx, maxy) = (plane.width as f32 - 1.0, plane.height as f32 - 1.0);
+        let last = side.saturating_sub(1);
+        [(0, 0), (last, 0), (0, last), (last, last)]
+            .iter()
+            .all(|&(i, j)| {
+                let (x, y) = self.at(i, j);
+                x >= 0.0 && y >= 0.0 && x < maxx && y < maxy
+            })
+    }
+}
+
 /// Warps the box of `state` (initial size `w0 x h0`) onto a `side x side` grid, row-major, and
 /// normalises it to unit L2 norm. No mean subtraction: the angle test of Algorithm 2 (τ = 35°)
 /// is calibrated for plain unit-norm patches (see README, "silent choices").
@@ -214,48 +341,20 @@ pub fn warp_patch(
     out: &mut [f32],
 ) {
     debug_assert_eq!(out.len(), side * side);
-    let [a11, a12, a21, a22] = state.matrix(w0, h0);
-    let f = plane.factor as f32;
-    // frame pixel i covers [i, i+1); plane sample b sits at the centre (b + 0.5) f of its block
-    let inv = 1.0 / f;
-    let step = 1.0 / side as f32;
-    // plane coordinates of template pixel (i, j) are affine in (i, j): origin plus steps
-    let u0 = 0.5 * step - 0.5;
-    let ox = (state.cx + (a11 + a12) * u0) * inv - 0.5;
-    let oy = (state.cy + (a21 + a22) * u0) * inv - 0.5;
-    let (dxi, dyi) = (a11 * step * inv, a21 * step * inv);
-    let (dxj, dyj) = (a12 * step * inv, a22 * step * inv);
-    let last = (side - 1) as f32;
-    let corners = [(0.0, 0.0), (last, 0.0), (0.0, last), (last, last)];
-    let inside = corners.iter().all(|&(i, j)| {
-        let x = ox + dxi * i + dxj * j;
-        let y = oy + dyi * i + dyj * j;
-        x >= 0.0 && y >= 0.0 && x < (plane.width - 1) as f32 && y < (plane.height - 1) as f32
-    });
-    for j in 0..side {
-        let row = &mut out[j * side..(j + 1) * side];
-        let (mut x, mut y) = (ox + dxj * j as f32, oy + dyj * j as f32);
-        if inside {
-            // the whole patch is inside: no clamping needed
-            for o in row.iter_mut() {
-                *o = plane.sample_inside(x, y);
-                x += dxi;
-                y += dyi;
-            }
-        } else {
-            for o in row.iter_mut() {
-                *o = plane.sample(x, y);
-                x += dxi;
-                y += dyi;
-            }
-        }
+    let grid = WarpGrid::new(plane, state, w0, h0, side);
+    if grid.inside(plane, side) {
+        // the whole patch is inside: no clamping needed
+        grid.walk(side, out, |x, y| plane.sample_inside(x, y));
+    } else {
+        grid.walk(side, out, |x, y| plane.sample(x, y));
     }
     normalise(out);
 }
 
 /// Scales `v` to unit L2 norm; a flat zero patch becomes the uniform unit vector.
 pub fn normalise(v: &mut [f32]) {
-    let n = v.iter().map(|x| x * x).sum::<f32>().sqrt();
+    // eight-lane dot product: a plain iterator sum of squares cannot vectorise
+    let n = super::apg::dot(v, v).sqrt();
     if n > 1e-12 && n.is_finite() {
         let s = 1.0 / n;
         v.iter_mut().for_each(|x| *x *= s);
@@ -297,22 +396,25 @@ mod tests {
     }
 
     #[test]
-    fn sixteen_bit_and_eight_bit_views_give_the_same_patch() {
-        let w = 40;
-        let h = 30;
+    fn sixteen_bit_and_eight_bit_views_give_bit_identical_planes() {
+        // v and v * 257 are the same grey: the element's GRAY8 and GRAY16 paths must track
+        // the same picture identically, at every decimation factor (odd sizes: partial blocks)
+        let (w, h) = (41, 29);
         let d8: Vec<u8> = (0..w * h).map(|i| ((i * 37) % 251) as u8).collect();
         let d16: Vec<u16> = d8.iter().map(|&v| v as u16 * 257).collect();
         let v8 = LumaView::from_u8(&d8, w, h, w).unwrap();
         let v16 = LumaView::from_u16(&d16, w, h, w).unwrap();
         let (mut p8, mut p16) = (Plane::default(), Plane::default());
-        Plane::decimate(&v8, 1, &mut p8);
-        Plane::decimate(&v16, 1, &mut p16);
-        let s = AffineState::from_box(&BBox::new(5.0, 5.0, 20.0, 10.0));
-        let (mut a, mut b) = (vec![0.0; 64], vec![0.0; 64]);
-        warp_patch(&p8, &s, 20.0, 10.0, 8, &mut a);
-        warp_patch(&p16, &s, 20.0, 10.0, 8, &mut b);
-        for (x, y) in a.iter().zip(&b) {
-            assert!((x - y).abs() < 1e-5);
+        for factor in [1, 2, 4, 8, 64] {
+            Plane::decimate(&v8, factor, &mut p8);
+            Plane::decimate(&v16, factor, &mut p16);
+            assert_eq!((p8.width, p8.height), (p16.width, p16.height));
+            assert_eq!(p8.data, p16.data, "factor {factor}");
+            let s = AffineState::from_box(&BBox::new(5.0, 5.0, 20.0, 10.0));
+            let (mut a, mut b) = (vec![0.0; 64], vec![0.0; 64]);
+            warp_patch(&p8, &s, 20.0, 10.0, 8, &mut a);
+            warp_patch(&p16, &s, 20.0, 10.0, 8, &mut b);
+            assert_eq!(a, b);
         }
     }
 
@@ -389,5 +491,192 @@ mod tests {
         assert_eq!(decimation_factor(63.0, 63.0, 32), 1);
         assert_eq!(decimation_factor(64.0, 64.0, 32), 2);
         assert_eq!(decimation_factor(355.0, 255.0, 32), 8);
+    }
+
+    /// The clamped path: the border-replicating sampler at every pixel of the same grid.
+    fn clamped_warp(p: &Plane, s: &AffineState, w0: f32, h0: f32, side: usize) -> Vec<f32> {
+        let mut out = vec![0.0; side * side];
+        WarpGrid::new(p, s, w0, h0, side).walk(side, &mut out, |x, y| p.sample(x, y));
+        out
+    }
+
+    /// A plane of `w x h` frame pixels decimated by `factor`, with structure everywhere.
+    fn test_plane(w: usize, h: usize, factor: usize) -> Plane {
+        let d: Vec<u8> = (0..w * h)
+            .map(|i| ((i * 7919 + i / w * 31) % 251) as u8)
+            .collect();
+        let v = LumaView::from_u8(&d, w, h, w).unwrap();
+        let mut p = Plane::default();
+        Plane::decimate(&v, factor, &mut p);
+        p
+    }
+
+    #[test]
+    fn warp_near_the_bottom_edge_of_a_decimated_plane_stays_in_bounds() {
+        // issue 8: a lost target's particles spread near the bottom edge of a 2x-decimated
+        // 1280x720 plane; the accumulated row walk drifted past height - 1 while the corner
+        // test passed, and the fast sampler read beyond the plane
+        let p = test_plane(1280, 720, 2);
+        let side = 64;
+        let mut out = vec![0.0; side * side];
+        for k in 0..2000 {
+            let t = k as f32 / 2000.0;
+            let s = AffineState {
+                cx: 200.0 + 800.0 * t,
+                cy: 700.0 + 19.9 * t,
+                scale: 0.4 + 0.3 * t,
+                aspect: 1.0,
+                rotation: 0.02 * (k as f32).sin(),
+                skew: 0.0,
+            };
+            warp_patch(&p, &s, 50.0, 50.0, side, &mut out);
+            assert!(out.iter().all(|v| v.is_finite()));
+        }
+    }
+
+    mod property {
+        use super::*;
+        use proptest::prelude::*;
+
+        /// Where the patch sits along one axis, in plane units: its low corner `d` past the
+        /// first sample, its high corner `d` before the last full cell's end, or anywhere
+        /// (a fraction of the plane, possibly far outside, or not finite).
+        #[derive(Debug, Clone, Copy)]
+        enum Anchor {
+            Low(f32),
+            High(f32),
+            Free(f32),
+        }
+
+        fn offset() -> impl Strategy<Value = f32> {
+            prop_oneof![
+                0.0f32..1e-4,
+                -1e-4f32..0.0,
+                -1e-2f32..1e-2,
+                -1.5f32..1.5,
+                Just(0.0),
+            ]
+        }
+
+        fn anchor() -> impl Strategy<Value = Anchor> {
+            prop_oneof![
+                offset().prop_map(Anchor::Low),
+                offset().prop_map(Anchor::High),
+                prop_oneof![-3.0f32..4.0, Just(f32::NAN), Just(1e30), Just(-1e30)]
+                    .prop_map(Anchor::Free),
+            ]
+        }
+
+        fn shape() -> impl Strategy<Value = AffineState> {
+            (
+                prop_oneof![1e-4f32..1e-2, 0.05f32..4.0, 10.0f32..1e4],
+                prop_oneof![0.2f32..5.0, Just(1.0)],
+                prop_oneof![-4.0f32..4.0, -0.05f32..0.05, Just(0.0)],
+                prop_oneof![-3.0f32..3.0, -0.01f32..0.01, Just(0.0)],
+            )
+                .prop_map(|(scale, aspect, rotation, skew)| AffineState {
+                    cx: 0.0,
+                    cy: 0.0,
+                    scale,
+                    aspect,
+                    rotation,
+                    skew,
+                })
+        }
+
+        /// Moves `s` so that its grid's corners sit as the anchors say.
+        fn place(
+            p: &Plane,
+            s: &mut AffineState,
+            w0: f32,
+            h0: f32,
+            side: usize,
+            a: (Anchor, Anchor),
+        ) {
+            let grid = WarpGrid::new(p, s, w0, h0, side);
+            let last = side - 1;
+            let corners = [(0, 0), (last, 0), (0, last), (last, last)].map(|(i, j)| grid.at(i, j));
+            let f = p.factor as f32;
+            let axis = |a: Anchor, lo: f32, hi: f32, size: usize| match a {
+                Anchor::Low(d) => d - lo,
+                Anchor::High(d) => size as f32 - 1.0 - d - hi,
+                Anchor::Free(t) => t * size as f32,
+            };
+            let xs = corners.map(|c| c.0);
+            let ys = corners.map(|c| c.1);
+            let fold = |v: [f32; 4]| {
+                (
+                    v.iter().copied().fold(f32::INFINITY, f32::min),
+                    v.iter().copied().fold(f32::NEG_INFINITY, f32::max),
+                )
+            };
+            let ((x_lo, x_hi), (y_lo, y_hi)) = (fold(xs), fold(ys));
+            s.cx += axis(a.0, x_lo, x_hi, p.width) * f;
+            s.cy += axis(a.1, y_lo, y_hi, p.height) * f;
+        }
+
+        type Case = (
+            usize,
+            usize,
+            usize,
+            usize,
+            AffineState,
+            f32,
+            f32,
+            (Anchor, Anchor),
+        );
+
+        fn warp_case() -> impl Strategy<Value = Case> {
+            (
+                1usize..200,
+                1usize..120,
+                proptest::sample::select(vec![1usize, 2, 4, 8, 16, 64]),
+                4usize..=64,
+                shape(),
+                1.0f32..400.0,
+                1.0f32..400.0,
+                (anchor(), anchor()),
+            )
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(4000))]
+
+            /// Every warp state, at and around every edge of planes of any size and
+            /// decimation, tiny to huge scales, any rotation and skew: no out-of-bounds read
+            /// (a panic fails the test), a finite unit-norm patch, and the fast path equal to
+            /// the clamped per-pixel path.
+            #[test]
+            fn warp_is_in_bounds_and_matches_the_clamped_path(
+                (w, h, factor, side, mut s, w0, h0, anchors) in warp_case()
+            ) {
+                let p = test_plane(w * factor.min(4), h * factor.min(4), factor);
+                place(&p, &mut s, w0, h0, side, anchors);
+                let mut fast = vec![0.0; side * side];
+                warp_patch(&p, &s, w0, h0, side, &mut fast);
+                prop_assert!(fast.iter().all(|v| v.is_finite()));
+                let n: f32 = fast.iter().map(|v| v * v).sum();
+                prop_assert!((n - 1.0).abs() < 1e-3, "norm² {}", n);
+                let mut slow = clamped_warp(&p, &s, w0, h0, side);
+                normalise(&mut slow);
+                for (a, b) in fast.iter().zip(&slow) {
+                    prop_assert!((a - b).abs() <= 1e-5, "fast {} vs clamped {} for {:?}", a, b, s);
+                }
+            }
+
+            /// The fast sampler never reads out of bounds whatever it is given.
+            #[test]
+            fn fast_sampler_is_in_bounds_for_any_coordinates(
+                w in 2usize..40, h in 2usize..40,
+                x in prop_oneof![-1e6f32..1e6, Just(f32::NAN), Just(f32::INFINITY)],
+                y in prop_oneof![-1e6f32..1e6, Just(f32::NAN), Just(f32::NEG_INFINITY)],
+            ) {
+                let p = test_plane(w, h, 1);
+                let _ = p.sample_inside(x, y);
+                if x >= 0.0 && y >= 0.0 && x < (w - 1) as f32 && y < (h - 1) as f32 {
+                    prop_assert!((p.sample_inside(x, y) - p.sample(x, y)).abs() <= 1e-6);
+                }
+            }
+        }
     }
 }

@@ -380,10 +380,27 @@ impl Tracker {
     }
 
     /// Tracks the target into `frame` (Algorithm 3, lines 4-16).
+    ///
+    /// A frame smaller than [`MIN_FRAME_SIDE`] on either side is not searched: the output
+    /// repeats the last state, clamped to that frame, with [`TrackState::Lost`], and the
+    /// tracker goes on from there with the next usable frame.
     pub fn step(&mut self, frame: &LumaView<'_>) -> TrackOutput {
         let t_start = Instant::now();
         let mut prof = StepProfile::default();
         self.frame += 1;
+        if frame.width() < MIN_FRAME_SIDE || frame.height() < MIN_FRAME_SIDE {
+            self.track_state = TrackState::Lost;
+            self.low_frames = self.params.lost_frames;
+            let bbox = self
+                .bbox()
+                .clamp_to(frame.width() as f32, frame.height() as f32);
+            return TrackOutput {
+                bbox,
+                confidence: 0.0,
+                track_state: TrackState::Lost,
+                ..self.initial_output()
+            };
+        }
         self.frame_w = frame.width();
         self.frame_h = frame.height();
         let p = self.params.clone();
