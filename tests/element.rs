@@ -1149,3 +1149,46 @@ fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
     assert_eq!(last.state, SparseTrackerState::Tracking);
     assert!(centre_err(last, 7) < 5.0, "{last:?}");
 }
+
+#[test]
+fn tracker_params_structure_sets_core_parameters_and_refuses_bad_ones() {
+    init();
+    let e = gst::ElementFactory::make("sparsetracker").build().unwrap();
+    e.set_property_from_str(
+        "tracker-params",
+        "params, velocity-gain=0.5, freeze-when-lost=false, particles=77",
+    );
+    // the named properties read the effective values
+    assert_eq!(e.property::<f64>("velocity-gain"), 0.5);
+    assert_eq!(e.property::<u32>("particles"), 77);
+    let s = e.property::<gst::Structure>("tracker-params");
+    assert_eq!(s.name(), "params");
+    assert_eq!(s.get::<f64>("velocity-gain").unwrap(), 0.5);
+    // a value that breaks a rule, or an unknown name, is refused: the old structure stays
+    e.set_property_from_str("tracker-params", "params, omega=0.05");
+    e.set_property_from_str("tracker-params", "params, no-such-thing=1");
+    let kept = e.property::<gst::Structure>("tracker-params");
+    assert_eq!(kept.get::<f64>("velocity-gain").unwrap(), 0.5);
+    // and it reaches the tracker: a few particles still follow the synthetic target
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[
+            ("init-box", boxed(&init_box_for(0))),
+            (
+                "tracker-params",
+                gst::Structure::builder("params")
+                    .field("particles", 60i32)
+                    .build()
+                    .to_value(),
+            ),
+        ],
+    );
+    for i in 0..6 {
+        let (tx, ty) = target_at(i);
+        r.h.push(buffer(&r.info, &scene(W, H, tx, ty, TS), i as u64))
+            .unwrap();
+        assert_eq!(rois(&r.h.pull().unwrap(), W, H).len(), 1);
+    }
+}

@@ -438,6 +438,28 @@ impl ObjectImpl for SparseTracker {
             }
             return;
         }
+        if name == "tracker-params" {
+            let st = value
+                .get::<Option<gst::Structure>>()
+                .expect("type checked upstream")
+                .unwrap_or_else(|| gst::Structure::new_empty(settings::TRACKER_PARAMS_NAME));
+            let mut p = self.settings.lock().unwrap().base_params();
+            match settings::apply_tracker_params(&mut p, &st) {
+                Ok(()) => {
+                    gst::info!(CAT, imp = self, "tracker-params -> {}", st);
+                    self.settings.lock().unwrap().tracker_params = st;
+                }
+                Err(reason) => {
+                    gst::warning!(CAT, imp = self, "{}", reason);
+                    gst::element_imp_warning!(
+                        self,
+                        gst::LibraryError::Settings,
+                        ["Refused {}", reason]
+                    );
+                }
+            }
+            return;
+        }
         self.settings.lock().unwrap().set(name, value);
         gst::info!(CAT, imp = self, "{} -> {:?}", name, value);
     }

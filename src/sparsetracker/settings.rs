@@ -94,7 +94,12 @@ pub(super) struct Settings {
     pub(super) post_messages: bool,
     pub(super) label: String,
     pub(super) seed_roi_type: String,
+    /// `tracker-params`: core parameters by name, applied over the preset and the overrides.
+    pub(super) tracker_params: gst::Structure,
 }
+
+/// Name of the `tracker-params` structure.
+pub(super) const TRACKER_PARAMS_NAME: &str = "params";
 
 impl Default for Settings {
     fn default() -> Self {
@@ -108,16 +113,45 @@ impl Default for Settings {
             post_messages: DEFAULT_POST_MESSAGES,
             label: DEFAULT_LABEL.to_string(),
             seed_roi_type: DEFAULT_SEED_ROI_TYPE.to_string(),
+            tracker_params: gst::Structure::new_empty(TRACKER_PARAMS_NAME),
         }
     }
 }
 
 impl Settings {
-    pub(super) fn params(&self) -> TrackerParams {
+    /// The preset with the explicitly set properties over it (without `tracker-params`).
+    pub(super) fn base_params(&self) -> TrackerParams {
         let mut p = TrackerParams::preset(self.preset.into());
         self.overrides.apply(&mut p);
         p
     }
+
+    pub(super) fn params(&self) -> TrackerParams {
+        let mut p = self.base_params();
+        // checked when set (`apply_tracker_params`), so this cannot fail
+        let _ = apply_tracker_params(&mut p, &self.tracker_params);
+        p
+    }
+}
+
+/// Sets every field of a `tracker-params` structure on `p` by name
+/// ([`TrackerParams::set`]), then validates the whole; the first problem is returned.
+pub(super) fn apply_tracker_params(
+    p: &mut TrackerParams,
+    s: &gst::StructureRef,
+) -> Result<(), String> {
+    for (name, value) in s.iter() {
+        let text = match value.get::<String>() {
+            Ok(v) => v,
+            Err(_) => value
+                .serialize()
+                .map_err(|_| format!("tracker-params: field {name} has an unusable value"))?
+                .to_string(),
+        };
+        p.set(name, &text)
+            .map_err(|e| format!("tracker-params: {e}"))?;
+    }
+    p.validate().map_err(|e| format!("tracker-params: {e}"))
 }
 
 /// Parses "x,y,w,h" (commas and/or spaces; numbers may be fractional). Empty = no box.
@@ -287,6 +321,11 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
         uint("lost-frames", "Lost frames", &b("Consecutive low-confidence frames before the target is lost"), 1, 100_000, d.lost_frames),
         double("reacquire-confidence", "Reacquire confidence", &b("Floor of the confidence at which a lost target is reacquired (the loss threshold + 0.1 at least)"), 0.0, 1.0, d.reacquire_confidence),
         double("min-size", "Minimum size", &b("Smallest box side in pixels accepted or reported as tracked"), 1.0, 65536.0, d.min_box_size),
+        glib::ParamSpecBoxed::builder::<gst::Structure>("tracker-params")
+            .nick("Tracker parameters")
+            .blurb(&b("Tracker parameters by name over the preset, e.g. \"params, particles=300, velocity-gain=0.5\""))
+            .mutable_playing()
+            .build(),
         glib::ParamSpecEnum::builder_with_default("state", SparseTrackerState::Idle)
             .nick("State")
             .blurb("What the tracker is doing (notified on change)")
@@ -442,6 +481,7 @@ impl Settings {
             "draw" => s.draw.to_value(),
             "draw-mask" => s.draw_mask.to_value(),
             "results-location" => s.results_location.to_value(),
+            "tracker-params" => s.tracker_params.to_value(),
             "post-messages" => s.post_messages.to_value(),
             "label" => s.label.to_value(),
             "seed-roi-type" => s.seed_roi_type.to_value(),
