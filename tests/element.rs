@@ -1192,3 +1192,41 @@ fn tracker_params_structure_sets_core_parameters_and_refuses_bad_ones() {
         assert_eq!(rois(&r.h.pull().unwrap(), W, H).len(), 1);
     }
 }
+
+#[test]
+fn a_target_request_on_a_corrupted_buffer_waits_for_the_first_good_one() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", boxed(&init_box_for(0)))],
+    );
+    // the very first buffer, where init-box would apply, is a concealed frame
+    let mut b = buffer(&r.info, &vec![0u8; (W * H) as usize], 0);
+    b.get_mut().unwrap().set_flags(gst::BufferFlags::CORRUPTED);
+    r.h.push(b).unwrap();
+    assert!(rois(&r.h.pull().unwrap(), W, H).is_empty());
+    let c = drain(&r.bus);
+    assert!(
+        !c.events
+            .iter()
+            .any(|e| e.kind == TrackerEventKind::Acquired),
+        "templates were built from a corrupted buffer: {:?}",
+        c.events
+    );
+    // the next good buffer starts the track, and it follows the target from there
+    assert_eq!(rois(&r.push_scene(0), W, H).len(), 1);
+    let c = drain(&r.bus);
+    let acquired: Vec<_> = c
+        .events
+        .iter()
+        .filter(|e| e.kind == TrackerEventKind::Acquired)
+        .collect();
+    assert_eq!(acquired.len(), 1);
+    assert_eq!(acquired[0].frame, 2);
+    for i in 1..6 {
+        r.push_scene(i);
+    }
+    let c = drain(&r.bus);
+    assert!(centre_err(c.frames.last().unwrap(), 5) < 5.0);
+}

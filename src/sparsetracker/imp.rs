@@ -69,8 +69,10 @@ struct State {
     next_track_id: i32,
     /// Last box reported as tracked, for the flush policy and resizes.
     last_box: Option<BBox>,
-    /// Re-initialisation asked by the stream itself (resize, flush).
+    /// Re-initialisation asked by the stream itself (resize, flush, recovery).
     internal: Option<Request>,
+    /// A request that arrived on a CORRUPTED buffer, kept for the first good one.
+    deferred: Option<Request>,
     frame: u64,
     stream_id: Option<String>,
     scratch: frame::Scratch,
@@ -88,6 +90,7 @@ impl State {
             next_track_id: 1,
             last_box: None,
             internal: None,
+            deferred: None,
             frame: 0,
             stream_id: None,
             scratch: frame::Scratch::default(),
@@ -102,6 +105,7 @@ impl State {
         self.parent_id = 0;
         self.last_box = None;
         self.internal = None;
+        self.deferred = None;
     }
 
     fn event(&self, kind: TrackerEventKind) -> TrackerEvent {
@@ -126,8 +130,13 @@ pub struct SparseTracker {
     state: Mutex<Option<State>>,
 }
 
-/// Report, events to post, and refused targets with the reason.
-type Processed = (FrameReport, Vec<TrackerEvent>, Vec<(TrackerEvent, String)>);
+/// Report, events to post, refused targets with the reason, and tracker failures.
+type Processed = (
+    FrameReport,
+    Vec<TrackerEvent>,
+    Vec<(TrackerEvent, String)>,
+    Vec<(TrackerEvent, String)>,
+);
 
 /// The result for one buffer, decided under the state lock and acted on after it.
 struct FrameReport {
@@ -192,6 +201,7 @@ impl SparseTracker {
     ) -> Result<Processed, gst::FlowError> {
         let mut events = Vec::new();
         let mut rejects = Vec::new();
+        let mut failures = Vec::new();
         let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
         let (w, h) = (info.width(), info.height());
         state.frame += 1;
@@ -230,8 +240,12 @@ impl SparseTracker {
             }
         }
 
-        let mut request = pending.or(state.internal.take());
-        if request.is_none() && state.tracker.is_none() {
+        // a buffer flagged CORRUPTED (a decoder's concealed frame) is passed through untracked:
+        // no ROI, a NaN CSV row, nothing of it reaches the templates, and a target request
+        // that lands on it waits for the first good buffer
+        let corrupted = buf.flags().contains(gst::BufferFlags::CORRUPTED);
+        let mut request = pending.or(state.deferred.take()).or(state.internal.take());
+        if request.is_none() && state.tracker.is_none() && !corrupted {
             if let Some((bbox, id)) = meta::find_seed_roi(buf, &settings.seed_roi_type) {
                 request = Some(Request {
                     bbox,
@@ -240,12 +254,23 @@ impl SparseTracker {
                 });
             }
         }
+        if corrupted {
+            state.deferred = request.take();
+        }
 
         let mut output = None;
         if let Some(req) = request {
-            let continues = matches!(req.source, TargetSource::Resize | TargetSource::Flush);
-            match Tracker::new(settings.params(), &luma, req.bbox) {
-                Ok(t) => {
+            let continues = matches!(
+                req.source,
+                TargetSource::Resize | TargetSource::Flush | TargetSource::Recovery
+            );
+            let params = settings.params();
+            let fault = self.fault_injected(settings, state.frame);
+            match guarded(|| {
+                fault();
+                Tracker::new(params, &luma, req.bbox)
+            }) {
+                Ok(Ok(t)) => {
                     let out = t.initial_output();
                     state.tracker = Some(t);
                     if !continues || state.track_id == 0 {
@@ -261,7 +286,7 @@ impl SparseTracker {
                     events.push(e);
                     output = Some(out);
                 }
-                Err(err) => {
+                Ok(Err(err)) => {
                     let mut e = state.event(TrackerEventKind::InitRejected);
                     e.bbox = Some(message_box(&req.bbox));
                     e.source = Some(req.source);
@@ -271,14 +296,22 @@ impl SparseTracker {
                         state.go_idle();
                     }
                 }
+                Err(panic) => {
+                    // initialising failed inside: nothing to fall back on
+                    failures.push(self.tracker_failed(state, panic, false));
+                }
             }
         }
-        // a buffer flagged CORRUPTED (a decoder's concealed frame) is passed through untracked:
-        // no ROI, a NaN CSV row, and nothing of it reaches the tracker's templates
-        let corrupted = buf.flags().contains(gst::BufferFlags::CORRUPTED);
         if output.is_none() && !corrupted {
             if let Some(t) = state.tracker.as_mut() {
-                output = Some(t.step(&luma));
+                let fault = self.fault_injected(settings, state.frame);
+                match guarded(|| {
+                    fault();
+                    t.step(&luma)
+                }) {
+                    Ok(out) => output = Some(out),
+                    Err(panic) => failures.push(self.tracker_failed(state, panic, true)),
+                }
             }
         }
         drop(vframe);
@@ -352,8 +385,65 @@ impl SparseTracker {
             }
             report.status = state.status;
         }
-        Ok((report, events, rejects))
+        Ok((report, events, rejects, failures))
     }
+
+    /// The tracker panicked (a defect: it must not happen). The track is dropped; after a
+    /// failed step it is re-initialised from the last good box on the next frame (same track
+    /// id, source `recovery`); a failed initialisation leaves the element idle. Returns the
+    /// `sparsetracker-error` event and the reason, posted after the state lock is released.
+    fn tracker_failed(
+        &self,
+        state: &mut State,
+        panic: String,
+        recover: bool,
+    ) -> (TrackerEvent, String) {
+        gst::error!(CAT, imp = self, "tracker failed: {}", panic);
+        let e = state.event(TrackerEventKind::Error);
+        let retry = recover.then_some(state.last_box).flatten();
+        state.tracker = None;
+        match retry {
+            Some(bbox) => {
+                state.status = SparseTrackerState::Lost;
+                state.internal = Some(Request {
+                    bbox,
+                    source: TargetSource::Recovery,
+                    parent_id: state.parent_id,
+                });
+            }
+            None => state.go_idle(),
+        }
+        (e, panic)
+    }
+
+    /// Test-only fault injection (cargo feature `fault-injection`): a closure that panics
+    /// when `frame` is listed in the `fault-frames` property, run inside the guarded call.
+    #[cfg(feature = "fault-injection")]
+    fn fault_injected(&self, settings: &Settings, frame: u64) -> impl Fn() {
+        let hit = settings.fault_frames.contains(&frame);
+        move || {
+            if hit {
+                panic!("fault injected at frame {frame}");
+            }
+        }
+    }
+
+    #[cfg(not(feature = "fault-injection"))]
+    #[inline]
+    fn fault_injected(&self, _settings: &Settings, _frame: u64) -> impl Fn() {
+        || ()
+    }
+}
+
+/// Runs tracker code with panics caught: the element is a library inside someone's pipeline,
+/// so a defect in the tracker must cost the track, never the stream.
+fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| {
+        p.downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| p.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".to_string())
+    })
 }
 
 #[glib::object_subclass]
@@ -673,7 +763,8 @@ impl BaseTransformImpl for SparseTracker {
 
         let mut guard = self.state.lock().unwrap();
         let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
-        let (report, mut events, rejects) = self.process(state, &settings, buf, pending, reset)?;
+        let (report, mut events, rejects, failures) =
+            self.process(state, &settings, buf, pending, reset)?;
         let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
         let frame_no = state.frame;
         if let Some(csv) = state.csv.as_mut() {
@@ -747,6 +838,17 @@ impl BaseTransformImpl for SparseTracker {
 
         for (e, reason) in rejects {
             self.reject(e, reason);
+        }
+        for (mut e, reason) in failures {
+            gst::element_imp_warning!(
+                self,
+                gst::LibraryError::Failed,
+                ("Tracker failed, track dropped: {}", reason)
+            );
+            e.timestamp = pts;
+            e.running_time = running_time;
+            e.reason = Some(reason);
+            self.post_event(e);
         }
         for e in events.iter_mut() {
             e.timestamp = pts;

@@ -51,6 +51,8 @@
  * sparsetracker-init-rejected (field reason; the box fields hold the refused box)
  * sparsetracker-resized       (caps changed size; old-frame-width/old-frame-height; box rescaled)
  * sparsetracker-reset         (reset signal or a new stream)
+ * sparsetracker-error         (the tracker failed inside; field reason; the track is dropped and
+ *                              re-initialised from the last good box, source=recovery)
  * ]|
  * each with timestamp, running-time, frame, track-id, x, y, width, height, confidence,
  * frame-width, frame-height and parent-id.
@@ -339,16 +341,19 @@ pub enum TrackerEventKind {
     InitRejected,
     Resized,
     Reset,
+    /// The tracker failed inside (a panic caught by the element); the track was dropped.
+    Error,
 }
 
 impl TrackerEventKind {
-    pub const ALL: [TrackerEventKind; 6] = [
+    pub const ALL: [TrackerEventKind; 7] = [
         TrackerEventKind::Acquired,
         TrackerEventKind::Lost,
         TrackerEventKind::Reacquired,
         TrackerEventKind::InitRejected,
         TrackerEventKind::Resized,
         TrackerEventKind::Reset,
+        TrackerEventKind::Error,
     ];
 
     /// The full structure name, e.g. `sparsetracker-lost`.
@@ -360,6 +365,7 @@ impl TrackerEventKind {
             TrackerEventKind::InitRejected => "sparsetracker-init-rejected",
             TrackerEventKind::Resized => "sparsetracker-resized",
             TrackerEventKind::Reset => "sparsetracker-reset",
+            TrackerEventKind::Error => "sparsetracker-error",
         }
     }
 
@@ -384,6 +390,8 @@ pub enum TargetSource {
     Resize,
     /// Re-initialisation after a flushing seek.
     Flush,
+    /// Re-initialisation from the last good box after the tracker failed inside.
+    Recovery,
 }
 
 impl TargetSource {
@@ -395,6 +403,7 @@ impl TargetSource {
             TargetSource::Navigation => "navigation",
             TargetSource::Resize => "resize",
             TargetSource::Flush => "flush",
+            TargetSource::Recovery => "recovery",
         }
     }
 
@@ -406,6 +415,7 @@ impl TargetSource {
             TargetSource::Navigation,
             TargetSource::Resize,
             TargetSource::Flush,
+            TargetSource::Recovery,
         ]
         .into_iter()
         .find(|v| v.nick() == s)

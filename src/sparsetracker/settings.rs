@@ -96,6 +96,9 @@ pub(super) struct Settings {
     pub(super) seed_roi_type: String,
     /// `tracker-params`: core parameters by name, applied over the preset and the overrides.
     pub(super) tracker_params: gst::Structure,
+    /// Test-only: frames at which the tracker is made to panic (`fault-frames`).
+    #[cfg(feature = "fault-injection")]
+    pub(super) fault_frames: Vec<u64>,
 }
 
 /// Name of the `tracker-params` structure.
@@ -114,6 +117,8 @@ impl Default for Settings {
             label: DEFAULT_LABEL.to_string(),
             seed_roi_type: DEFAULT_SEED_ROI_TYPE.to_string(),
             tracker_params: gst::Structure::new_empty(TRACKER_PARAMS_NAME),
+            #[cfg(feature = "fault-injection")]
+            fault_frames: Vec::new(),
         }
     }
 }
@@ -222,6 +227,20 @@ const NEXT_INIT: &str = "(takes effect at the next (re)initialisation)";
 
 /// Every property of the element, in gst-inspect order.
 pub(super) fn specs() -> Vec<glib::ParamSpec> {
+    #[allow(unused_mut)] // pushed to only in test builds
+    let mut v = plain_specs();
+    #[cfg(feature = "fault-injection")]
+    v.push(
+        glib::ParamSpecString::builder("fault-frames")
+            .nick("Fault frames")
+            .blurb("Test builds only: frame numbers (comma-separated) at which the tracker panics")
+            .mutable_playing()
+            .build(),
+    );
+    v
+}
+
+fn plain_specs() -> Vec<glib::ParamSpec> {
     let d = &*DEFAULTS;
     let b = |s: &str| format!("{s} {NEXT_INIT}");
     vec![
@@ -425,6 +444,16 @@ impl Settings {
                     .expect("type checked upstream")
                     .unwrap_or_default()
             }
+            #[cfg(feature = "fault-injection")]
+            "fault-frames" => {
+                s.fault_frames = value
+                    .get::<Option<String>>()
+                    .expect("type checked upstream")
+                    .unwrap_or_default()
+                    .split(',')
+                    .filter_map(|t| t.trim().parse().ok())
+                    .collect()
+            }
             _ => unimplemented!(),
         }
     }
@@ -482,6 +511,14 @@ impl Settings {
             "draw-mask" => s.draw_mask.to_value(),
             "results-location" => s.results_location.to_value(),
             "tracker-params" => s.tracker_params.to_value(),
+            #[cfg(feature = "fault-injection")]
+            "fault-frames" => s
+                .fault_frames
+                .iter()
+                .map(|f| f.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+                .to_value(),
             "post-messages" => s.post_messages.to_value(),
             "label" => s.label.to_value(),
             "seed-roi-type" => s.seed_roi_type.to_value(),
