@@ -1,22 +1,11 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Tracker parameters: Table III of the paper plus the choices the paper leaves open.
 //!
-//! | Name | Default | Purpose | Range |
-//! |---|---|---|---|
-//! | `lambda` λ | 1e-4 | L1 weight of eq. 17 | ≥ 0 |
-//! | `gamma` γ | 1e-3 | temporal-consistency weight of eq. 9 | ≥ 0 |
-//! | `tau_deg` τ | 35° | template-update angle threshold (eq. 28) | 0..=90 |
-//! | `xi` ξ | 0.1 | occluded fraction above which templates are not updated | 0..=1 |
-//! | `omega` ω | 0.3 | maximum template weight ζ | (0, 1] |
-//! | `particles` P | 600 | particle count | 1..=100000 |
-//! | `r1` | 4 px | positive sampling radius (eq. 3) | ≥ 0 |
-//! | `r2`, `r3` | 8, 30 px | negative sampling annulus (eq. 5) | 0 ≤ r2 < r3 |
-//! | `positive_templates` Np | 10 | | 1..=64 |
-//! | `negative_templates` Nn | 15 | | 0..=64 |
-//! | `beta` β, `kappa` κ | 50, 0.7 | likelihood of eq. 26 | β > 0, κ ≥ 0 |
-//! | `template_size` | 32 | template side in pixels (q = side²) | 4..=64 |
-//!
-//! The remaining fields are not in Table III; each says why it exists.
+//! Every parameter is declared once, in [`PARAMS`] (name, type, range, meaning, paper
+//! reference); the defaults are the presets' values ([`TrackerParams::preset`]; `Paper` is
+//! Table III with every extension off). The text setter, the range checks of
+//! [`TrackerParams::validate`], the element's properties and `tracker-params` fields and the
+//! README table are generated from that declaration.
 
 use super::error::TrackerError;
 
@@ -34,16 +23,19 @@ pub enum Model {
     Occlusion,
 }
 
+/// Names of the models, in [`Model::ALL`] order (the element's enum nicks).
+const MODEL_NAMES: [&str; 4] = ["full", "l1", "temporal", "occlusion"];
+
 impl Model {
-    /// The element's nick: `full`, `l1`, `temporal`, `occlusion`.
+    pub const ALL: [Model; 4] = [Model::Full, Model::L1, Model::Temporal, Model::Occlusion];
+
+    /// `full`, `l1`, `temporal` or `occlusion`.
+    pub fn name(self) -> &'static str {
+        MODEL_NAMES[self as usize]
+    }
+
     pub fn from_name(s: &str) -> Option<Model> {
-        match s {
-            "full" => Some(Model::Full),
-            "l1" => Some(Model::L1),
-            "temporal" => Some(Model::Temporal),
-            "occlusion" => Some(Model::Occlusion),
-            _ => None,
-        }
+        Model::ALL.into_iter().find(|m| m.name() == s)
     }
 
     pub fn uses_temporal(self) -> bool {
@@ -298,161 +290,372 @@ impl TrackerParams {
         }
     }
 
-    /// Sets one parameter from text, by the element's property name (`lambda`, `r1`,
-    /// `motion-translation`, `velocity-gain`, ...): the one name-to-field map shared by the
-    /// command-line tools. The element itself maps typed property values in its settings.
+    /// Sets one parameter from text by its name in [`PARAMS`] (`lambda`, `r1`,
+    /// `motion-translation`, `velocity-gain`, ...). Only the type is checked here; ranges and
+    /// the rules between parameters are [`TrackerParams::validate`]'s.
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), TrackerError> {
-        let bad = || TrackerError::BadValue {
+        let decl = ParamDecl::find(name)
+            .ok_or_else(|| TrackerError::UnknownParameter(name.to_string()))?;
+        let v = decl.parse(value).ok_or_else(|| TrackerError::BadValue {
             name: name.to_string(),
             value: value.to_string(),
-        };
-        fn parse_with<T: std::str::FromStr>(
-            v: &str,
-            bad: impl Fn() -> TrackerError,
-        ) -> Result<T, TrackerError> {
-            v.trim().parse().map_err(|_| bad())
-        }
-        let parse_bool = || match value.trim() {
-            "true" | "1" | "yes" => Ok(true),
-            "false" | "0" | "no" => Ok(false),
-            _ => Err(bad()),
-        };
-        let p = self;
-        match name {
-            "model" => p.model = Model::from_name(value).ok_or_else(bad)?,
-            "seed" => p.seed = parse_with(value, bad)?,
-            "threads" => p.threads = parse_with(value, bad)?,
-            "min-size" => p.min_box_size = parse_with(value, bad)?,
-            "particles" => p.particles = parse_with(value, bad)?,
-            "lambda" => p.lambda = parse_with(value, bad)?,
-            "gamma" => p.gamma = parse_with(value, bad)?,
-            "tau" => p.tau_deg = parse_with(value, bad)?,
-            "xi" => p.xi = parse_with(value, bad)?,
-            "omega" => p.omega = parse_with(value, bad)?,
-            "r1" => p.r1 = parse_with(value, bad)?,
-            "r2" => p.r2 = parse_with(value, bad)?,
-            "r3" => p.r3 = parse_with(value, bad)?,
-            "positive-templates" => p.positive_templates = parse_with(value, bad)?,
-            "negative-templates" => p.negative_templates = parse_with(value, bad)?,
-            "beta" => p.beta = parse_with(value, bad)?,
-            "kappa" => p.kappa = parse_with(value, bad)?,
-            "template-size" => p.template_size = parse_with(value, bad)?,
-            "motion-translation" => p.motion.translation = parse_with(value, bad)?,
-            "motion-translation-rel" => p.motion.translation_rel = parse_with(value, bad)?,
-            "motion-scale" => p.motion.scale = parse_with(value, bad)?,
-            "motion-aspect" => p.motion.aspect = parse_with(value, bad)?,
-            "motion-rotation" => p.motion.rotation = parse_with(value, bad)?,
-            "motion-skew" => p.motion.skew = parse_with(value, bad)?,
-            "apg-max-iters" => p.apg_max_iters = parse_with(value, bad)?,
-            "apg-tol" => p.apg_tol = parse_with(value, bad)?,
-            "occlusion-rounds" => p.occlusion_rounds = parse_with(value, bad)?,
-            "occlusion-smoothness" => p.occlusion_smoothness = parse_with(value, bad)?,
-            "occlusion-candidates" => p.occlusion_candidates = parse_with(value, bad)?,
-            "antialias" => p.antialias = parse_bool()?,
-            "lost-confidence" => p.lost_confidence = parse_with(value, bad)?,
-            "lost-frames" => p.lost_frames = parse_with(value, bad)?,
-            "reacquire-confidence" => p.reacquire_confidence = parse_with(value, bad)?,
-            "lost-relative" => p.lost_relative = parse_with(value, bad)?,
-            "velocity-gain" => p.extensions.velocity_gain = parse_with(value, bad)?,
-            "wide-fraction" => p.extensions.wide_fraction = parse_with(value, bad)?,
-            "wide-factor" => p.extensions.wide_factor = parse_with(value, bad)?,
-            "wide-after" => p.extensions.wide_after = parse_with(value, bad)?,
-            "lost-widen" => p.extensions.lost_widen = parse_with(value, bad)?,
-            "freeze-when-lost" => p.extensions.freeze_when_lost = parse_bool()?,
-            "relative-radii" => p.extensions.relative_radii = parse_bool()?,
-            "estimate-top" => p.extensions.estimate_top = parse_with(value, bad)?,
-            "scale-prior" => p.extensions.scale_prior = parse_with(value, bad)?,
-            "refine-particles" => p.extensions.refine_particles = parse_with(value, bad)?,
-            "position-prior" => p.extensions.position_prior = parse_with(value, bad)?,
-            "structure-weight" => p.extensions.structure_weight = parse_with(value, bad)?,
-            _ => return Err(TrackerError::UnknownParameter(name.to_string())),
-        }
-        Ok(())
+        })?;
+        decl.set(self, v).map_err(|()| TrackerError::BadValue {
+            name: name.to_string(),
+            value: value.to_string(),
+        })
     }
 
-    /// Checks every range; the first bad value is reported.
+    /// Checks every parameter against its declared range, then the rules between parameters
+    /// ([`RULES`]); the first problem is reported.
     pub fn validate(&self) -> Result<(), TrackerError> {
-        fn bad(name: &'static str, value: f64, reason: &'static str) -> TrackerError {
-            TrackerError::InvalidParameter {
-                name,
-                value,
-                reason,
+        for decl in PARAMS {
+            let v = decl.get(self);
+            if !decl.range.contains(v) {
+                return Err(TrackerError::InvalidParameter {
+                    name: decl.name,
+                    value: v.as_f64(),
+                    reason: "out of range",
+                });
             }
         }
-        fn finite_min(name: &'static str, v: f32, min: f32) -> Result<(), TrackerError> {
-            if !v.is_finite() || v < min {
-                return Err(bad(
-                    name,
-                    v as f64,
-                    "must be finite and not below its minimum",
-                ));
+        for rule in RULES {
+            if !(rule.holds)(self) {
+                return Err(TrackerError::InvalidParameter {
+                    name: rule.name,
+                    value: ParamDecl::find(rule.name).map_or(f64::NAN, |d| d.get(self).as_f64()),
+                    reason: rule.text,
+                });
             }
-            Ok(())
         }
-        fn in_range(name: &'static str, v: f32, lo: f32, hi: f32) -> Result<(), TrackerError> {
-            if !(v.is_finite() && v >= lo && v <= hi) {
-                return Err(bad(name, v as f64, "out of range"));
-            }
-            Ok(())
-        }
-        fn count(name: &'static str, v: usize, lo: usize, hi: usize) -> Result<(), TrackerError> {
-            if v < lo || v > hi {
-                return Err(bad(name, v as f64, "out of range"));
-            }
-            Ok(())
-        }
-        count("particles", self.particles, 1, 100_000)?;
-        finite_min("lambda", self.lambda, 0.0)?;
-        finite_min("gamma", self.gamma, 0.0)?;
-        in_range("tau", self.tau_deg, 0.0, 90.0)?;
-        in_range("xi", self.xi, 0.0, 1.0)?;
-        in_range("omega", self.omega, 1e-6, 1.0)?;
-        finite_min("r1", self.r1, 0.0)?;
-        finite_min("r2", self.r2, 0.0)?;
-        finite_min("r3", self.r3, 0.0)?;
-        if self.r3 <= self.r2 {
-            return Err(bad("r3", self.r3 as f64, "must exceed r2"));
-        }
-        count("positive-templates", self.positive_templates, 1, 64)?;
-        count("negative-templates", self.negative_templates, 0, 64)?;
-        if self.omega * (self.positive_templates as f32) < 1.0 - 1e-6 {
-            return Err(bad(
-                "omega",
-                self.omega as f64,
-                "omega * positive-templates must be at least 1 (weights sum to 1)",
-            ));
-        }
-        finite_min("beta", self.beta, 1e-6)?;
-        finite_min("kappa", self.kappa, 0.0)?;
-        count("template-size", self.template_size, 4, 64)?;
-        finite_min("motion.translation", self.motion.translation, 0.0)?;
-        finite_min("motion.translation-rel", self.motion.translation_rel, 0.0)?;
-        finite_min("motion.scale", self.motion.scale, 0.0)?;
-        finite_min("motion.aspect", self.motion.aspect, 0.0)?;
-        finite_min("motion.rotation", self.motion.rotation, 0.0)?;
-        finite_min("motion.skew", self.motion.skew, 0.0)?;
-        count("threads", self.threads, 0, 256)?;
-        count("apg-max-iters", self.apg_max_iters, 1, 100_000)?;
-        finite_min("apg-tol", self.apg_tol, 0.0)?;
-        count("occlusion-rounds", self.occlusion_rounds, 1, 100)?;
-        finite_min("occlusion-smoothness", self.occlusion_smoothness, 0.0)?;
-        finite_min("min-box-size", self.min_box_size, 1.0)?;
-        in_range("lost-confidence", self.lost_confidence, 0.0, 1.0)?;
-        in_range("reacquire-confidence", self.reacquire_confidence, 0.0, 1.0)?;
-        in_range("lost-relative", self.lost_relative, 0.0, 1.0)?;
-        let e = &self.extensions;
-        in_range("velocity-gain", e.velocity_gain, 0.0, 1.0)?;
-        in_range("wide-fraction", e.wide_fraction, 0.0, 1.0)?;
-        in_range("wide-factor", e.wide_factor, 1.0, 100.0)?;
-        in_range("lost-widen", e.lost_widen, 1.0, 100.0)?;
-        count("estimate-top", e.estimate_top, 0, self.particles)?;
-        finite_min("scale-prior", e.scale_prior, 0.0)?;
-        count("refine-particles", e.refine_particles, 0, 100_000)?;
-        finite_min("position-prior", e.position_prior, 0.0)?;
-        finite_min("structure-weight", e.structure_weight, 0.0)?;
         Ok(())
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// The declaration of every parameter: name, type, range and meaning, written once. The text
+// setter (`TrackerParams::set`), the range checks of `validate`, the element's properties and
+// its `tracker-params` fields, and the README table are all generated from `PARAMS`.
+//
+// Adding a parameter is one line in `declare_params!` below:
+//     "my-knob" => extensions.my_knob: f32 [0.0, 1.0], "What it does for the user", "paper ref";
+// (the field must exist in `TrackerParams`; its default comes from `TrackerParams::preset`).
+// Booleans and `Model` take no range. A rule that ties two parameters goes into `RULES`.
+// ---------------------------------------------------------------------------------------------
+
+/// A parameter value, as the declaration table moves it around.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamValue {
+    Float(f64),
+    Int(u64),
+    Bool(bool),
+    /// One of the names of [`ParamRange::Choice`].
+    Choice(&'static str),
+}
+
+impl ParamValue {
+    /// The value as a number (for error reports): booleans are 0/1, choices NaN.
+    pub fn as_f64(self) -> f64 {
+        match self {
+            ParamValue::Float(v) => v,
+            ParamValue::Int(v) => v as f64,
+            ParamValue::Bool(b) => b as u8 as f64,
+            ParamValue::Choice(_) => f64::NAN,
+        }
+    }
+}
+
+impl std::fmt::Display for ParamValue {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ParamValue::Float(v) => write!(f, "{v}"),
+            ParamValue::Int(v) => write!(f, "{v}"),
+            ParamValue::Bool(b) => write!(f, "{b}"),
+            ParamValue::Choice(s) => f.write_str(s),
+        }
+    }
+}
+
+/// Type and bounds of a parameter (bounds inclusive; floats must also be finite).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ParamRange {
+    Float { min: f64, max: f64 },
+    Int { min: u64, max: u64 },
+    Bool,
+    Choice(&'static [&'static str]),
+}
+
+impl ParamRange {
+    pub fn contains(&self, v: ParamValue) -> bool {
+        match (*self, v) {
+            (ParamRange::Float { min, max }, ParamValue::Float(v)) => {
+                v.is_finite() && v >= min && v <= max
+            }
+            (ParamRange::Int { min, max }, ParamValue::Int(v)) => v >= min && v <= max,
+            (ParamRange::Bool, ParamValue::Bool(_)) => true,
+            (ParamRange::Choice(names), ParamValue::Choice(s)) => names.contains(&s),
+            _ => false,
+        }
+    }
+
+    /// The rule in words, for messages and the README: "0 – 100", "true or false", ...
+    pub fn describe(&self) -> String {
+        match self {
+            ParamRange::Float { min, max } => format!("{min} – {max}"),
+            ParamRange::Int { min, max } => format!("{min} – {max}"),
+            ParamRange::Bool => "true or false".to_string(),
+            ParamRange::Choice(names) => names.join(", "),
+        }
+    }
+
+    /// Short type name: double, uint, uint64, bool, string.
+    pub fn type_name(&self) -> &'static str {
+        match self {
+            ParamRange::Float { .. } => "double",
+            ParamRange::Int { max, .. } if *max > u32::MAX as u64 => "uint64",
+            ParamRange::Int { .. } => "uint",
+            ParamRange::Bool => "bool",
+            ParamRange::Choice(_) => "string",
+        }
+    }
+}
+
+/// One tracker parameter. See [`PARAMS`].
+#[derive(Clone, Copy)]
+pub struct ParamDecl {
+    /// Kebab-case name: the `tracker-params` field, the element property (for those that have
+    /// one) and the name of [`TrackerParams::set`].
+    pub name: &'static str,
+    pub range: ParamRange,
+    /// What it does for the user, one sentence.
+    pub doc: &'static str,
+    /// Where it comes from in the paper (symbol, equation), empty when the paper has no such
+    /// parameter.
+    pub paper: &'static str,
+    get: fn(&TrackerParams) -> ParamValue,
+    set: fn(&mut TrackerParams, ParamValue) -> Result<(), ()>,
+}
+
+impl std::fmt::Debug for ParamDecl {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ParamDecl")
+            .field("name", &self.name)
+            .field("range", &self.range)
+            .finish()
+    }
+}
+
+impl ParamDecl {
+    pub fn find(name: &str) -> Option<&'static ParamDecl> {
+        PARAMS.iter().find(|d| d.name == name)
+    }
+
+    pub fn get(&self, p: &TrackerParams) -> ParamValue {
+        (self.get)(p)
+    }
+
+    /// Stores `v` (type-converted, not range-checked); `Err` if it does not fit the field.
+    #[allow(clippy::result_unit_err)]
+    pub fn set(&self, p: &mut TrackerParams, v: ParamValue) -> Result<(), ()> {
+        (self.set)(p, v)
+    }
+
+    /// Reads text as this parameter's type ("0.5", "300", "true", "l1"); `None` if it is not.
+    pub fn parse(&self, text: &str) -> Option<ParamValue> {
+        let t = text.trim();
+        match self.range {
+            ParamRange::Float { .. } => t.parse().ok().map(ParamValue::Float),
+            ParamRange::Int { .. } => t.parse().ok().map(ParamValue::Int),
+            ParamRange::Bool => match t {
+                "true" | "1" | "yes" => Some(ParamValue::Bool(true)),
+                "false" | "0" | "no" => Some(ParamValue::Bool(false)),
+                _ => None,
+            },
+            ParamRange::Choice(names) => names
+                .iter()
+                .find(|n| **n == t)
+                .map(|n| ParamValue::Choice(n)),
+        }
+    }
+}
+
+/// How a field type travels through [`ParamValue`]; `RANGE` is its range kind, with the
+/// bounds filled in by [`with_bounds`].
+trait ParamField: Sized + Copy {
+    const RANGE: ParamRange;
+    fn to_param(self) -> ParamValue;
+    fn from_param(v: ParamValue) -> Option<Self>;
+}
+
+const fn with_bounds(kind: ParamRange, min: f64, max: f64) -> ParamRange {
+    match kind {
+        ParamRange::Float { .. } => ParamRange::Float { min, max },
+        ParamRange::Int { .. } => ParamRange::Int {
+            min: min as u64,
+            max: max as u64,
+        },
+        other => other,
+    }
+}
+
+impl ParamField for f32 {
+    const RANGE: ParamRange = ParamRange::Float { min: 0.0, max: 0.0 };
+    fn to_param(self) -> ParamValue {
+        ParamValue::Float(self as f64)
+    }
+    fn from_param(v: ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Float(v) => Some(v as f32),
+            ParamValue::Int(v) => Some(v as f32),
+            _ => None,
+        }
+    }
+}
+
+macro_rules! int_field {
+    ($($t:ty),*) => {$(
+        impl ParamField for $t {
+            const RANGE: ParamRange = ParamRange::Int { min: 0, max: 0 };
+            fn to_param(self) -> ParamValue {
+                ParamValue::Int(self as u64)
+            }
+            fn from_param(v: ParamValue) -> Option<Self> {
+                match v {
+                    ParamValue::Int(v) => v.try_into().ok(),
+                    _ => None,
+                }
+            }
+        }
+    )*};
+}
+int_field!(usize, u32, u64);
+
+impl ParamField for bool {
+    const RANGE: ParamRange = ParamRange::Bool;
+    fn to_param(self) -> ParamValue {
+        ParamValue::Bool(self)
+    }
+    fn from_param(v: ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Bool(b) => Some(b),
+            _ => None,
+        }
+    }
+}
+
+impl ParamField for Model {
+    const RANGE: ParamRange = ParamRange::Choice(&MODEL_NAMES);
+    fn to_param(self) -> ParamValue {
+        ParamValue::Choice(self.name())
+    }
+    fn from_param(v: ParamValue) -> Option<Self> {
+        match v {
+            ParamValue::Choice(s) => Model::from_name(s),
+            _ => None,
+        }
+    }
+}
+
+macro_rules! declare_params {
+    ($($name:literal => $($path:ident).+ : $ty:ty $([$min:expr, $max:expr])?, $doc:literal, $paper:literal;)*) => {
+        /// Every tracker parameter, in the order of the README table.
+        pub static PARAMS: &[ParamDecl] = &[$(
+            ParamDecl {
+                name: $name,
+                range: declare_params!(@range $ty $(, $min, $max)?),
+                doc: $doc,
+                paper: $paper,
+                get: |p| p.$($path).+.to_param(),
+                set: |p, v| {
+                    p.$($path).+ = <$ty as ParamField>::from_param(v).ok_or(())?;
+                    Ok(())
+                },
+            },
+        )*];
+    };
+    (@range $ty:ty, $min:expr, $max:expr) => { with_bounds(<$ty as ParamField>::RANGE, $min as f64, $max as f64) };
+    (@range $ty:ty) => { <$ty as ParamField>::RANGE };
+}
+
+declare_params! {
+    // what to track with
+    "model" => model: Model, "Appearance model: full = sparse coding with temporal consistency and occlusion handling; l1, temporal and occlusion leave parts out", "Models A (full), B (l1), C (temporal), D (occlusion), Sec. IV.H";
+    "particles" => particles: usize [1, 100_000], "Candidate boxes scored per frame; more search better and cost time in proportion", "P, Table III";
+    "threads" => threads: usize [0, 256], "Threads scoring the candidates; 0 = one per core, shared with other elements; results do not depend on it", "";
+    "seed" => seed: u64 [0, u64::MAX], "Seed of the random numbers; the same seed on the same input gives the same boxes", "";
+    "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side², Sec. V.A";
+    "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
+    "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";
+    "lambda" => lambda: f32 [0, 100], "Sparsity weight: higher explains a candidate with fewer templates", "λ, eq. 17";
+    "gamma" => gamma: f32 [0, 100], "Weight keeping the explanation of a candidate close to the previous frame's", "γ, eq. 9";
+    "tau" => tau_deg: f32 [0, 90], "A template is replaced when the result differs from the templates by more than this angle in degrees", "τ, eq. 28";
+    "xi" => xi: f32 [0, 1], "Templates are not updated when more than this fraction of the target is occluded", "ξ, Algorithm 2";
+    "omega" => omega: f32 [1e-6, 1], "Largest weight one template may have; omega x positive-templates must be at least 1", "ω, Algorithm 2";
+    "r1" => r1: f32 [0, 1000], "Radius in pixels around the target where its views are sampled", "r1, eq. 3";
+    "r2" => r2: f32 [0, 1000], "Inner radius in pixels of the ring where background patches are sampled; below r3", "r2, eq. 5";
+    "r3" => r3: f32 [0, 1000], "Outer radius in pixels of the ring where background patches are sampled; above r2", "r3, eq. 5";
+    "beta" => beta: f32 [1e-6, 1e6], "Sharpness of the candidate scores: higher trusts the best candidate more", "β, eq. 26";
+    "kappa" => kappa: f32 [0, 100], "How much resembling the background counts against a candidate", "κ, eq. 26";
+    // how the candidates move
+    "motion-translation" => motion.translation: f32 [0, 1000], "Spread in pixels of the candidates' position from one frame to the next (a floor when motion-translation-rel is set)", "translation variance, Sec. IV.F";
+    "motion-translation-rel" => motion.translation_rel: f32 [0, 10], "Position spread as a fraction of the target size sqrt(w x h): large targets move more pixels; 0 = off", "";
+    "motion-scale" => motion.scale: f32 [0, 10], "Spread of the candidates' log scale per frame", "affine variances, Sec. IV.F";
+    "motion-aspect" => motion.aspect: f32 [0, 10], "Spread of the candidates' log aspect ratio per frame", "affine variances, Sec. IV.F";
+    "motion-rotation" => motion.rotation: f32 [0, 10], "Spread of the candidates' rotation per frame, radians", "affine variances, Sec. IV.F";
+    "motion-skew" => motion.skew: f32 [0, 10], "Spread of the candidates' skew per frame", "affine variances, Sec. IV.F";
+    // the solver
+    "apg-max-iters" => apg_max_iters: usize [1, 100_000], "Iteration cap of the sparse-coding solver", "Algorithm 1";
+    "apg-tol" => apg_tol: f32 [0, 1], "The sparse-coding solver stops when a step changes the solution by less than this fraction", "Algorithm 1";
+    "occlusion-rounds" => occlusion_rounds: usize [1, 100], "Rounds of alternating sparse coding and occlusion mask per candidate", "Algorithm 3, lines 8-12";
+    "occlusion-smoothness" => occlusion_smoothness: f32 [0, 100], "How strongly the occlusion mask prefers contiguous regions, relative to its threshold", "ς, eq. 23";
+    "occlusion-candidates" => occlusion_candidates: usize [0, 100_000], "Occlusion handling runs only for this many most likely candidates; 0 = all of them (slow)", "";
+    "antialias" => antialias: bool, "Average the picture down before comparing boxes much larger than the template, so fine texture does not alias", "";
+    // loss handling
+    "min-size" => min_box_size: f32 [1, 65536], "Smallest box side in pixels accepted as a target or reported as tracked", "";
+    "lost-confidence" => lost_confidence: f32 [0, 1], "Confidence below which a frame counts towards losing the target (a floor under lost-relative)", "";
+    "lost-frames" => lost_frames: u32 [1, 100_000], "Consecutive low-confidence frames before the target is reported lost", "";
+    "lost-relative" => lost_relative: f32 [0, 1], "Loss threshold as a fraction of the target's typical confidence so far; 0 = lost-confidence only", "";
+    "reacquire-confidence" => reacquire_confidence: f32 [0, 1], "Confidence at which a lost target counts as found again (at least the loss threshold + 0.1)", "";
+    // extensions beyond the paper (all off in the paper preset)
+    "velocity-gain" => extensions.velocity_gain: f32 [0, 1], "Predict the next position from the smoothed velocity, with this smoothing gain; 0 = off", "";
+    "wide-fraction" => extensions.wide_fraction: f32 [0, 1], "Fraction of the candidates searching a wider area, to catch sudden jumps; 0 = off", "";
+    "wide-factor" => extensions.wide_factor: f32 [1, 100], "How much wider the wide candidates search", "";
+    "wide-after" => extensions.wide_after: u32 [0, 100_000], "Search wide only after this many low-confidence frames (and while lost); 0 = on every frame", "";
+    "lost-widen" => extensions.lost_widen: f32 [1, 100], "Search area multiplier while the target is lost; 1 = off", "";
+    "freeze-when-lost" => extensions.freeze_when_lost: bool, "Do not learn new views of the target while its confidence is low, so an occluder is never learnt", "";
+    "relative-radii" => extensions.relative_radii: bool, "Scale r1, r2, r3 with the size of the initial box (relative to 32 px)", "";
+    "estimate-top" => extensions.estimate_top: usize [0, 100_000], "Report the weighted mean of the best N candidates instead of the best one; 0 = the best; at most particles", "";
+    "scale-prior" => extensions.scale_prior: f32 [0, 10], "Damps scale changes: spread of the expected log-scale change per frame; 0 = off", "";
+    "refine-particles" => extensions.refine_particles: usize [0, 100_000], "Candidates of a second, finer search around the best one; 0 = off", "";
+    "position-prior" => extensions.position_prior: f32 [0, 1000], "Prefers candidates near the predicted position: spread in units of the position spread; 0 = off", "";
+    "structure-weight" => extensions.structure_weight: f32 [0, 100], "Weight of a term that rejects flat, featureless candidates; 0 = off", "";
+}
+
+/// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the
+/// ranges; `name` is the parameter reported when it fails.
+pub struct ParamRule {
+    pub name: &'static str,
+    pub text: &'static str,
+    pub holds: fn(&TrackerParams) -> bool,
+}
+
+pub static RULES: &[ParamRule] = &[
+    ParamRule {
+        name: "r3",
+        text: "r3 must exceed r2",
+        holds: |p| p.r3 > p.r2,
+    },
+    ParamRule {
+        name: "omega",
+        text: "omega x positive-templates must be at least 1 (template weights sum to 1)",
+        holds: |p| p.omega * (p.positive_templates as f32) >= 1.0 - 1e-6,
+    },
+    ParamRule {
+        name: "estimate-top",
+        text: "estimate-top must not exceed particles",
+        holds: |p| p.extensions.estimate_top <= p.particles,
+    },
+];
 
 #[cfg(test)]
 mod tests {
@@ -516,7 +719,12 @@ mod tests {
             ("beta", Box::new(|p| p.beta = 0.0)),
             ("kappa", Box::new(|p| p.kappa = -0.1)),
             ("template-size", Box::new(|p| p.template_size = 2)),
-            ("motion.scale", Box::new(|p| p.motion.scale = -1.0)),
+            ("motion-scale", Box::new(|p| p.motion.scale = -1.0)),
+            ("lambda", Box::new(|p| p.lambda = f32::INFINITY)),
+            (
+                "estimate-top",
+                Box::new(|p| p.extensions.estimate_top = 601),
+            ),
         ];
         for (name, f) in cases {
             let mut p = TrackerParams::default();
@@ -524,6 +732,55 @@ mod tests {
             match p.validate() {
                 Err(TrackerError::InvalidParameter { name: n, .. }) => assert_eq!(n, name),
                 other => panic!("{name}: expected an error, got {other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn every_declared_parameter_round_trips_and_both_presets_are_in_range() {
+        for preset in Preset::ALL {
+            let p = TrackerParams::preset(preset);
+            p.validate().unwrap();
+            for d in PARAMS {
+                let v = d.get(&p);
+                assert!(d.range.contains(v), "{preset:?} {}: {v}", d.name);
+                // the text setter reads what Display writes, into the same field
+                let mut q = TrackerParams::preset(preset);
+                q.set(d.name, &v.to_string()).unwrap();
+                assert_eq!(q, p, "{}", d.name);
+                assert!(!d.doc.is_empty() && !d.doc.contains("eq."), "{}", d.name);
+            }
+        }
+        let mut names: Vec<_> = PARAMS.iter().map(|d| d.name).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), PARAMS.len(), "duplicate names");
+        for r in RULES {
+            assert!(ParamDecl::find(r.name).is_some(), "{}", r.name);
+        }
+        for m in Model::ALL {
+            assert_eq!(Model::from_name(m.name()), Some(m));
+        }
+    }
+
+    #[test]
+    fn values_outside_the_declared_range_are_refused_by_validate() {
+        for d in PARAMS {
+            let bad = match d.range {
+                ParamRange::Float { max, .. } => ParamValue::Float(max * 2.0 + 1.0),
+                ParamRange::Int { max, .. } if max < u32::MAX as u64 => ParamValue::Int(max + 1),
+                _ => continue,
+            };
+            let mut p = TrackerParams::default();
+            d.set(&mut p, bad).unwrap();
+            match p.validate() {
+                Err(TrackerError::InvalidParameter { name, .. }) => assert_eq!(name, d.name),
+                other => panic!("{}: {other:?}", d.name),
+            }
+            let mut p = TrackerParams::default();
+            if let ParamRange::Float { .. } = d.range {
+                d.set(&mut p, ParamValue::Float(f64::NAN)).unwrap();
+                assert!(p.validate().is_err(), "{}: NaN accepted", d.name);
             }
         }
     }
