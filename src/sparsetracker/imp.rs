@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! GObject side of `sparsetracker`: settings, state, properties, signals and the
-//! BaseTransform/VideoFilter virtual methods. The algorithm lives in `crate::tracking`.
+//! GObject side of `sparsetracker`: pending requests, the streaming state, properties,
+//! signals and the BaseTransform/VideoFilter virtual methods. The algorithm lives in
+//! `crate::tracking`; per buffer, `transform_ip` takes the requests, tracks (`track_buffer`,
+//! under the state lock) and then outputs (meta, drawing, CSV and messages, locks released).
 
 use std::sync::{LazyLock, Mutex};
 
@@ -11,14 +13,14 @@ use gst_base::prelude::*;
 use gst_base::subclass::prelude::*;
 use gst_video::subclass::prelude::*;
 
-use super::meta::{self, ResultsWriter, RoiOutput};
+use super::meta::{self, ResultsRow, ResultsWriter, RoiOutput};
 use super::overlay::{self, Rect};
 use super::settings::{self, parse_box, Settings};
 use super::{
-    frame, MessageBox, SparseTrackerState, TargetSource, TrackerEvent, TrackerEventKind,
-    TrackerMessage,
+    frame, EnumNick, MessageBox, SkipReason, SparseTrackerState, TargetSource, TrackerEvent,
+    TrackerEventKind, TrackerMessage,
 };
-use crate::tracking::{BBox, TrackState, Tracker};
+use crate::tracking::{BBox, TrackOutput, TrackState, Tracker, TrackerError, MIN_FRAME_SIDE};
 
 static CAT: LazyLock<gst::DebugCategory> = LazyLock::new(|| {
     gst::DebugCategory::new(
@@ -28,38 +30,77 @@ static CAT: LazyLock<gst::DebugCategory> = LazyLock::new(|| {
     )
 });
 
-fn message_box(b: &BBox) -> MessageBox {
-    MessageBox {
-        x: b.x as f64,
-        y: b.y as f64,
-        width: b.w as f64,
-        height: b.h as f64,
-    }
+/// What a request asks to track: a box, or `init-box` text that is not one (refused at the
+/// next buffer, through the same path as every other refused box).
+#[derive(Debug, Clone)]
+enum Target {
+    Box(BBox),
+    Unparsable(String),
 }
 
-#[derive(Debug, Clone, Copy)]
+/// A new target, from the user (property, signal, ROI, mouse) or from the stream (resize,
+/// flush, recovery).
+#[derive(Debug, Clone)]
 struct Request {
-    bbox: BBox,
+    target: Target,
     source: TargetSource,
     parent_id: i32,
 }
 
-/// Requests from other threads, applied by the streaming thread on the next buffer.
-#[derive(Debug, Default)]
-struct Control {
-    pending: Option<Request>,
-    reset: bool,
-    /// Mouse drag in progress: press point and current point, frame pixels.
-    drag: Option<(f64, f64, f64, f64)>,
+impl Request {
+    fn new(bbox: BBox, source: TargetSource, parent_id: i32) -> Self {
+        Request {
+            target: Target::Box(bbox),
+            source,
+            parent_id,
+        }
+    }
+
+    /// Re-initialisations asked by the stream keep the track id.
+    fn continues_track(&self) -> bool {
+        matches!(
+            self.source,
+            TargetSource::Resize | TargetSource::Flush | TargetSource::Recovery
+        )
+    }
 }
 
-/// What property readers see (kept apart from `State` so reading never waits for a frame).
+/// A mouse drag in progress: press point and current point, frame pixels.
+#[derive(Debug, Clone, Copy)]
+struct Drag {
+    x0: f64,
+    y0: f64,
+    x1: f64,
+    y1: f64,
+}
+
+/// Requests from application threads, taken by the streaming thread at the next buffer.
+#[derive(Debug, Default)]
+struct PendingRequests {
+    target: Option<Request>,
+    reset: bool,
+    drag: Option<Drag>,
+    /// The negotiated frame size, to clamp mouse coordinates to.
+    frame_size: Option<(u32, u32)>,
+}
+
+/// What the read-only properties report (kept apart from the streaming state so reading
+/// never waits for a frame).
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
-struct Public {
+struct PublishedStatus {
     state: SparseTrackerState,
     track_id: i32,
 }
 
+/// Whether upstream is live, from the latency query at the first buffer of a stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Upstream {
+    Unknown,
+    NotLive,
+    Live { latency: gst::ClockTime },
+}
+
+/// The streaming state, created in `start()` and dropped in `stop()`.
 struct State {
     info: Option<gst_video::VideoInfo>,
     tracker: Option<Tracker>,
@@ -67,20 +108,23 @@ struct State {
     track_id: i32,
     parent_id: i32,
     next_track_id: i32,
-    /// Last box reported as tracked, for the flush policy and resizes.
+    /// Last box reported as tracked, for the flush policy, resizes and drawing while lost.
     last_box: Option<BBox>,
     /// Re-initialisation asked by the stream itself (resize, flush, recovery).
-    internal: Option<Request>,
-    /// A request that arrived on a CORRUPTED buffer, kept for the first good one.
+    reinit: Option<Request>,
+    /// A request that arrived on a skipped buffer, kept for the first tracked one.
     deferred: Option<Request>,
     frame: u64,
     stream_id: Option<String>,
     scratch: frame::Scratch,
-    csv: Option<ResultsWriter>,
+    results: Option<ResultsWriter>,
+    /// The `results-location` the CSV was opened for; another value switches files.
+    results_for: Option<String>,
+    upstream: Upstream,
 }
 
 impl State {
-    fn new(csv: Option<ResultsWriter>) -> Self {
+    fn new() -> Self {
         State {
             info: None,
             tracker: None,
@@ -89,12 +133,14 @@ impl State {
             parent_id: 0,
             next_track_id: 1,
             last_box: None,
-            internal: None,
+            reinit: None,
             deferred: None,
             frame: 0,
             stream_id: None,
             scratch: frame::Scratch::default(),
-            csv,
+            results: None,
+            results_for: None,
+            upstream: Upstream::Unknown,
         }
     }
 
@@ -104,8 +150,14 @@ impl State {
         self.track_id = 0;
         self.parent_id = 0;
         self.last_box = None;
-        self.internal = None;
+        self.reinit = None;
         self.deferred = None;
+    }
+
+    fn frame_size(&self) -> (u32, u32) {
+        self.info
+            .as_ref()
+            .map_or((0, 0), |i| (i.width(), i.height()))
     }
 
     fn event(&self, kind: TrackerEventKind) -> TrackerEvent {
@@ -113,34 +165,44 @@ impl State {
         e.frame = self.frame;
         e.track_id = self.track_id;
         e.parent_id = self.parent_id;
-        e.bbox = self.last_box.as_ref().map(message_box);
-        if let Some(info) = &self.info {
-            e.frame_width = info.width();
-            e.frame_height = info.height();
-        }
+        e.bbox = self.last_box.map(MessageBox::from);
+        (e.frame_width, e.frame_height) = self.frame_size();
         e
+    }
+
+    /// Opens the CSV for `location` when it differs from the open one; the error text when
+    /// the file cannot be created.
+    fn switch_results(&mut self, location: &Option<String>) -> Option<String> {
+        if self.results_for == *location {
+            return None;
+        }
+        self.results_for = location.clone();
+        self.results = None;
+        let path = location.as_ref()?;
+        match ResultsWriter::create(path) {
+            Ok(w) => {
+                self.results = Some(w);
+                None
+            }
+            Err(e) => Some(format!("{e}; no results are written")),
+        }
     }
 }
 
-#[derive(Default)]
-pub struct SparseTracker {
-    settings: Mutex<Settings>,
-    control: Mutex<Control>,
-    public: Mutex<Public>,
-    state: Mutex<Option<State>>,
+/// Timestamps of a buffer, carried by every message posted for it.
+#[derive(Debug, Clone, Copy, Default)]
+struct BufferTimes {
+    pts: Option<gst::ClockTime>,
+    running_time: Option<gst::ClockTime>,
+    stream_time: Option<gst::ClockTime>,
+    duration: Option<gst::ClockTime>,
 }
-
-/// Report, events to post, refused targets with the reason, and tracker failures.
-type Processed = (
-    FrameReport,
-    Vec<TrackerEvent>,
-    Vec<(TrackerEvent, String)>,
-    Vec<(TrackerEvent, String)>,
-);
 
 /// The result for one buffer, decided under the state lock and acted on after it.
 struct FrameReport {
     bbox: Option<BBox>,
+    /// The last tracked box while lost, drawn dashed.
+    lost_box: Option<BBox>,
     /// Occluded template cells in frame pixels, filled only when drawing the mask.
     mask_cells: Vec<BBox>,
     confidence: f32,
@@ -148,8 +210,44 @@ struct FrameReport {
     status: SparseTrackerState,
     track_id: i32,
     parent_id: i32,
+    skipped: Option<SkipReason>,
 }
 
+impl FrameReport {
+    fn of(state: &State) -> Self {
+        FrameReport {
+            bbox: None,
+            lost_box: None,
+            mask_cells: Vec::new(),
+            confidence: 0.0,
+            occlusion: 0.0,
+            status: state.status,
+            track_id: state.track_id,
+            parent_id: state.parent_id,
+            skipped: None,
+        }
+    }
+}
+
+/// What one buffer produced: the report and the messages to post once the locks are released.
+struct FrameOutcome {
+    report: FrameReport,
+    events: Vec<TrackerEvent>,
+    warnings: Vec<gst::Message>,
+}
+
+#[derive(Default)]
+pub struct SparseTracker {
+    settings: Mutex<Settings>,
+    requests: Mutex<PendingRequests>,
+    published: Mutex<PublishedStatus>,
+    state: Mutex<Option<State>>,
+    /// Messages that could not be posted yet (no bus: e.g. properties set on a gst-launch
+    /// line), posted when the element starts.
+    undelivered: Mutex<Vec<gst::Message>>,
+}
+
+// Requests: what application threads ask for, and the messages that answer them.
 impl SparseTracker {
     fn request(&self, req: Request) {
         gst::info!(
@@ -157,31 +255,34 @@ impl SparseTracker {
             imp = self,
             "target requested from {}: {:?}",
             req.source.nick(),
-            req.bbox
+            req.target
         );
-        self.control.lock().unwrap().pending = Some(req);
+        self.requests.lock().unwrap().target = Some(req);
+    }
+
+    /// Posts `msg`, or keeps it for `start()` when the element has no bus yet.
+    fn post(&self, msg: gst::Message) {
+        if self.obj().post_message(msg.clone()).is_err() {
+            self.undelivered.lock().unwrap().push(msg);
+        }
     }
 
     fn post_event(&self, e: TrackerEvent) {
         gst::info!(CAT, imp = self, "{}: {:?}", e.kind.structure_name(), e);
         let s: gst::Structure = e.into();
-        let _ = self
-            .obj()
-            .post_message(gst::message::Element::builder(s).src(&*self.obj()).build());
+        self.post(gst::message::Element::builder(s).src(&*self.obj()).build());
     }
 
-    fn reject(&self, mut e: TrackerEvent, reason: String) {
-        gst::element_imp_warning!(
-            self,
-            gst::LibraryError::Settings,
-            ["Target refused: {}", reason]
-        );
-        e.reason = Some(reason);
-        self.post_event(e);
+    /// A warning whose headline is `text` (what was refused or failed, and why).
+    fn warning<T: gst::MessageErrorDomain>(&self, error: T, text: &str) -> gst::Message {
+        gst::warning!(CAT, imp = self, "{}", text);
+        gst::message::Warning::builder(error, text)
+            .src(&*self.obj())
+            .build()
     }
 
-    fn publish(&self, p: Public) {
-        let old = std::mem::replace(&mut *self.public.lock().unwrap(), p);
+    fn publish(&self, p: PublishedStatus) {
+        let old = std::mem::replace(&mut *self.published.lock().unwrap(), p);
         if old.state != p.state {
             self.obj().notify("state");
         }
@@ -190,25 +291,143 @@ impl SparseTracker {
         }
     }
 
-    /// Tracks one frame under the state lock; returns the report and the events to post.
-    fn process(
+    /// Mouse selection: button-1 press starts a drag, moves extend it, the release requests
+    /// the box. Coordinates are clamped to the frame; releases that moved less than 2 px are
+    /// clicks and are ignored.
+    fn navigation(&self, nav: gst_video::NavigationEvent) {
+        use gst_video::NavigationEvent as N;
+        let mut r = self.requests.lock().unwrap();
+        let (fw, fh) = r.frame_size.unwrap_or((u32::MAX, u32::MAX));
+        let clamp = |x: f64, y: f64| {
+            let c = |v: f64, max: u32| {
+                if v.is_nan() {
+                    0.0
+                } else {
+                    v.clamp(0.0, max as f64)
+                }
+            };
+            (c(x, fw), c(y, fh))
+        };
+        match nav {
+            N::MouseButtonPress {
+                button: 1, x, y, ..
+            } => {
+                let (x, y) = clamp(x, y);
+                r.drag = Some(Drag {
+                    x0: x,
+                    y0: y,
+                    x1: x,
+                    y1: y,
+                });
+            }
+            N::MouseMove { x, y, .. } => {
+                let (x, y) = clamp(x, y);
+                if let Some(d) = r.drag.as_mut() {
+                    (d.x1, d.y1) = (x, y);
+                }
+            }
+            N::MouseButtonRelease {
+                button: 1, x, y, ..
+            } => {
+                let (x, y) = clamp(x, y);
+                if let Some(d) = r.drag.take() {
+                    let (w, h) = ((x - d.x0).abs(), (y - d.y0).abs());
+                    if w >= 2.0 || h >= 2.0 {
+                        let bbox =
+                            BBox::new(d.x0.min(x) as f32, d.y0.min(y) as f32, w as f32, h as f32);
+                        drop(r);
+                        self.request(Request::new(bbox, TargetSource::Navigation, 0));
+                    }
+                }
+            }
+            _ => (),
+        }
+    }
+}
+
+/// "900,10,50,50"
+fn box_text(b: &BBox) -> String {
+    format!("{},{},{},{}", b.x, b.y, b.w, b.h)
+}
+
+/// Why a target cannot be tracked on a `w`×`h` frame, in the user's words; the same checks
+/// for every way of giving a box.
+fn check_target(req: &Request, w: u32, h: u32, min_size: f32) -> Result<BBox, String> {
+    let source = req.source.nick();
+    let b = match &req.target {
+        Target::Unparsable(reason) => return Err(reason.clone()),
+        Target::Box(b) => *b,
+    };
+    let text = box_text(&b);
+    if !b.is_finite() {
+        return Err(format!("{source} {text} is not four finite numbers"));
+    }
+    if (w as usize) < MIN_FRAME_SIDE || (h as usize) < MIN_FRAME_SIDE {
+        return Err(format!(
+            "{source} {text} refused: the {w}x{h} frame is too small to track in (at least {MIN_FRAME_SIDE}x{MIN_FRAME_SIDE})"
+        ));
+    }
+    if b.w <= 0.0 || b.h <= 0.0 {
+        return Err(format!("{source} {text} is empty"));
+    }
+    if b.x + b.w <= 0.0 || b.y + b.h <= 0.0 || b.x >= w as f32 || b.y >= h as f32 {
+        return Err(format!("{source} {text} lies outside the {w}x{h} frame"));
+    }
+    let c = b.clamp_to(w as f32, h as f32);
+    if c.w < min_size || c.h < min_size {
+        return Err(format!(
+            "{source} {text} is smaller than min-size ({min_size} px) inside the {w}x{h} frame"
+        ));
+    }
+    Ok(b)
+}
+
+// Tracking: one buffer through the tracker, under the state lock.
+impl SparseTracker {
+    fn track_buffer(
         &self,
         state: &mut State,
         settings: &Settings,
         buf: &gst::BufferRef,
         pending: Option<Request>,
         reset: bool,
-    ) -> Result<Processed, gst::FlowError> {
-        let mut events = Vec::new();
-        let mut rejects = Vec::new();
-        let mut failures = Vec::new();
+        late: bool,
+    ) -> Result<FrameOutcome, gst::FlowError> {
+        let mut out = FrameOutcome {
+            report: FrameReport::of(state),
+            events: Vec::new(),
+            warnings: Vec::new(),
+        };
         let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
-        let (w, h) = (info.width(), info.height());
         state.frame += 1;
-
         if reset {
             state.go_idle();
-            events.push(state.event(TrackerEventKind::Reset));
+            out.events.push(state.event(TrackerEventKind::Reset));
+        }
+        self.follow_resize(state, &info);
+
+        let request = pending.or(state.deferred.take()).or(state.reinit.take());
+        // nothing of a skipped buffer (a decoder's concealed frame, or too late on a live
+        // source) reaches the tracker; a request that lands on it waits for the next one
+        let skipped = if buf.flags().contains(gst::BufferFlags::CORRUPTED) {
+            Some(SkipReason::Corrupted)
+        } else if late {
+            Some(SkipReason::Late)
+        } else {
+            None
+        };
+        if let Some(reason) = skipped {
+            gst::log!(
+                CAT,
+                imp = self,
+                "frame {}: skipped ({:?})",
+                state.frame,
+                reason
+            );
+            state.deferred = request;
+            out.report = FrameReport::of(state);
+            out.report.skipped = Some(reason);
+            return Ok(out);
         }
 
         let vframe =
@@ -216,204 +435,229 @@ impl SparseTracker {
                 gst::element_imp_error!(
                     self,
                     gst::CoreError::Failed,
-                    ["Failed to map buffer readable"]
+                    ("Failed to map a buffer readable")
                 );
                 gst::FlowError::Error
             })?;
         // taken out of the state for the frame so the rest of the state stays borrowable
         let mut scratch = std::mem::take(&mut state.scratch);
         let luma = frame::luma_view(&vframe, &mut scratch).map_err(|e| {
-            gst::element_imp_error!(self, gst::CoreError::Failed, ["Cannot read frame: {}", e]);
+            gst::element_imp_error!(self, gst::CoreError::Failed, ("Cannot read a frame: {}", e));
             gst::FlowError::Error
         })?;
 
-        // a caps change left the tracker in the old geometry: re-initialise at the scaled box
-        if let Some(t) = &state.tracker {
-            let (tw, th) = t.frame_size();
-            if (tw, th) != (w as usize, h as usize) && state.internal.is_none() {
-                let b = state.last_box.unwrap_or_else(|| t.bbox());
-                state.internal = Some(Request {
-                    bbox: b.scaled(w as f32 / tw as f32, h as f32 / th as f32),
-                    source: TargetSource::Resize,
-                    parent_id: state.parent_id,
-                });
+        let request = request.or_else(|| {
+            if state.tracker.is_some() {
+                return None;
             }
-        }
-
-        // a buffer flagged CORRUPTED (a decoder's concealed frame) is passed through untracked:
-        // no ROI, a NaN CSV row, nothing of it reaches the templates, and a target request
-        // that lands on it waits for the first good buffer
-        let corrupted = buf.flags().contains(gst::BufferFlags::CORRUPTED);
-        let mut request = pending.or(state.deferred.take()).or(state.internal.take());
-        if request.is_none() && state.tracker.is_none() && !corrupted {
-            if let Some((bbox, id)) = meta::find_seed_roi(buf, &settings.seed_roi_type) {
-                request = Some(Request {
-                    bbox,
-                    source: TargetSource::Roi,
-                    parent_id: id,
-                });
-            }
-        }
-        if corrupted {
-            state.deferred = request.take();
-        }
-
+            meta::find_seed_roi(buf, &settings.seed_roi_type)
+                .map(|(bbox, id)| Request::new(bbox, TargetSource::Roi, id))
+        });
         let mut output = None;
         if let Some(req) = request {
-            let continues = matches!(
-                req.source,
-                TargetSource::Resize | TargetSource::Flush | TargetSource::Recovery
-            );
-            let params = settings.params();
-            let fault = self.fault_injected(settings, state.frame);
-            match guarded(|| {
-                fault();
-                Tracker::new(params, &luma, req.bbox)
-            }) {
-                Ok(Ok(t)) => {
-                    let out = t.initial_output();
-                    state.tracker = Some(t);
-                    if !continues || state.track_id == 0 {
-                        state.track_id = state.next_track_id;
-                        state.next_track_id = state.next_track_id.wrapping_add(1).max(1);
-                    }
-                    state.parent_id = req.parent_id;
-                    state.status = SparseTrackerState::Tracking;
-                    state.last_box = Some(out.bbox.clamp_to(w as f32, h as f32));
-                    let mut e = state.event(TrackerEventKind::Acquired);
-                    e.source = Some(req.source);
-                    e.confidence = out.confidence as f64;
-                    events.push(e);
-                    output = Some(out);
-                }
-                Ok(Err(err)) => {
-                    let mut e = state.event(TrackerEventKind::InitRejected);
-                    e.bbox = Some(message_box(&req.bbox));
-                    e.source = Some(req.source);
-                    rejects.push((e, err.to_string()));
-                    if continues {
-                        // the old tracker cannot go on in the new geometry
-                        state.go_idle();
-                    }
-                }
-                Err(panic) => {
-                    // initialising failed inside: nothing to fall back on
-                    failures.push(self.tracker_failed(state, panic, false));
-                }
-            }
+            output = self.start_track(state, settings, &luma, req, &mut out);
         }
-        if output.is_none() && !corrupted {
+        if output.is_none() {
+            // no new target (or a refused one: the current track goes on)
             if let Some(t) = state.tracker.as_mut() {
                 let fault = self.fault_injected(settings, state.frame);
                 match guarded(|| {
                     fault();
                     t.step(&luma)
                 }) {
-                    Ok(out) => output = Some(out),
-                    Err(panic) => failures.push(self.tracker_failed(state, panic, true)),
+                    Ok(o) => output = Some(o),
+                    Err(panic) => self.tracker_failed(state, panic, true, &mut out),
                 }
             }
         }
         drop(vframe);
         state.scratch = scratch;
+        out.report = self.report(state, settings, output, &info, &mut out.events);
+        Ok(out)
+    }
 
-        let mut report = FrameReport {
-            bbox: None,
-            mask_cells: Vec::new(),
-            confidence: 0.0,
-            occlusion: 0.0,
-            status: state.status,
-            track_id: state.track_id,
-            parent_id: state.parent_id,
-        };
-        if let (Some(out), Some(t)) = (output, state.tracker.as_ref()) {
-            let min = t.params().min_box_size;
-            let b = out.bbox.clamp_to(w as f32, h as f32);
-            let sane = out.track_state == TrackState::Tracking
-                && b.is_finite()
-                && b.w >= min
-                && b.h >= min
-                && out.confidence.is_finite();
-            let status = if sane {
-                SparseTrackerState::Tracking
-            } else {
-                SparseTrackerState::Lost
-            };
-            report.confidence = if out.confidence.is_finite() {
-                out.confidence
-            } else {
-                0.0
-            };
-            if settings.draw && settings.draw_mask {
-                report.mask_cells = t.occluded_cells();
+    /// A caps change left the tracker in the old geometry: re-initialise at the scaled box.
+    fn follow_resize(&self, state: &mut State, info: &gst_video::VideoInfo) {
+        let (w, h) = (info.width(), info.height());
+        if let Some(t) = &state.tracker {
+            let (tw, th) = t.frame_size();
+            if (tw, th) != (w as usize, h as usize) && state.reinit.is_none() {
+                let b = state.last_box.unwrap_or_else(|| t.bbox());
+                let scaled = b.scaled(w as f32 / tw as f32, h as f32 / th as f32);
+                state.reinit = Some(Request::new(scaled, TargetSource::Resize, state.parent_id));
             }
-            report.occlusion = if out.occlusion.is_finite() {
-                out.occlusion
-            } else {
-                0.0
-            };
-            gst::log!(
-                CAT,
-                imp = self,
-                "frame {}: {:?} conf {:.3} occ {:.3} {:?} in {:?}",
-                state.frame,
-                b,
-                out.confidence,
-                out.occlusion,
-                out.track_state,
-                out.profile.total
-            );
-            match (state.status, status) {
-                (SparseTrackerState::Tracking, SparseTrackerState::Lost) => {
-                    state.status = status;
-                    let mut e = state.event(TrackerEventKind::Lost);
-                    e.confidence = report.confidence as f64;
-                    events.push(e);
-                }
-                (SparseTrackerState::Lost, SparseTrackerState::Tracking) => {
-                    state.status = status;
-                    state.last_box = Some(b);
-                    let mut e = state.event(TrackerEventKind::Reacquired);
-                    e.confidence = report.confidence as f64;
-                    events.push(e);
-                }
-                _ => state.status = status,
-            }
-            if sane {
-                state.last_box = Some(b);
-                report.bbox = Some(b);
-            }
-            report.status = state.status;
         }
-        Ok((report, events, rejects, failures))
+    }
+
+    /// Initialises a tracker for `req`, or refuses the box; the initial output when it starts.
+    fn start_track(
+        &self,
+        state: &mut State,
+        settings: &Settings,
+        luma: &crate::tracking::LumaView<'_>,
+        req: Request,
+        out: &mut FrameOutcome,
+    ) -> Option<TrackOutput> {
+        let (w, h) = state.frame_size();
+        let params = settings.params();
+        let refused = |state: &mut State, out: &mut FrameOutcome, reason: String| {
+            let mut e = state.event(TrackerEventKind::InitRejected);
+            if let Target::Box(b) = &req.target {
+                e.bbox = Some(MessageBox::from(*b));
+            }
+            e.source = Some(req.source);
+            e.reason = Some(reason.clone());
+            out.events.push(e);
+            out.warnings
+                .push(self.warning(gst::LibraryError::Settings, &reason));
+            if req.continues_track() {
+                // the old tracker cannot go on in the new geometry
+                state.go_idle();
+            }
+        };
+        let bbox = match check_target(&req, w, h, params.min_box_size) {
+            Ok(b) => b,
+            Err(reason) => {
+                refused(state, out, reason);
+                return None;
+            }
+        };
+        let fault = self.fault_injected(settings, state.frame);
+        match guarded(|| {
+            fault();
+            Tracker::new(params, luma, bbox)
+        }) {
+            Ok(Ok(t)) => {
+                let o = t.initial_output();
+                state.tracker = Some(t);
+                if !req.continues_track() || state.track_id == 0 {
+                    state.track_id = state.next_track_id;
+                    state.next_track_id = state.next_track_id.wrapping_add(1).max(1);
+                }
+                state.parent_id = req.parent_id;
+                state.status = SparseTrackerState::Tracking;
+                state.last_box = Some(o.bbox.clamp_to(w as f32, h as f32));
+                let mut e = state.event(TrackerEventKind::Acquired);
+                e.source = Some(req.source);
+                e.confidence = o.confidence as f64;
+                out.events.push(e);
+                Some(o)
+            }
+            Ok(Err(err)) => {
+                let why = match err {
+                    TrackerError::InvalidParameter { .. } => format!("the settings: {err}"),
+                    other => other.to_string(),
+                };
+                let reason = format!("{} {} refused: {why}", req.source.nick(), box_text(&bbox));
+                refused(state, out, reason);
+                None
+            }
+            Err(panic) => {
+                // initialising failed inside: nothing to fall back on
+                self.tracker_failed(state, panic, false, out);
+                None
+            }
+        }
+    }
+
+    /// The published result of a tracker output, and the state changes it makes.
+    fn report(
+        &self,
+        state: &mut State,
+        settings: &Settings,
+        output: Option<TrackOutput>,
+        info: &gst_video::VideoInfo,
+        events: &mut Vec<TrackerEvent>,
+    ) -> FrameReport {
+        let mut report = FrameReport::of(state);
+        let (Some(o), Some(t)) = (output, state.tracker.as_ref()) else {
+            report.lost_box = (state.status == SparseTrackerState::Lost)
+                .then_some(state.last_box)
+                .flatten();
+            return report;
+        };
+        let (w, h) = (info.width() as f32, info.height() as f32);
+        let min = t.params().min_box_size;
+        let b = o.bbox.clamp_to(w, h);
+        let sane = o.track_state == TrackState::Tracking
+            && b.is_finite()
+            && b.w >= min
+            && b.h >= min
+            && o.confidence.is_finite();
+        let status = if sane {
+            SparseTrackerState::Tracking
+        } else {
+            SparseTrackerState::Lost
+        };
+        let finite_or_0 = |v: f32| if v.is_finite() { v } else { 0.0 };
+        report.confidence = finite_or_0(o.confidence);
+        report.occlusion = finite_or_0(o.occlusion);
+        if settings.draw && settings.draw_mask && sane {
+            report.mask_cells = t.occluded_cells();
+        }
+        gst::log!(
+            CAT,
+            imp = self,
+            "frame {}: {:?} conf {:.3} occ {:.3} {:?} in {:?}",
+            state.frame,
+            b,
+            o.confidence,
+            o.occlusion,
+            o.track_state,
+            o.profile.total
+        );
+        let change = match (state.status, status) {
+            (SparseTrackerState::Tracking, SparseTrackerState::Lost) => {
+                Some(TrackerEventKind::Lost)
+            }
+            (SparseTrackerState::Lost, SparseTrackerState::Tracking) => {
+                Some(TrackerEventKind::Reacquired)
+            }
+            _ => None,
+        };
+        state.status = status;
+        if sane {
+            state.last_box = Some(b);
+            report.bbox = Some(b);
+        } else {
+            report.lost_box = state.last_box;
+        }
+        if let Some(kind) = change {
+            let mut e = state.event(kind);
+            e.confidence = report.confidence as f64;
+            events.push(e);
+        }
+        report.status = state.status;
+        report
     }
 
     /// The tracker panicked (a defect: it must not happen). The track is dropped; after a
     /// failed step it is re-initialised from the last good box on the next frame (same track
-    /// id, source `recovery`); a failed initialisation leaves the element idle. Returns the
-    /// `sparsetracker-error` event and the reason, posted after the state lock is released.
+    /// id, source `recovery`); a failed initialisation leaves the element idle.
     fn tracker_failed(
         &self,
         state: &mut State,
         panic: String,
         recover: bool,
-    ) -> (TrackerEvent, String) {
+        out: &mut FrameOutcome,
+    ) {
         gst::error!(CAT, imp = self, "tracker failed: {}", panic);
-        let e = state.event(TrackerEventKind::Error);
+        let mut e = state.event(TrackerEventKind::Error);
+        e.reason = Some(panic.clone());
+        out.events.push(e);
+        out.warnings.push(self.warning(
+            gst::LibraryError::Failed,
+            &format!("Tracker failed, track dropped: {panic}"),
+        ));
         let retry = recover.then_some(state.last_box).flatten();
         state.tracker = None;
         match retry {
             Some(bbox) => {
                 state.status = SparseTrackerState::Lost;
-                state.internal = Some(Request {
-                    bbox,
-                    source: TargetSource::Recovery,
-                    parent_id: state.parent_id,
-                });
+                state.reinit = Some(Request::new(bbox, TargetSource::Recovery, state.parent_id));
             }
             None => state.go_idle(),
         }
-        (e, panic)
     }
 
     /// Test-only fault injection (cargo feature `fault-injection`): a closure that panics
@@ -432,6 +676,181 @@ impl SparseTracker {
     #[inline]
     fn fault_injected(&self, _settings: &Settings, _frame: u64) -> impl Fn() {
         || ()
+    }
+
+    /// Whether this buffer is too late to track: only on a live source, with a clock, when
+    /// it reaches us more than `max-lateness` after its running time plus upstream latency.
+    fn is_late(&self, settings: &Settings, upstream: Upstream, times: &BufferTimes) -> bool {
+        let (Some(max), Upstream::Live { latency }, Some(rt)) =
+            (settings.max_lateness, upstream, times.running_time)
+        else {
+            return false;
+        };
+        let Some(now) = self.obj().current_running_time() else {
+            return false;
+        };
+        now > rt + latency + max
+    }
+
+    /// Asks upstream whether it is live (once per stream).
+    fn query_upstream(&self) -> Upstream {
+        let mut q = gst::query::Latency::new();
+        if !self.obj().sink_pads()[0].peer_query(&mut q) {
+            return Upstream::NotLive;
+        }
+        match q.result() {
+            (true, min, _) => Upstream::Live { latency: min },
+            _ => Upstream::NotLive,
+        }
+    }
+}
+
+// Output: what a tracked buffer carries and what is posted, with every lock released.
+impl SparseTracker {
+    fn annotate(
+        &self,
+        buf: &mut gst::BufferRef,
+        info: &gst_video::VideoInfo,
+        settings: &Settings,
+        report: &FrameReport,
+        drag: Option<Drag>,
+    ) {
+        let (fw, fh) = (info.width(), info.height());
+        if let Some(b) = report.bbox {
+            meta::add_roi(
+                buf,
+                &RoiOutput {
+                    label: &settings.label,
+                    rect: meta::roi_rect(&b, fw, fh),
+                    track_id: report.track_id,
+                    parent_id: report.parent_id,
+                    confidence: report.confidence,
+                    occlusion: report.occlusion,
+                    state: report.status,
+                },
+            );
+        }
+        // idle frames (and every frame without draw) pass untouched: no writable map
+        if !settings.draw || (report.bbox.is_none() && report.lost_box.is_none() && drag.is_none())
+        {
+            return;
+        }
+        let Ok(mut vf) = gst_video::VideoFrameRef::from_buffer_ref_writable(buf, info) else {
+            gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
+            return;
+        };
+        let t = overlay::thickness(fw, fh);
+        let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * (t / 2).max(1) - t).max(0));
+        if let Some(b) = report.bbox {
+            let r = Rect::covering(&b, fw, fh);
+            for c in &report.mask_cells {
+                overlay::fill_rect(&mut vf, Rect::covering(c, fw, fh), &overlay::OCCLUSION);
+            }
+            overlay::draw_target(&mut vf, r, settings.draw_mask.then_some(report.occlusion));
+            if settings.draw_label {
+                let (x, y) = label_at(&r);
+                let text = format!("#{} {:.2}", report.track_id, report.confidence);
+                overlay::text(&mut vf, x, y, (t / 2).max(1), &text, &overlay::BOX);
+            }
+        } else if let Some(b) = report.lost_box {
+            let r = Rect::covering(&b, fw, fh);
+            overlay::dashed_outline(&mut vf, r, t, 4 * t, &overlay::LOST);
+            if settings.draw_label {
+                let (x, y) = label_at(&r);
+                let text = format!("#{} lost", report.track_id);
+                overlay::text(&mut vf, x, y, (t / 2).max(1), &text, &overlay::LOST);
+            }
+        }
+        if let Some(d) = drag {
+            let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
+            overlay::outline(&mut vf, r, 1, &overlay::SELECTION);
+        }
+    }
+
+    /// Writes the CSV row (switching files when `results-location` changed); the first write
+    /// error becomes one warning, and no more rows are written to that file.
+    fn write_results(
+        &self,
+        state: &mut State,
+        settings: &Settings,
+        times: &BufferTimes,
+        out: &mut FrameOutcome,
+    ) {
+        if let Some(text) = state.switch_results(&settings.results_location) {
+            out.warnings
+                .push(self.warning(gst::ResourceError::OpenWrite, &text));
+        }
+        let Some(w) = state.results.as_mut() else {
+            return;
+        };
+        let r = &out.report;
+        let row = ResultsRow {
+            frame: state.frame,
+            pts: times.pts,
+            bbox: r.bbox,
+            confidence: r.confidence,
+            occlusion: r.occlusion,
+            state: r.status,
+            skipped: r.skipped,
+        };
+        if let Err(e) = w.row(&row) {
+            state.results = None;
+            out.warnings.push(self.warning(
+                gst::ResourceError::Write,
+                &format!("{e}; no more rows are written"),
+            ));
+        }
+    }
+
+    fn post_outcome(
+        &self,
+        out: FrameOutcome,
+        settings: &Settings,
+        times: &BufferTimes,
+        frame: u64,
+    ) {
+        for w in out.warnings {
+            self.post(w);
+        }
+        for mut e in out.events {
+            e.timestamp = times.pts;
+            e.running_time = times.running_time;
+            self.post_event(e);
+        }
+        let r = &out.report;
+        if settings.post_messages {
+            let m = TrackerMessage {
+                timestamp: times.pts,
+                stream_time: times.stream_time,
+                running_time: times.running_time,
+                duration: times.duration,
+                frame,
+                track_id: r.track_id,
+                bbox: r.bbox.map(MessageBox::from),
+                confidence: r.confidence as f64,
+                occlusion: r.occlusion as f64,
+                state: r.status,
+                skipped: r.skipped,
+            };
+            let s: gst::Structure = m.into();
+            self.post(gst::message::Element::builder(s).src(&*self.obj()).build());
+        }
+        self.publish(PublishedStatus {
+            state: r.status,
+            track_id: r.track_id,
+        });
+    }
+
+    fn buffer_times(&self, buf: &gst::BufferRef) -> BufferTimes {
+        let pts = buf.pts();
+        let segment = self.obj().segment();
+        let segment = segment.downcast_ref::<gst::ClockTime>();
+        BufferTimes {
+            pts,
+            running_time: segment.and_then(|s| s.to_running_time(pts)),
+            stream_time: segment.and_then(|s| s.to_stream_time(pts)),
+            duration: buf.duration(),
+        }
     }
 }
 
@@ -467,15 +886,13 @@ impl ObjectImpl for SparseTracker {
                     .action()
                     .class_handler(|args| {
                         let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
-                        let v: Vec<f64> = args[1..5]
+                        let v: Vec<f32> = args[1..5]
                             .iter()
-                            .map(|a| a.get::<f64>().expect("signal arg"))
+                            .map(|a| a.get::<f64>().expect("signal arg") as f32)
                             .collect();
-                        elem.imp().request(Request {
-                            bbox: BBox::new(v[0] as f32, v[1] as f32, v[2] as f32, v[3] as f32),
-                            source: TargetSource::SetTarget,
-                            parent_id: 0,
-                        });
+                        let bbox = BBox::new(v[0], v[1], v[2], v[3]);
+                        elem.imp()
+                            .request(Request::new(bbox, TargetSource::SetTarget, 0));
                         None
                     })
                     .build(),
@@ -485,9 +902,9 @@ impl ObjectImpl for SparseTracker {
                         let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
                         let imp = elem.imp();
                         gst::info!(CAT, imp = imp, "reset requested");
-                        let mut c = imp.control.lock().unwrap();
-                        c.reset = true;
-                        c.pending = None;
+                        let mut r = imp.requests.lock().unwrap();
+                        r.reset = true;
+                        r.target = None;
                         None
                     })
                     .build(),
@@ -505,63 +922,44 @@ impl ObjectImpl for SparseTracker {
     fn set_property(&self, _id: usize, value: &glib::Value, pspec: &glib::ParamSpec) {
         let name = pspec.name();
         if name == "init-box" {
-            let s = value
+            let text = value
                 .get::<Option<String>>()
-                .expect("type checked upstream");
-            match parse_box(s.as_deref().unwrap_or("")) {
+                .expect("type checked upstream")
+                .unwrap_or_default();
+            // a box that is not one is refused at the next buffer, like every refused box
+            match parse_box(&text) {
                 Ok(b) => {
                     gst::info!(CAT, imp = self, "init-box -> {:?}", b);
                     self.settings.lock().unwrap().init_box = b;
                     if let Some(bbox) = b {
-                        self.request(Request {
-                            bbox,
-                            source: TargetSource::InitBox,
-                            parent_id: 0,
-                        });
+                        self.request(Request::new(bbox, TargetSource::InitBox, 0));
                     }
                 }
-                Err(reason) => {
-                    let mut e = TrackerEvent::new(TrackerEventKind::InitRejected);
-                    e.source = Some(TargetSource::InitBox);
-                    self.reject(e, format!("init-box: {reason}"));
-                }
+                Err(reason) => self.request(Request {
+                    target: Target::Unparsable(reason),
+                    source: TargetSource::InitBox,
+                    parent_id: 0,
+                }),
             }
             return;
         }
-        if name == "tracker-params" {
-            let st = value
-                .get::<Option<gst::Structure>>()
-                .expect("type checked upstream")
-                .unwrap_or_else(|| gst::Structure::new_empty(settings::TRACKER_PARAMS_NAME));
-            let mut p = self.settings.lock().unwrap().base_params();
-            match settings::apply_tracker_params(&mut p, &st) {
-                Ok(()) => {
-                    gst::info!(CAT, imp = self, "tracker-params -> {}", st);
-                    self.settings.lock().unwrap().tracker_params = st;
-                }
-                Err(reason) => {
-                    gst::warning!(CAT, imp = self, "{}", reason);
-                    gst::element_imp_warning!(
-                        self,
-                        gst::LibraryError::Settings,
-                        ["Refused {}", reason]
-                    );
-                }
-            }
-            return;
+        let checked = {
+            let mut s = self.settings.lock().unwrap();
+            s.with(name, value).map(|new| *s = new)
+        };
+        match checked {
+            Ok(()) => gst::info!(CAT, imp = self, "{} -> {:?}", name, value),
+            Err(reason) => self.post(self.warning(gst::LibraryError::Settings, &reason)),
         }
-        self.settings.lock().unwrap().set(name, value);
-        gst::info!(CAT, imp = self, "{} -> {:?}", name, value);
     }
 
     fn property(&self, _id: usize, pspec: &glib::ParamSpec) -> glib::Value {
-        if pspec.name() == "state" {
-            return self.public.lock().unwrap().state.to_value();
+        match pspec.name() {
+            "state" => self.published.lock().unwrap().state.to_value(),
+            "track-id" => self.published.lock().unwrap().track_id.to_value(),
+            "init-box" => settings::format_box(&self.settings.lock().unwrap().init_box).to_value(),
+            name => self.settings.lock().unwrap().get(name),
         }
-        if pspec.name() == "track-id" {
-            return self.public.lock().unwrap().track_id.to_value();
-        }
-        self.settings.lock().unwrap().get(pspec.name())
     }
 }
 
@@ -586,22 +984,18 @@ impl ElementImpl for SparseTracker {
             let caps = gst_video::VideoCapsBuilder::new()
                 .format_list(frame::FORMATS.iter().copied())
                 .build();
-            vec![
-                gst::PadTemplate::new(
-                    "src",
-                    gst::PadDirection::Src,
-                    gst::PadPresence::Always,
-                    &caps,
-                )
-                .unwrap(),
-                gst::PadTemplate::new(
-                    "sink",
-                    gst::PadDirection::Sink,
-                    gst::PadPresence::Always,
-                    &caps,
-                )
-                .unwrap(),
-            ]
+            [gst::PadDirection::Src, gst::PadDirection::Sink]
+                .into_iter()
+                .map(|dir| {
+                    let name = if dir == gst::PadDirection::Src {
+                        "src"
+                    } else {
+                        "sink"
+                    };
+                    gst::PadTemplate::new(name, dir, gst::PadPresence::Always, &caps)
+                        .expect("valid pad template")
+                })
+                .collect()
         });
         PAD_TEMPLATES.as_ref()
     }
@@ -614,113 +1008,86 @@ impl BaseTransformImpl for SparseTracker {
     const TRANSFORM_IP_ON_PASSTHROUGH: bool = false;
 
     fn start(&self) -> Result<(), gst::ErrorMessage> {
+        // refusals from before the element had a bus (a gst-launch line) are posted now
+        for m in std::mem::take(&mut *self.undelivered.lock().unwrap()) {
+            let _ = self.obj().post_message(m);
+        }
         let settings = self.settings.lock().unwrap().clone();
-        let csv = match &settings.results_location {
-            Some(path) => Some(ResultsWriter::create(path).map_err(|e| {
-                gst::error_msg!(
-                    gst::ResourceError::OpenWrite,
-                    ["Could not create results file {}: {}", path, e]
-                )
-            })?),
-            None => None,
-        };
-        *self.state.lock().unwrap() = Some(State::new(csv));
+        settings.check().map_err(|why| {
+            gst::error_msg!(
+                gst::LibraryError::Settings,
+                ("Invalid tracker settings: {}", why)
+            )
+        })?;
+        let mut state = State::new();
+        let results_error = state.switch_results(&settings.results_location);
+        *self.state.lock().unwrap() = Some(state);
+        if let Some(text) = results_error {
+            self.post(self.warning(gst::ResourceError::OpenWrite, &text));
+        }
         {
-            // a set-target emitted before start is kept; otherwise init-box applies
-            let mut c = self.control.lock().unwrap();
-            c.reset = false;
-            c.drag = None;
-            if c.pending.is_none() {
-                c.pending = settings.init_box.map(|bbox| Request {
-                    bbox,
-                    source: TargetSource::InitBox,
-                    parent_id: 0,
-                });
+            // a set-target (or a refused init-box) from before start is kept; otherwise
+            // init-box applies
+            let mut r = self.requests.lock().unwrap();
+            r.reset = false;
+            r.drag = None;
+            if r.target.is_none() {
+                r.target = settings
+                    .init_box
+                    .map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
             }
         }
-        self.publish(Public::default());
+        self.publish(PublishedStatus::default());
         gst::info!(CAT, imp = self, "started");
         Ok(())
     }
 
     fn stop(&self) -> Result<(), gst::ErrorMessage> {
-        if let Some(mut state) = self.state.lock().unwrap().take() {
-            if let Some(csv) = state.csv.as_mut() {
-                if let Err(e) = csv.flush() {
-                    gst::warning!(CAT, imp = self, "results file: {}", e);
-                }
-            }
-        }
-        self.publish(Public::default());
+        // rows are flushed as they are written: dropping the state closes the CSV
+        self.state.lock().unwrap().take();
+        self.publish(PublishedStatus::default());
         gst::info!(CAT, imp = self, "stopped");
         Ok(())
     }
 
     fn sink_event(&self, event: gst::Event) -> bool {
-        let mut events = Vec::new();
+        let mut reset = None;
         match event.view() {
             gst::EventView::FlushStop(_) => {
                 let init_box = self.settings.lock().unwrap().init_box;
-                let mut guard = self.state.lock().unwrap();
-                if let Some(state) = guard.as_mut() {
+                if let Some(state) = self.state.lock().unwrap().as_mut() {
                     // policy: re-initialise from the last reported box (same track id), or from
                     // init-box when there is none; no motion prior crosses the flush
-                    state.internal = match (state.last_box, init_box) {
-                        (Some(bbox), _) if state.tracker.is_some() => Some(Request {
-                            bbox,
-                            source: TargetSource::Flush,
-                            parent_id: state.parent_id,
-                        }),
-                        (_, Some(bbox)) => Some(Request {
-                            bbox,
-                            source: TargetSource::InitBox,
-                            parent_id: 0,
-                        }),
+                    state.reinit = match (state.last_box, init_box) {
+                        (Some(bbox), _) if state.tracker.is_some() => {
+                            Some(Request::new(bbox, TargetSource::Flush, state.parent_id))
+                        }
+                        (_, Some(bbox)) => Some(Request::new(bbox, TargetSource::InitBox, 0)),
                         _ => None,
                     };
-                    gst::info!(
-                        CAT,
-                        imp = self,
-                        "flush: re-init request {:?}",
-                        state.internal
-                    );
+                    gst::info!(CAT, imp = self, "flush: re-init request {:?}", state.reinit);
                 }
             }
             gst::EventView::StreamStart(ss) => {
                 let id = ss.stream_id().to_string();
                 let init_box = self.settings.lock().unwrap().init_box;
-                let mut guard = self.state.lock().unwrap();
-                if let Some(state) = guard.as_mut() {
+                if let Some(state) = self.state.lock().unwrap().as_mut() {
                     if state.stream_id.as_deref().is_some_and(|old| old != id) {
                         gst::info!(CAT, imp = self, "new stream {}: reset", id);
-                        events.push(state.event(TrackerEventKind::Reset));
+                        reset = Some(state.event(TrackerEventKind::Reset));
                         state.go_idle();
-                        state.internal = init_box.map(|bbox| Request {
-                            bbox,
-                            source: TargetSource::InitBox,
-                            parent_id: 0,
-                        });
+                        state.reinit =
+                            init_box.map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
+                        state.upstream = Upstream::Unknown;
                     }
                     state.stream_id = Some(id);
                 }
             }
-            gst::EventView::Eos(_) => {
-                if let Some(state) = self.state.lock().unwrap().as_mut() {
-                    if let Some(csv) = state.csv.as_mut() {
-                        if let Err(e) = csv.flush() {
-                            gst::warning!(CAT, imp = self, "results file: {}", e);
-                        }
-                    }
-                }
-            }
             _ => (),
         }
-        let publish = !events.is_empty();
-        for e in events {
+        if let Some(e) = reset {
             self.post_event(e);
-        }
-        if publish {
-            self.publish(Public::default());
+            self.publish(PublishedStatus::default());
         }
         self.parent_sink_event(event)
     }
@@ -752,172 +1119,37 @@ impl BaseTransformImpl for SparseTracker {
     fn transform_ip(&self, buf: &mut gst::BufferRef) -> Result<gst::FlowSuccess, gst::FlowError> {
         let settings = self.settings.lock().unwrap().clone();
         let (pending, reset, drag) = {
-            let mut c = self.control.lock().unwrap();
-            (c.pending.take(), std::mem::take(&mut c.reset), c.drag)
+            let mut r = self.requests.lock().unwrap();
+            (r.target.take(), std::mem::take(&mut r.reset), r.drag)
         };
-        let pts = buf.pts();
-        let segment = self.obj().segment();
-        let segment = segment.downcast_ref::<gst::ClockTime>();
-        let running_time = segment.and_then(|s| s.to_running_time(pts));
-        let stream_time = segment.and_then(|s| s.to_stream_time(pts));
-
-        let mut guard = self.state.lock().unwrap();
-        let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
-        let (report, mut events, rejects, failures) =
-            self.process(state, &settings, buf, pending, reset)?;
-        let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
-        let frame_no = state.frame;
-        if let Some(csv) = state.csv.as_mut() {
-            if let Err(e) = csv.row(
-                frame_no,
-                pts,
-                report.bbox,
-                report.confidence,
-                report.occlusion,
-                report.status,
-            ) {
-                gst::warning!(CAT, imp = self, "results file: {}", e);
-            }
-        }
-        drop(guard);
-
-        if let Some(b) = report.bbox {
-            let rect = meta::roi_rect(&b, info.width(), info.height());
-            meta::add_roi(
-                buf,
-                &RoiOutput {
-                    label: &settings.label,
-                    rect,
-                    track_id: report.track_id,
-                    parent_id: report.parent_id,
-                    confidence: report.confidence,
-                    occlusion: report.occlusion,
-                    state: report.status,
-                },
-            );
-        }
-        if settings.draw && (report.bbox.is_some() || drag.is_some()) {
-            match gst_video::VideoFrameRef::from_buffer_ref_writable(buf, &info) {
-                Ok(mut vf) => {
-                    if let Some(b) = report.bbox {
-                        let (x, y, w, h) = meta::roi_rect(&b, info.width(), info.height());
-                        let r = Rect {
-                            x0: x as i64,
-                            y0: y as i64,
-                            x1: (x + w) as i64,
-                            y1: (y + h) as i64,
-                        };
-                        for c in &report.mask_cells {
-                            let cell = Rect {
-                                x0: c.x.floor() as i64,
-                                y0: c.y.floor() as i64,
-                                x1: (c.x + c.w).ceil() as i64,
-                                y1: (c.y + c.h).ceil() as i64,
-                            };
-                            overlay::fill_rect(&mut vf, cell, &overlay::OCCLUSION);
-                        }
-                        overlay::draw_target(
-                            &mut vf,
-                            r,
-                            settings.draw_mask.then_some(report.occlusion),
-                        );
-                    }
-                    if let Some((x0, y0, x1, y1)) = drag {
-                        let r = Rect {
-                            x0: x0.min(x1).round() as i64,
-                            y0: y0.min(y1).round() as i64,
-                            x1: x0.max(x1).round() as i64,
-                            y1: y0.max(y1).round() as i64,
-                        };
-                        overlay::outline(&mut vf, r, 1, &overlay::SELECTION);
-                    }
+        let times = self.buffer_times(buf);
+        let known = self.state.lock().unwrap().as_ref().map(|s| s.upstream);
+        let upstream = match known {
+            Some(Upstream::Unknown) => {
+                // asked without our locks held: the query travels upstream
+                let u = self.query_upstream();
+                gst::debug!(CAT, imp = self, "upstream: {:?}", u);
+                if let Some(s) = self.state.lock().unwrap().as_mut() {
+                    s.upstream = u;
                 }
-                Err(_) => gst::warning!(CAT, imp = self, "cannot map buffer writable to draw"),
+                u
             }
-        }
+            Some(u) => u,
+            None => return Err(gst::FlowError::Flushing),
+        };
+        let late = self.is_late(&settings, upstream, &times);
 
-        for (e, reason) in rejects {
-            self.reject(e, reason);
-        }
-        for (mut e, reason) in failures {
-            gst::element_imp_warning!(
-                self,
-                gst::LibraryError::Failed,
-                ("Tracker failed, track dropped: {}", reason)
-            );
-            e.timestamp = pts;
-            e.running_time = running_time;
-            e.reason = Some(reason);
-            self.post_event(e);
-        }
-        for e in events.iter_mut() {
-            e.timestamp = pts;
-            e.running_time = running_time;
-        }
-        for e in events {
-            self.post_event(e);
-        }
-        if settings.post_messages {
-            let m = TrackerMessage {
-                timestamp: pts,
-                stream_time,
-                running_time,
-                duration: buf.duration(),
-                frame: frame_no,
-                track_id: report.track_id,
-                bbox: report.bbox.as_ref().map(message_box),
-                confidence: report.confidence as f64,
-                occlusion: report.occlusion as f64,
-                state: report.status,
-            };
-            let s: gst::Structure = m.into();
-            let _ = self
-                .obj()
-                .post_message(gst::message::Element::builder(s).src(&*self.obj()).build());
-        }
-        self.publish(Public {
-            state: report.status,
-            track_id: report.track_id,
-        });
+        let (outcome, info, frame) = {
+            let mut guard = self.state.lock().unwrap();
+            let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
+            let mut outcome = self.track_buffer(state, &settings, buf, pending, reset, late)?;
+            self.write_results(state, &settings, &times, &mut outcome);
+            let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
+            (outcome, info, state.frame)
+        };
+        self.annotate(buf, &info, &settings, &outcome.report, drag);
+        self.post_outcome(outcome, &settings, &times, frame);
         Ok(gst::FlowSuccess::Ok)
-    }
-}
-
-impl SparseTracker {
-    /// Mouse selection: button-1 press starts a drag, moves extend it, the release requests
-    /// the box. Releases that moved less than 2 px are clicks and are ignored.
-    fn navigation(&self, nav: gst_video::NavigationEvent) {
-        use gst_video::NavigationEvent as N;
-        let mut c = self.control.lock().unwrap();
-        match nav {
-            N::MouseButtonPress {
-                button: 1, x, y, ..
-            } => c.drag = Some((x, y, x, y)),
-            N::MouseMove { x, y, .. } => {
-                if let Some(d) = c.drag.as_mut() {
-                    d.2 = x;
-                    d.3 = y;
-                }
-            }
-            N::MouseButtonRelease {
-                button: 1, x, y, ..
-            } => {
-                if let Some((x0, y0, _, _)) = c.drag.take() {
-                    let (w, h) = ((x - x0).abs(), (y - y0).abs());
-                    if w >= 2.0 || h >= 2.0 {
-                        let bbox =
-                            BBox::new(x0.min(x) as f32, y0.min(y) as f32, w as f32, h as f32);
-                        drop(c);
-                        self.request(Request {
-                            bbox,
-                            source: TargetSource::Navigation,
-                            parent_id: 0,
-                        });
-                    }
-                }
-            }
-            _ => (),
-        }
     }
 }
 
@@ -930,39 +1162,35 @@ impl VideoFilterImpl for SparseTracker {
         out_info: &gst_video::VideoInfo,
     ) -> Result<(), gst::LoggableError> {
         gst::debug!(CAT, imp = self, "caps {:?}", incaps);
+        let (nw, nh) = (in_info.width(), in_info.height());
         let mut event = None;
         {
             let mut guard = self.state.lock().unwrap();
             let state = guard
                 .as_mut()
                 .ok_or_else(|| gst::loggable_error!(CAT, "set_info before start"))?;
-            if let Some(old) = &state.info {
-                let (ow, oh) = (old.width(), old.height());
-                let (nw, nh) = (in_info.width(), in_info.height());
-                if (ow, oh) != (nw, nh) && state.status != SparseTrackerState::Idle {
-                    // the tracker is re-initialised at the scaled box on the next frame
-                    if let Some(b) = state.last_box {
-                        state.last_box = Some(
-                            b.scaled(nw as f32 / ow as f32, nh as f32 / oh as f32)
-                                .clamp_to(nw as f32, nh as f32),
-                        );
-                    }
-                    if let Some(t) = &state.tracker {
-                        let b = state.last_box.unwrap_or_else(|| t.bbox());
-                        state.internal = Some(Request {
-                            bbox: b,
-                            source: TargetSource::Resize,
-                            parent_id: state.parent_id,
-                        });
-                    }
-                    state.info = Some(in_info.clone());
-                    let mut e = state.event(TrackerEventKind::Resized);
-                    e.old_frame_size = Some((ow, oh));
-                    event = Some(e);
+            let old = state.frame_size();
+            if state.info.is_some() && old != (nw, nh) && state.status != SparseTrackerState::Idle {
+                let (ow, oh) = old;
+                // the tracker is re-initialised at the scaled box on the next frame
+                if let Some(b) = state.last_box {
+                    state.last_box = Some(
+                        b.scaled(nw as f32 / ow as f32, nh as f32 / oh as f32)
+                            .clamp_to(nw as f32, nh as f32),
+                    );
                 }
+                if let Some(t) = &state.tracker {
+                    let b = state.last_box.unwrap_or_else(|| t.bbox());
+                    state.reinit = Some(Request::new(b, TargetSource::Resize, state.parent_id));
+                }
+                state.info = Some(in_info.clone());
+                let mut e = state.event(TrackerEventKind::Resized);
+                e.old_frame_size = Some((ow, oh));
+                event = Some(e);
             }
             state.info = Some(in_info.clone());
         }
+        self.requests.lock().unwrap().frame_size = Some((nw, nh));
         if let Some(e) = event {
             self.post_event(e);
         }

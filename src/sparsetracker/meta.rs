@@ -6,10 +6,11 @@ use std::io::{BufWriter, Write};
 
 use gst_video::VideoRegionOfInterestMeta;
 
-use super::{SparseTrackerState, MESSAGE_NAME};
+use super::{EnumNick, SkipReason, SparseTrackerState, MESSAGE_NAME};
 use crate::tracking::BBox;
 
-/// Rounds a (clamped) box to the integer ROI rectangle, kept inside the frame.
+/// Rounds a (clamped) box to the integer ROI rectangle, kept inside the frame (also for
+/// non-finite or huge values: float-to-int casts saturate).
 pub fn roi_rect(b: &BBox, width: u32, height: u32) -> (u32, u32, u32, u32) {
     let x0 = b.x.round().clamp(0.0, width as f32) as u32;
     let y0 = b.y.round().clamp(0.0, height as f32) as u32;
@@ -58,53 +59,65 @@ pub fn find_seed_roi(buffer: &gst::BufferRef, seed_type: &str) -> Option<(BBox, 
         })
 }
 
-pub const CSV_HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state";
+pub const CSV_HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped";
 
-/// The `results-location` CSV: one row per buffer, NaN box fields while not tracking, `pts_ns`
-/// empty when the buffer has no timestamp.
+/// One CSV row: what the element reported for a buffer.
+#[derive(Debug, Clone, Copy)]
+pub struct ResultsRow {
+    pub frame: u64,
+    pub pts: Option<gst::ClockTime>,
+    pub bbox: Option<BBox>,
+    pub confidence: f32,
+    pub occlusion: f32,
+    pub state: SparseTrackerState,
+    pub skipped: Option<SkipReason>,
+}
+
+/// The `results-location` CSV: a header, then one row per buffer, flushed as it is written
+/// (so `tail -f` follows it and a killed process loses nothing). NaN box fields while not
+/// tracking, `pts_ns` empty when the buffer has no timestamp, `skipped` empty for a tracked
+/// buffer.
 #[derive(Debug)]
 pub struct ResultsWriter {
+    path: String,
     out: BufWriter<File>,
 }
 
 impl ResultsWriter {
-    pub fn create(path: &str) -> std::io::Result<Self> {
-        let mut out = BufWriter::new(File::create(path)?);
-        writeln!(out, "{CSV_HEADER}")?;
-        Ok(ResultsWriter { out })
+    /// Creates (truncates) `path` and writes the header; the error says what failed.
+    pub fn create(path: &str) -> Result<Self, String> {
+        let file = File::create(path)
+            .map_err(|e| format!("results-location {path}: cannot create the file: {e}"))?;
+        let mut w = ResultsWriter {
+            path: path.to_string(),
+            out: BufWriter::new(file),
+        };
+        w.line(format_args!("{CSV_HEADER}"))?;
+        Ok(w)
     }
 
-    #[allow(clippy::too_many_arguments)]
-    pub fn row(
-        &mut self,
-        frame: u64,
-        pts: Option<gst::ClockTime>,
-        bbox: Option<BBox>,
-        confidence: f32,
-        occlusion: f32,
-        state: SparseTrackerState,
-    ) -> std::io::Result<()> {
-        let pts = pts.map(|t| t.nseconds().to_string()).unwrap_or_default();
-        match bbox {
-            Some(b) => writeln!(
-                self.out,
-                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{confidence:.4},{occlusion:.4},{}",
-                b.x,
-                b.y,
-                b.w,
-                b.h,
-                state.nick()
-            ),
-            None => writeln!(
-                self.out,
-                "{frame},{pts},NaN,NaN,NaN,NaN,{confidence:.4},{occlusion:.4},{}",
-                state.nick()
-            ),
+    fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), String> {
+        self.out
+            .write_fmt(args)
+            .and_then(|()| self.out.write_all(b"\n"))
+            .and_then(|()| self.out.flush())
+            .map_err(|e| format!("results-location {}: cannot write: {e}", self.path))
+    }
+
+    pub fn row(&mut self, r: &ResultsRow) -> Result<(), String> {
+        let pts = r.pts.map(|t| t.nseconds().to_string()).unwrap_or_default();
+        let (frame, conf, occ) = (r.frame, r.confidence, r.occlusion);
+        let state = r.state.nick();
+        let skipped = r.skipped.map(|s| s.nick()).unwrap_or_default();
+        match r.bbox {
+            Some(b) => self.line(format_args!(
+                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{conf:.4},{occ:.4},{state},{skipped}",
+                b.x, b.y, b.w, b.h
+            )),
+            None => self.line(format_args!(
+                "{frame},{pts},NaN,NaN,NaN,NaN,{conf:.4},{occ:.4},{state},{skipped}"
+            )),
         }
-    }
-
-    pub fn flush(&mut self) -> std::io::Result<()> {
-        self.out.flush()
     }
 }
 

@@ -77,7 +77,7 @@
 use gst::glib;
 use gst::prelude::*;
 
-use crate::tracking::{Model, Preset};
+use crate::tracking::{BBox, Model, Preset};
 
 mod frame;
 mod imp;
@@ -110,19 +110,13 @@ pub enum SparseTrackerPreset {
 
 impl From<SparseTrackerPreset> for Preset {
     fn from(p: SparseTrackerPreset) -> Self {
-        match p {
-            SparseTrackerPreset::Paper => Preset::Paper,
-            SparseTrackerPreset::Uav => Preset::Uav,
-        }
+        Preset::from_name(&p.nick()).expect("preset nicks are the core's names")
     }
 }
 
 impl From<Preset> for SparseTrackerPreset {
     fn from(p: Preset) -> Self {
-        match p {
-            Preset::Paper => SparseTrackerPreset::Paper,
-            Preset::Uav => SparseTrackerPreset::Uav,
-        }
+        SparseTrackerPreset::from_nick(p.name()).expect("preset nicks are the core's names")
     }
 }
 
@@ -143,23 +137,13 @@ pub enum SparseTrackerModel {
 
 impl From<SparseTrackerModel> for Model {
     fn from(m: SparseTrackerModel) -> Self {
-        match m {
-            SparseTrackerModel::Full => Model::Full,
-            SparseTrackerModel::L1 => Model::L1,
-            SparseTrackerModel::Temporal => Model::Temporal,
-            SparseTrackerModel::Occlusion => Model::Occlusion,
-        }
+        Model::from_name(&m.nick()).expect("model nicks are the core's names")
     }
 }
 
 impl From<Model> for SparseTrackerModel {
     fn from(m: Model) -> Self {
-        match m {
-            Model::Full => SparseTrackerModel::Full,
-            Model::L1 => SparseTrackerModel::L1,
-            Model::Temporal => SparseTrackerModel::Temporal,
-            Model::Occlusion => SparseTrackerModel::Occlusion,
-        }
+        SparseTrackerModel::from_nick(m.name()).expect("model nicks are the core's names")
     }
 }
 
@@ -177,29 +161,42 @@ pub enum SparseTrackerState {
     Lost = 2,
 }
 
-impl SparseTrackerState {
-    pub fn nick(self) -> &'static str {
-        match self {
-            SparseTrackerState::Idle => "idle",
-            SparseTrackerState::Tracking => "tracking",
-            SparseTrackerState::Lost => "lost",
-        }
+/// Nicks read from the registered GEnum, so each enum's names are written once (in its
+/// `enum_value` attributes).
+pub trait EnumNick: Sized + Copy + StaticType + ToValue {
+    /// The value's nick, e.g. `tracking`.
+    fn nick(self) -> String {
+        let v = self.to_value();
+        glib::EnumValue::from_value(&v)
+            .map(|(_, ev)| ev.nick().to_string())
+            .expect("a registered enum value")
     }
 
-    pub fn from_nick(s: &str) -> Option<Self> {
-        match s {
-            "idle" => Some(SparseTrackerState::Idle),
-            "tracking" => Some(SparseTrackerState::Tracking),
-            "lost" => Some(SparseTrackerState::Lost),
-            _ => None,
-        }
+    /// The value of a nick, `None` if no value has it.
+    fn from_nick(nick: &str) -> Option<Self>
+    where
+        Self: for<'a> glib::value::FromValue<'a>,
+    {
+        let class = glib::EnumClass::with_type(Self::static_type())?;
+        let v = class.value_by_nick(nick)?.to_value(&class);
+        v.get::<Self>().ok()
     }
 }
+
+impl EnumNick for SparseTrackerState {}
+impl EnumNick for SparseTrackerModel {}
+impl EnumNick for SparseTrackerPreset {}
+impl EnumNick for TargetSource {}
+impl EnumNick for TrackerEventKind {}
+impl EnumNick for SkipReason {}
 
 pub fn register(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
     SparseTrackerPreset::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
     SparseTrackerModel::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
     SparseTrackerState::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    TargetSource::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    TrackerEventKind::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
+    SkipReason::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
     gst::Element::register(
         Some(plugin),
         "sparsetracker",
@@ -217,6 +214,23 @@ pub struct MessageBox {
     pub height: f64,
 }
 
+impl From<BBox> for MessageBox {
+    fn from(b: BBox) -> Self {
+        MessageBox {
+            x: b.x as f64,
+            y: b.y as f64,
+            width: b.w as f64,
+            height: b.h as f64,
+        }
+    }
+}
+
+impl From<MessageBox> for BBox {
+    fn from(b: MessageBox) -> Self {
+        BBox::new(b.x as f32, b.y as f32, b.width as f32, b.height as f32)
+    }
+}
+
 fn box_fields(b: Option<MessageBox>) -> [f64; 4] {
     match b {
         Some(b) => [b.x, b.y, b.width, b.height],
@@ -230,16 +244,15 @@ fn box_from_structure(s: &gst::StructureRef) -> Result<Option<MessageBox>, glib:
             .map_err(|e| glib::bool_error!("field {f}: {e}"))
     };
     let (x, y, width, height) = (get("x")?, get("y")?, get("width")?, get("height")?);
-    if [x, y, width, height].iter().all(|v| v.is_finite()) {
-        Ok(Some(MessageBox {
+    Ok([x, y, width, height]
+        .iter()
+        .all(|v| v.is_finite())
+        .then_some(MessageBox {
             x,
             y,
             width,
             height,
         }))
-    } else {
-        Ok(None)
-    }
 }
 
 fn time_field(s: &gst::StructureRef, f: &str) -> Result<Option<gst::ClockTime>, glib::BoolError> {
@@ -262,7 +275,10 @@ pub struct TrackerMessage {
     pub bbox: Option<MessageBox>,
     pub confidence: f64,
     pub occlusion: f64,
+    /// The track's state; on a skipped buffer the state the track stays in.
     pub state: SparseTrackerState,
+    /// Why this buffer was passed on untracked, `None` when it was tracked (or idle).
+    pub skipped: Option<SkipReason>,
 }
 
 impl From<TrackerMessage> for gst::Structure {
@@ -282,6 +298,10 @@ impl From<TrackerMessage> for gst::Structure {
             .field("confidence", m.confidence)
             .field("occlusion", m.occlusion)
             .field("state", m.state.nick())
+            .field(
+                "skipped",
+                m.skipped.map_or("none".to_string(), |r| r.nick()),
+            )
             .build()
     }
 }
@@ -319,6 +339,14 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
                 .map_err(|e| glib::bool_error!("field occlusion: {e}"))?,
             state: SparseTrackerState::from_nick(state)
                 .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
+            skipped: match s.get_optional::<&str>("skipped") {
+                Ok(None) | Ok(Some("none")) => None,
+                Ok(Some(r)) => Some(
+                    SkipReason::from_nick(r)
+                        .ok_or_else(|| glib::bool_error!("unknown skip reason {r}"))?,
+                ),
+                Err(e) => return Err(glib::bool_error!("field skipped: {e}")),
+            },
         })
     }
 }
@@ -333,15 +361,27 @@ impl TryFrom<gst::Structure> for TrackerMessage {
 
 /// Which state change a [`TrackerEvent`] reports; the message structure is named
 /// `sparsetracker-<nick>`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerEventKind")]
 pub enum TrackerEventKind {
+    #[enum_value(name = "A target was accepted", nick = "acquired")]
     Acquired,
+    #[enum_value(name = "Tracking -> lost", nick = "lost")]
     Lost,
+    #[enum_value(name = "Lost -> tracking", nick = "reacquired")]
     Reacquired,
+    #[enum_value(name = "A box was refused", nick = "init-rejected")]
     InitRejected,
+    #[enum_value(name = "The frame size changed", nick = "resized")]
     Resized,
+    #[enum_value(name = "Reset signal or a new stream", nick = "reset")]
     Reset,
     /// The tracker failed inside (a panic caught by the element); the track was dropped.
+    #[enum_value(
+        name = "The tracker failed inside; the track was dropped",
+        nick = "error"
+    )]
     Error,
 }
 
@@ -358,68 +398,65 @@ impl TrackerEventKind {
 
     /// The full structure name, e.g. `sparsetracker-lost`.
     pub fn structure_name(self) -> &'static str {
-        match self {
-            TrackerEventKind::Acquired => "sparsetracker-acquired",
-            TrackerEventKind::Lost => "sparsetracker-lost",
-            TrackerEventKind::Reacquired => "sparsetracker-reacquired",
-            TrackerEventKind::InitRejected => "sparsetracker-init-rejected",
-            TrackerEventKind::Resized => "sparsetracker-resized",
-            TrackerEventKind::Reset => "sparsetracker-reset",
-            TrackerEventKind::Error => "sparsetracker-error",
-        }
+        // built once from the nicks, in ALL order
+        static NAMES: std::sync::LazyLock<Vec<String>> = std::sync::LazyLock::new(|| {
+            TrackerEventKind::ALL
+                .iter()
+                .map(|k| format!("{MESSAGE_NAME}-{}", k.nick()))
+                .collect()
+        });
+        let i = Self::ALL.iter().position(|k| *k == self).expect("in ALL");
+        &NAMES[i]
     }
 
     pub fn from_structure_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.structure_name() == name)
+        name.strip_prefix(MESSAGE_NAME)
+            .and_then(|n| n.strip_prefix('-'))
+            .and_then(Self::from_nick)
     }
 }
 
 /// Where a target came from (the `source` field of `sparsetracker-acquired` and
 /// `sparsetracker-init-rejected`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerTargetSource")]
 pub enum TargetSource {
-    /// The `init-box` property.
+    #[enum_value(name = "The init-box property", nick = "init-box")]
     InitBox,
-    /// The `set-target` action signal.
+    #[enum_value(name = "The set-target action signal", nick = "set-target")]
     SetTarget,
-    /// An upstream GstVideoRegionOfInterestMeta.
+    #[enum_value(name = "An upstream region-of-interest meta", nick = "roi")]
     Roi,
-    /// A mouse drag (navigation events).
+    #[enum_value(name = "A mouse drag (navigation events)", nick = "navigation")]
     Navigation,
-    /// Re-initialisation after a caps size change.
+    #[enum_value(name = "Re-initialisation after a frame size change", nick = "resize")]
     Resize,
-    /// Re-initialisation after a flushing seek.
+    #[enum_value(name = "Re-initialisation after a flushing seek", nick = "flush")]
     Flush,
-    /// Re-initialisation from the last good box after the tracker failed inside.
+    #[enum_value(
+        name = "Re-initialisation from the last good box after the tracker failed",
+        nick = "recovery"
+    )]
     Recovery,
 }
 
-impl TargetSource {
-    pub fn nick(self) -> &'static str {
-        match self {
-            TargetSource::InitBox => "init-box",
-            TargetSource::SetTarget => "set-target",
-            TargetSource::Roi => "roi",
-            TargetSource::Navigation => "navigation",
-            TargetSource::Resize => "resize",
-            TargetSource::Flush => "flush",
-            TargetSource::Recovery => "recovery",
-        }
-    }
-
-    pub fn from_nick(s: &str) -> Option<Self> {
-        [
-            TargetSource::InitBox,
-            TargetSource::SetTarget,
-            TargetSource::Roi,
-            TargetSource::Navigation,
-            TargetSource::Resize,
-            TargetSource::Flush,
-            TargetSource::Recovery,
-        ]
-        .into_iter()
-        .find(|v| v.nick() == s)
-    }
+/// Why a buffer was passed on untracked (the `skipped` field of the per-frame message and
+/// the CSV column).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
+#[repr(u32)]
+#[enum_type(name = "GstSparseTrackerSkipReason")]
+pub enum SkipReason {
+    #[enum_value(
+        name = "The buffer is flagged CORRUPTED (a decoder's concealed frame)",
+        nick = "corrupted"
+    )]
+    Corrupted,
+    #[enum_value(
+        name = "The buffer arrived later than max-lateness on a live source",
+        nick = "late"
+    )]
+    Late,
 }
 
 /// A state-change message (always posted, whatever `post-messages` says).
@@ -570,6 +607,7 @@ mod tests {
             confidence: 0.8,
             occlusion: 0.1,
             state: SparseTrackerState::Tracking,
+            skipped: None,
         };
         let s: gst::Structure = m.clone().into();
         assert_eq!(s.name(), "sparsetracker");
@@ -593,6 +631,7 @@ mod tests {
             confidence: 0.0,
             occlusion: 0.0,
             state: SparseTrackerState::Idle,
+            skipped: Some(SkipReason::Corrupted),
         };
         let s: gst::Structure = m.clone().into();
         assert!(s.get::<f64>("x").unwrap().is_nan());
@@ -656,7 +695,21 @@ mod tests {
             SparseTrackerState::Tracking,
             SparseTrackerState::Lost,
         ] {
-            assert_eq!(SparseTrackerState::from_nick(s.nick()), Some(s));
+            assert_eq!(SparseTrackerState::from_nick(&s.nick()), Some(s));
         }
+        // the model nicks are the core's names, both ways
+        for m in Model::ALL {
+            assert_eq!(SparseTrackerModel::from(m).nick(), m.name());
+            assert_eq!(Model::from(SparseTrackerModel::from(m)), m);
+        }
+        for p in Preset::ALL {
+            assert_eq!(Preset::from(SparseTrackerPreset::from(p)), p);
+        }
+        assert_eq!(
+            TrackerEventKind::from_structure_name("sparsetracker-init-rejected"),
+            Some(TrackerEventKind::InitRejected)
+        );
+        assert_eq!(TrackerEventKind::from_structure_name("sparsetracker"), None);
+        assert_eq!(TargetSource::Recovery.nick(), "recovery");
     }
 }

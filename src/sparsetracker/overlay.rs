@@ -5,6 +5,8 @@
 
 use gst_video::prelude::*;
 
+use crate::tracking::BBox;
+
 /// A colour given per colour model; alpha is always opaque.
 #[derive(Debug, Clone, Copy)]
 pub struct Colour {
@@ -31,6 +33,13 @@ pub const SELECTION: Colour = Colour {
     grey: 192,
 };
 
+/// The last box of a lost target (drawn dashed).
+pub const LOST: Colour = Colour {
+    rgb: [255, 128, 0],
+    yuv: [151, 44, 201],
+    grey: 128,
+};
+
 /// Pixel-space rectangle, `x0..x1` × `y0..y1` (exclusive ends).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rect {
@@ -38,6 +47,45 @@ pub struct Rect {
     pub y0: i64,
     pub x1: i64,
     pub y1: i64,
+}
+
+impl Rect {
+    /// The pixels a box covers (rounded outwards), with every coordinate first clamped to a
+    /// margin around the `width`×`height` frame: any input, even ±1e30 or NaN, gives small
+    /// integers, so the drawing arithmetic cannot overflow.
+    pub fn covering(b: &BBox, width: u32, height: u32) -> Rect {
+        Self::corners(
+            b.x as f64,
+            b.y as f64,
+            (b.x + b.w) as f64,
+            (b.y + b.h) as f64,
+            width,
+            height,
+        )
+    }
+
+    /// The rectangle spanned by two corners in any order, clamped as in [`Rect::covering`].
+    pub fn corners(xa: f64, ya: f64, xb: f64, yb: f64, width: u32, height: u32) -> Rect {
+        let cx = |v: f64| clamp_coord(v, width);
+        let cy = |v: f64| clamp_coord(v, height);
+        let (x0, x1) = (cx(xa.min(xb)).floor(), cx(xa.max(xb)).ceil());
+        let (y0, y1) = (cy(ya.min(yb)).floor(), cy(ya.max(yb)).ceil());
+        Rect {
+            x0: x0 as i64,
+            y0: y0 as i64,
+            x1: x1 as i64,
+            y1: y1 as i64,
+        }
+    }
+}
+
+/// `v` clamped to [-16, size + 16] (NaN to 0): outside the frame by a little, never by much.
+fn clamp_coord(v: f64, size: u32) -> f64 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(-16.0, size as f64 + 16.0)
+    }
 }
 
 fn component_value(finfo: &gst_video::VideoFormatInfo, c: usize, colour: &Colour) -> u8 {
@@ -127,6 +175,119 @@ pub fn outline(
         fill_rect(frame, s, colour);
     }
 }
+
+/// Outline of `r` in dashes of `dash` pixels (and as long gaps), `t` pixels thick.
+pub fn dashed_outline(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    r: Rect,
+    t: i64,
+    dash: i64,
+    colour: &Colour,
+) {
+    let (t, dash) = (t.max(1), dash.max(1));
+    let mut x = r.x0;
+    while x < r.x1 {
+        let x1 = (x + dash).min(r.x1);
+        fill_rect(
+            frame,
+            Rect {
+                x0: x,
+                x1,
+                y0: r.y0,
+                y1: r.y0 + t,
+            },
+            colour,
+        );
+        fill_rect(
+            frame,
+            Rect {
+                x0: x,
+                x1,
+                y0: r.y1 - t,
+                y1: r.y1,
+            },
+            colour,
+        );
+        x += 2 * dash;
+    }
+    let mut y = r.y0;
+    while y < r.y1 {
+        let y1 = (y + dash).min(r.y1);
+        fill_rect(
+            frame,
+            Rect {
+                x0: r.x0,
+                x1: r.x0 + t,
+                y0: y,
+                y1,
+            },
+            colour,
+        );
+        fill_rect(
+            frame,
+            Rect {
+                x0: r.x1 - t,
+                x1: r.x1,
+                y0: y,
+                y1,
+            },
+            colour,
+        );
+        y += 2 * dash;
+    }
+}
+
+/// `text` in the 8×8 bitmap font, scaled by `scale`, with its top-left corner at (x, y) and
+/// a dark background so it reads on any picture.
+pub fn text(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    x: i64,
+    y: i64,
+    scale: i64,
+    text: &str,
+    colour: &Colour,
+) {
+    let s = scale.max(1);
+    let len = text.chars().count() as i64;
+    let back = Rect {
+        x0: x,
+        y0: y,
+        x1: x + len * 8 * s + 2 * s,
+        y1: y + 8 * s + 2 * s,
+    };
+    fill_rect(frame, back, &LABEL_BACKGROUND);
+    for (i, ch) in text.chars().enumerate() {
+        // ASCII only (the label is "#id confidence")
+        let Some(glyph) = font8x8::legacy::BASIC_LEGACY.get(ch as usize) else {
+            continue;
+        };
+        let gx = x + s + i as i64 * 8 * s;
+        for (row, bits) in glyph.iter().enumerate() {
+            for col in 0..8 {
+                if bits & (1 << col) != 0 {
+                    let px = gx + col * s;
+                    let py = y + s + row as i64 * s;
+                    fill_rect(
+                        frame,
+                        Rect {
+                            x0: px,
+                            y0: py,
+                            x1: px + s,
+                            y1: py + s,
+                        },
+                        colour,
+                    );
+                }
+            }
+        }
+    }
+}
+
+const LABEL_BACKGROUND: Colour = Colour {
+    rgb: [0, 0, 0],
+    yuv: [16, 128, 128],
+    grey: 0,
+};
 
 /// Line thickness for a frame: 2 px, more on large frames.
 pub fn thickness(width: u32, height: u32) -> i64 {

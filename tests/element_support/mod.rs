@@ -1,0 +1,319 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Shared helpers of the element tests (`tests/element*.rs`): plugin init, a synthetic scene
+//! with a textured target, buffers of any format (optionally with padded rows), a Harness rig
+//! with its own bus, and collectors of the element's messages.
+#![allow(dead_code)] // each test file uses a different part
+
+use std::sync::Once;
+
+use gst::glib;
+use gst::prelude::*;
+use gst_check::Harness;
+use gst_video::prelude::*;
+use gst_video::{VideoFormat, VideoInfo, VideoRegionOfInterestMeta};
+
+use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerMessage};
+
+static INIT: Once = Once::new();
+
+pub fn init() {
+    INIT.call_once(|| {
+        gst::init().unwrap();
+        gstsparsetrack::plugin_register_static().expect("register plugin");
+    });
+}
+
+pub const W: u32 = 128;
+pub const H: u32 = 96;
+pub const TS: u32 = 24;
+
+pub const ALL_FORMATS: &[VideoFormat] = &[
+    VideoFormat::I420,
+    VideoFormat::Yv12,
+    VideoFormat::Nv12,
+    VideoFormat::Nv21,
+    VideoFormat::Y42b,
+    VideoFormat::Y444,
+    VideoFormat::Gray8,
+    VideoFormat::Gray16Le,
+    VideoFormat::Gray16Be,
+    VideoFormat::Rgb,
+    VideoFormat::Bgr,
+    VideoFormat::Rgbx,
+    VideoFormat::Bgrx,
+    VideoFormat::Xrgb,
+    VideoFormat::Xbgr,
+    VideoFormat::Rgba,
+    VideoFormat::Bgra,
+    VideoFormat::Argb,
+    VideoFormat::Abgr,
+];
+
+/// Target top-left corner in frame `i` of the synthetic clip: 1 px right and 0.5 px down per
+/// frame, starting at (30, 24).
+pub fn target_at(i: u32) -> (u32, u32) {
+    (30 + i, 24 + i / 2)
+}
+
+/// A smooth low-contrast background with a high-contrast checkered square of side `ts`.
+pub fn scene(w: u32, h: u32, tx: u32, ty: u32, ts: u32) -> Vec<u8> {
+    let mut v = Vec::with_capacity((w * h) as usize);
+    for y in 0..h {
+        for x in 0..w {
+            let bg = 110.0 + 25.0 * ((x as f32) / 9.0).sin() * ((y as f32) / 7.0).cos();
+            let val = if x >= tx && x < tx + ts && y >= ty && y < ty + ts {
+                // two bright blobs and a dark one, placed relative to the target size
+                let (u, q) = ((x - tx) as f32 / ts as f32, (y - ty) as f32 / ts as f32);
+                let blob = |cx: f32, cy: f32, r: f32| {
+                    (-((u - cx).powi(2) + (q - cy).powi(2)) / (r * r)).exp()
+                };
+                (60.0 + 190.0 * blob(0.3, 0.35, 0.22) + 150.0 * blob(0.72, 0.65, 0.18)
+                    - 50.0 * blob(0.7, 0.2, 0.15))
+                .clamp(0.0, 255.0)
+            } else {
+                bg
+            };
+            v.push(val as u8);
+        }
+    }
+    v
+}
+
+/// Writes the grey picture `g` (w*h) into a mapped frame of any format: luma / R=G=B = g,
+/// chroma 128, alpha 255, 16-bit grey = g * 257.
+pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
+    let finfo = vf.format_info();
+    let (w, h) = (vf.width() as usize, vf.height() as usize);
+    let strides: Vec<i32> = vf.plane_stride().to_vec();
+    for c in 0..finfo.n_components() as usize {
+        let plane = finfo.plane()[c];
+        let poff = finfo.poffset()[c] as usize;
+        let ps = finfo.pixel_stride()[c] as usize;
+        let (ws, hs) = (finfo.w_sub()[c], finfo.h_sub()[c]);
+        let cw = (w + (1 << ws) - 1) >> ws;
+        let ch = (h + (1 << hs) - 1) >> hs;
+        let stride = strides[plane as usize] as usize;
+        let wide = finfo.depth()[c] > 8;
+        let le = finfo.is_le();
+        let data = vf.plane_data_mut(plane).unwrap();
+        for y in 0..ch {
+            for x in 0..cw {
+                let grey = g[(y << hs).min(h - 1) * w + (x << ws).min(w - 1)];
+                let v = if c == 3 {
+                    255
+                } else if finfo.is_yuv() && c > 0 {
+                    128
+                } else {
+                    grey
+                };
+                let o = y * stride + x * ps + poff;
+                if wide {
+                    let v16 = v as u16 * 257;
+                    let b = if le {
+                        v16.to_le_bytes()
+                    } else {
+                        v16.to_be_bytes()
+                    };
+                    data[o..o + 2].copy_from_slice(&b);
+                } else {
+                    data[o] = v;
+                }
+            }
+        }
+    }
+}
+
+pub fn info(format: VideoFormat, w: u32, h: u32) -> VideoInfo {
+    VideoInfo::builder(format, w, h)
+        .fps(gst::Fraction::new(30, 1))
+        .build()
+        .unwrap()
+}
+
+pub fn buffer(info: &VideoInfo, g: &[u8], i: u64) -> gst::Buffer {
+    let mut buf = gst::Buffer::with_size(info.size()).unwrap();
+    {
+        let b = buf.get_mut().unwrap();
+        b.set_pts(gst::ClockTime::from_mseconds(i * 33));
+        b.set_duration(gst::ClockTime::from_mseconds(33));
+        let mut vf = gst_video::VideoFrameRef::from_buffer_ref_writable(b, info).unwrap();
+        fill(&mut vf, g);
+    }
+    buf
+}
+
+/// A buffer whose rows are `pad` bytes longer than needed, described by a GstVideoMeta.
+pub fn padded_buffer(
+    format: VideoFormat,
+    w: u32,
+    h: u32,
+    pad: u32,
+    g: &[u8],
+    i: u64,
+) -> gst::Buffer {
+    let mut pinfo = info(format, w, h);
+    let mut align = gst_video::VideoAlignment::new(0, 0, pad, 0, &[0; gst_video::VIDEO_MAX_PLANES]);
+    pinfo.align(&mut align).unwrap();
+    let mut buf = buffer(&pinfo, g, i);
+    {
+        let b = buf.get_mut().unwrap();
+        let n = pinfo.n_planes() as usize;
+        gst_video::VideoMeta::add_full(
+            b,
+            gst_video::VideoFrameFlags::empty(),
+            format,
+            w,
+            h,
+            &pinfo.offset()[..n],
+            &pinfo.stride()[..n],
+        )
+        .unwrap();
+    }
+    buf
+}
+
+pub fn tracker(props: &[(&str, glib::Value)]) -> gst::Element {
+    let e = gst::ElementFactory::make("sparsetracker")
+        .property("particles", 120u32)
+        .property("seed", 7u64)
+        .build()
+        .unwrap();
+    for (k, v) in props {
+        e.set_property_from_value(k, v);
+    }
+    e
+}
+
+pub struct Rig {
+    pub h: Harness,
+    pub bus: gst::Bus,
+    pub elem: gst::Element,
+    pub info: VideoInfo,
+}
+
+pub fn rig(format: VideoFormat, w: u32, h: u32, props: &[(&str, glib::Value)]) -> Rig {
+    init();
+    let elem = tracker(props);
+    let bus = gst::Bus::new();
+    elem.set_bus(Some(&bus));
+    let mut hr = Harness::with_element(&elem, Some("sink"), Some("src"));
+    hr.play();
+    let info = info(format, w, h);
+    hr.set_src_caps(info.to_caps().unwrap());
+    Rig {
+        h: hr,
+        bus,
+        elem,
+        info,
+    }
+}
+
+#[derive(Debug, Default)]
+pub struct Collected {
+    pub frames: Vec<TrackerMessage>,
+    pub events: Vec<TrackerEvent>,
+    /// Warning headlines.
+    pub warnings: Vec<String>,
+    pub errors: Vec<String>,
+}
+
+pub fn drain(bus: &gst::Bus) -> Collected {
+    let mut c = Collected::default();
+    while let Some(m) = bus.pop() {
+        match m.view() {
+            gst::MessageView::Element(e) => {
+                let s = e.structure().unwrap();
+                if s.name() == "sparsetracker" {
+                    c.frames.push(TrackerMessage::try_from(s).unwrap());
+                } else if s.name().starts_with("sparsetracker-") {
+                    c.events.push(TrackerEvent::try_from(s).unwrap());
+                }
+            }
+            gst::MessageView::Warning(w) => c.warnings.push(w.error().to_string()),
+            gst::MessageView::Error(e) => c.errors.push(e.error().to_string()),
+            _ => (),
+        }
+    }
+    c
+}
+
+/// Our ROI metas on `buf`, checking the output invariant: inside the frame, >= min-size.
+pub fn rois(buf: &gst::BufferRef, w: u32, h: u32) -> Vec<(u32, u32, u32, u32, i32, i32, String)> {
+    buf.iter_meta::<VideoRegionOfInterestMeta>()
+        .filter(|m| m.param("sparsetracker").is_some())
+        .map(|m| {
+            let (x, y, rw, rh) = m.rect();
+            assert!(
+                x + rw <= w && y + rh <= h,
+                "ROI {:?} outside {w}x{h}",
+                m.rect()
+            );
+            assert!(rw >= 4 && rh >= 4, "ROI {:?} below min-size", m.rect());
+            let p = m.param("sparsetracker").unwrap();
+            let conf = p.get::<f64>("confidence").unwrap();
+            assert!((0.0..=1.0).contains(&conf));
+            assert!(p.get::<f64>("occlusion").unwrap().is_finite());
+            assert_eq!(p.get::<&str>("state").unwrap(), "tracking");
+            assert_eq!(p.get::<i32>("track-id").unwrap(), m.id());
+            (
+                x,
+                y,
+                rw,
+                rh,
+                m.id(),
+                m.parent_id(),
+                m.roi_type().to_string(),
+            )
+        })
+        .collect()
+}
+
+impl Rig {
+    pub fn push_scene(&mut self, i: u32) -> gst::Buffer {
+        let (tx, ty) = target_at(i);
+        let g = scene(self.info.width(), self.info.height(), tx, ty, TS);
+        self.h.push(buffer(&self.info, &g, i as u64)).unwrap();
+        self.h.pull().unwrap()
+    }
+}
+
+pub fn boxed(s: &str) -> glib::Value {
+    s.to_value()
+}
+
+pub fn init_box_for(i: u32) -> String {
+    let (x, y) = target_at(i);
+    format!("{x},{y},{TS},{TS}")
+}
+
+pub fn centre_err(m: &TrackerMessage, i: u32) -> f64 {
+    let b = m.bbox.expect("tracked box");
+    let (tx, ty) = target_at(i);
+    let (cx, cy) = (tx as f64 + TS as f64 / 2.0, ty as f64 + TS as f64 / 2.0);
+    ((b.x + b.width / 2.0 - cx).powi(2) + (b.y + b.height / 2.0 - cy).powi(2)).sqrt()
+}
+
+/// Runs `p` to EOS (panicking on an error) and collects its messages.
+pub fn run_pipeline(p: &gst::Pipeline) -> Collected {
+    let bus = p.bus().unwrap();
+    p.set_state(gst::State::Playing).unwrap();
+    let mut c = Collected::default();
+    for m in bus.iter_timed(gst::ClockTime::from_seconds(60)) {
+        match m.view() {
+            gst::MessageView::Eos(_) => break,
+            gst::MessageView::Error(e) => panic!("error: {} ({:?})", e.error(), e.debug()),
+            gst::MessageView::Warning(w) => c.warnings.push(w.error().to_string()),
+            gst::MessageView::Element(e) => {
+                let s = e.structure().unwrap();
+                if s.name() == "sparsetracker" {
+                    c.frames.push(TrackerMessage::try_from(s).unwrap());
+                } else if s.name().starts_with("sparsetracker-") {
+                    c.events.push(TrackerEvent::try_from(s).unwrap());
+                }
+            }
+            _ => (),
+        }
+    }
+    p.set_state(gst::State::Null).unwrap();
+    c
+}
