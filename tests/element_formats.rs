@@ -77,3 +77,49 @@ fn every_format_matches_gray8_within_a_pixel() {
         }
     }
 }
+
+/// Boxes of the tracker on `frames` frames of a coloured videotestsrc ball, rendered once in
+/// RGB and converted by videoconvert to `format`, at `w`x`h`.
+fn videoconvert_boxes(format: &str, w: u32, h: u32, frames: u32) -> Vec<(f64, f64, f64, f64)> {
+    init();
+    let (bx, by, bs) = (w as f64 * 0.35, h as f64 * 0.3, h as f64 * 0.3);
+    let p = gst::parse::launch(&format!(
+        "videotestsrc pattern=ball foreground-color=0xffe8b020 background-color=0xff304090 \
+         num-buffers={frames} ! video/x-raw,format=RGB,width={w},height={h} ! videoconvert \
+         ! video/x-raw,format={format} \
+         ! sparsetracker init-box={bx},{by},{bs},{bs} particles=100 seed=5 ! fakesink"
+    ))
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let c = run_pipeline(&p);
+    assert_eq!(c.frames.len(), frames as usize, "{format}");
+    c.frames
+        .iter()
+        .map(|m| {
+            let b = m.bbox.unwrap_or_else(|| panic!("{format} {w}x{h}: {m:?}"));
+            (b.x, b.y, b.width, b.height)
+        })
+        .collect()
+}
+
+#[test]
+fn packed_rgb_gives_the_boxes_of_the_yuv_formats_videoconvert_makes_from_it() {
+    // the element's grey of an RGB frame is bit-exact the Y that videoconvert writes (BT.601
+    // at 320x240, BT.709 at 1280x720, limited range), so every format tracks the same picture
+    // and gives the same boxes; (GRAY8 made by videoconvert from RGB is full range, another
+    // picture, so it is not compared here; GRAY8 and YUV frames of one picture are, above)
+    for (w, h, frames) in [(320, 240, 8), (1280, 720, 10)] {
+        let reference = videoconvert_boxes("I420", w, h, frames);
+        for format in [
+            "NV12", "Y42B", "Y444", "RGB", "BGR", "RGBx", "BGRx", "xRGB", "xBGR", "RGBA", "BGRA",
+            "ARGB", "ABGR",
+        ] {
+            assert_eq!(
+                videoconvert_boxes(format, w, h, frames),
+                reference,
+                "{format} {w}x{h} vs I420"
+            );
+        }
+    }
+}

@@ -2,8 +2,9 @@
 //! Mapped video frame -> the core's grey [`LumaView`], for every format the element accepts.
 //!
 //! YUV and GRAY8 frames hand plane 0 over directly (stride kept, no copy). GRAY16 samples are
-//! byte-swapped as needed into a reusable buffer, and packed RGB is turned into grey there with
-//! the BT.601 weights (77, 150, 29) / 256, which sum to 256 so a grey RGB pixel keeps its value.
+//! byte-swapped as needed into a reusable buffer, and packed RGB is turned into grey there
+//! exactly as videoconvert computes Y (see [`RgbLuma`]), so the same picture gives the same
+//! grey, and the same boxes, in every format.
 
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
@@ -32,6 +33,45 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Argb,
     VideoFormat::Abgr,
 ];
+
+/// The luma videoconvert (GStreamer 1.22) writes when it converts RGB to a YUV format whose
+/// caps leave the colorimetry to it: limited range (16-235), the BT.601 matrix up to 576 lines
+/// and BT.709 above, in 8-bit integer arithmetic with coefficients round(K x 219/255 x 256)
+/// and a truncating shift. Measured bit-exact against videoconvert on random RGB frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RgbLuma {
+    r: u32,
+    g: u32,
+    b: u32,
+}
+
+impl RgbLuma {
+    pub const BT601: RgbLuma = RgbLuma {
+        r: 66,
+        g: 129,
+        b: 25,
+    };
+    pub const BT709: RgbLuma = RgbLuma {
+        r: 47,
+        g: 157,
+        b: 16,
+    };
+
+    /// The matrix videoconvert picks for a frame `height` lines high.
+    pub fn for_height(height: usize) -> RgbLuma {
+        if height > 576 {
+            Self::BT709
+        } else {
+            Self::BT601
+        }
+    }
+
+    #[inline]
+    pub fn luma(self, r: u8, g: u8, b: u8) -> u8 {
+        // at most (66 + 129 + 25) x 255 + 4096 < 2^16, and the result is at most 235
+        ((self.r * r as u32 + self.g * g as u32 + self.b * b as u32 + (16 << 8)) >> 8) as u8
+    }
+}
 
 /// Reusable conversion buffers, kept in the element state so no frame allocates.
 #[derive(Debug, Default)]
@@ -90,13 +130,14 @@ pub fn luma_view<'a>(
             let ps = finfo.pixel_stride()[0] as usize;
             let off = finfo.poffset();
             let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
+            let m = RgbLuma::for_height(height);
             scratch.grey8.clear();
             scratch.grey8.reserve(width * height);
             for row in data.chunks(stride).take(height) {
                 let row = row.get(..width * ps).ok_or_else(|| err(&"short row"))?;
-                scratch.grey8.extend(row.chunks_exact(ps).map(|p| {
-                    ((77 * p[r] as u32 + 150 * p[g] as u32 + 29 * p[b] as u32) >> 8) as u8
-                }));
+                scratch
+                    .grey8
+                    .extend(row.chunks_exact(ps).map(|p| m.luma(p[r], p[g], p[b])));
             }
             if scratch.grey8.len() != width * height {
                 return Err(err(&"short plane"));
@@ -104,5 +145,23 @@ pub fn luma_view<'a>(
             LumaView::from_u8(&scratch.grey8, width, height, width).map_err(|e| err(&e))
         }
         _ => Err(err(&"unsupported format")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RgbLuma;
+
+    #[test]
+    fn rgb_luma_is_limited_range_and_follows_the_frame_height() {
+        for m in [RgbLuma::BT601, RgbLuma::BT709] {
+            assert_eq!(m.luma(0, 0, 0), 16);
+            assert_eq!(m.luma(255, 255, 255), 235);
+        }
+        assert_eq!(RgbLuma::for_height(576), RgbLuma::BT601);
+        assert_eq!(RgbLuma::for_height(720), RgbLuma::BT709);
+        // values read from videoconvert (RGB -> I420, 320x240 and 1280x720)
+        assert_eq!(RgbLuma::BT601.luma(200, 30, 90), 91);
+        assert_eq!(RgbLuma::BT709.luma(200, 30, 90), 76);
     }
 }

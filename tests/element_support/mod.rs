@@ -69,7 +69,7 @@ pub fn scene(w: u32, h: u32, tx: u32, ty: u32, ts: u32) -> Vec<u8> {
                 };
                 (60.0 + 190.0 * blob(0.3, 0.35, 0.22) + 150.0 * blob(0.72, 0.65, 0.18)
                     - 50.0 * blob(0.7, 0.2, 0.15))
-                .clamp(0.0, 255.0)
+                .clamp(16.0, 235.0)
             } else {
                 bg
             };
@@ -79,8 +79,9 @@ pub fn scene(w: u32, h: u32, tx: u32, ty: u32, ts: u32) -> Vec<u8> {
     v
 }
 
-/// Writes the grey picture `g` (w*h) into a mapped frame of any format: luma / R=G=B = g,
-/// chroma 128, alpha 255, 16-bit grey = g * 257.
+/// Writes the grey picture `g` (w*h, values 16-235) into a mapped frame of any format: luma
+/// = g, chroma 128, alpha 255, 16-bit grey = g * 257, and for RGB the grey R=G=B whose
+/// limited-range luma (what the element computes, as videoconvert does) is g.
 pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
     let finfo = vf.format_info();
     let (w, h) = (vf.width() as usize, vf.height() as usize);
@@ -103,6 +104,8 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
                     255
                 } else if finfo.is_yuv() && c > 0 {
                     128
+                } else if finfo.is_rgb() {
+                    rgb_for_luma(grey)
                 } else {
                     grey
                 };
@@ -121,6 +124,13 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
             }
         }
     }
+}
+
+/// The smallest grey level v with limited-range luma (220 v + 4096) >> 8 = `y` (16-235).
+pub fn rgb_for_luma(y: u8) -> u8 {
+    (0..=255u32)
+        .find(|v| ((220 * v + 4096) >> 8) as u8 >= y)
+        .unwrap_or(255) as u8
 }
 
 pub fn info(format: VideoFormat, w: u32, h: u32) -> VideoInfo {
