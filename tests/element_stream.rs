@@ -7,6 +7,7 @@ mod element_support;
 
 use element_support::*;
 use gst::prelude::*;
+use gst_video::prelude::*;
 use gst_video::VideoFormat;
 
 use gstsparsetrack::sparsetracker::{SparseTrackerState, TargetSource, TrackerEventKind};
@@ -214,4 +215,344 @@ fn a_target_request_on_a_corrupted_buffer_waits_for_the_first_good_one() {
     }
     let c = drain(&r.bus);
     assert!(centre_err(c.frames.last().unwrap(), 5) < 5.0);
+}
+
+/// Frames of the synthetic scene with the target gone (flat background only).
+fn push_empty(r: &mut Rig, w: u32, h: u32, i: u64, info: &gst_video::VideoInfo) {
+    let g = scene(w, h, w + 10, h + 10, TS);
+    r.h.push(buffer(info, &g, i)).unwrap();
+    r.h.pull().unwrap();
+}
+
+#[test]
+fn caps_renegotiation_while_lost_and_through_every_format() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", init_box_for(0).to_value())],
+    );
+    for i in 0..3 {
+        r.push_scene(i);
+    }
+    // the target leaves: lost after lost-frames low-confidence frames
+    let info = r.info.clone();
+    for i in 3..15 {
+        push_empty(&mut r, W, H, i, &info);
+    }
+    assert_eq!(
+        r.elem.property::<SparseTrackerState>("state"),
+        SparseTrackerState::Lost
+    );
+    drain(&r.bus);
+    // size up and down while lost: a resized message each, the same track id, no error
+    for (k, (w, h)) in [(2 * W, 2 * H), (W / 2 + 1, H / 2 + 1), (W, H)]
+        .into_iter()
+        .enumerate()
+    {
+        let info = gst_video::VideoInfo::builder(VideoFormat::Gray8, w, h)
+            .fps(gst::Fraction::new(30, 1))
+            .build()
+            .unwrap();
+        r.h.set_src_caps(info.to_caps().unwrap());
+        push_empty(&mut r, w, h, 20 + k as u64, &info);
+        let c = drain(&r.bus);
+        assert!(c.errors.is_empty());
+        let resized: Vec<_> = c
+            .events
+            .iter()
+            .filter(|e| e.kind == TrackerEventKind::Resized)
+            .collect();
+        assert_eq!(resized.len(), 1, "{w}x{h}: {:?}", c.events);
+        assert_eq!((resized[0].frame_width, resized[0].frame_height), (w, h));
+        assert!(c.events.iter().all(|e| e.track_id == 1), "{:?}", c.events);
+    }
+    // while tracking, through every format at the same size: tracking goes on, no resize
+    r.elem.set_property("init-box", init_box_for(30));
+    for (k, &format) in ALL_FORMATS.iter().enumerate() {
+        let i = 30 + k as u32;
+        let info = info_of(format, W, H);
+        r.h.set_src_caps(info.to_caps().unwrap());
+        let (tx, ty) = target_at(i);
+        r.h.push(buffer(&info, &scene(W, H, tx, ty, TS), i as u64))
+            .unwrap();
+        let out = r.h.pull().unwrap();
+        assert_eq!(rois(&out, W, H).len(), 1, "{format:?}");
+    }
+    let c = drain(&r.bus);
+    assert!(c.errors.is_empty());
+    assert!(!c.events.iter().any(|e| e.kind == TrackerEventKind::Resized));
+    let last = c.frames.last().unwrap();
+    assert!(
+        centre_err(last, 30 + ALL_FORMATS.len() as u32 - 1) < 5.0,
+        "{last:?}"
+    );
+}
+
+fn info_of(format: VideoFormat, w: u32, h: u32) -> gst_video::VideoInfo {
+    gst_video::VideoInfo::builder(format, w, h)
+        .fps(gst::Fraction::new(30, 1))
+        .build()
+        .unwrap()
+}
+
+/// Waits (without a time budget of its own) until a seek or state change has completed.
+fn settle(p: &gst::Pipeline) {
+    let (res, _, _) = p.state(gst::ClockTime::from_seconds(30));
+    res.expect("state change completes");
+}
+
+#[test]
+fn flushing_seeks_in_a_loop_while_playing() {
+    init();
+    let p = gst::parse::launch(
+        "videotestsrc pattern=ball num-buffers=400 ! video/x-raw,format=I420,width=96,height=72 \
+         ! sparsetracker init-box=30,20,24,24 particles=40 ! fakesink sync=false",
+    )
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let bus = p.bus().unwrap();
+    p.set_state(gst::State::Playing).unwrap();
+    settle(&p);
+    let mut c = Collected::default();
+    for i in 0..40u64 {
+        let to = gst::ClockTime::from_mseconds((i % 7) * 100);
+        assert!(
+            p.seek_simple(gst::SeekFlags::FLUSH | gst::SeekFlags::ACCURATE, to)
+                .is_ok(),
+            "seek {i}"
+        );
+        settle(&p);
+        while let Some(m) = bus.pop() {
+            collect(&mut c, &m);
+        }
+    }
+    for m in bus.iter_timed(gst::ClockTime::from_seconds(60)) {
+        collect(&mut c, &m);
+        if matches!(
+            m.view(),
+            gst::MessageView::Eos(_) | gst::MessageView::Error(_)
+        ) {
+            break;
+        }
+    }
+    p.set_state(gst::State::Null).unwrap();
+    assert!(c.errors.is_empty(), "{:?}", c.errors);
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    // each flush re-initialises the same track from its last box; nothing else starts one
+    let acquired: Vec<_> = c
+        .events
+        .iter()
+        .filter(|e| e.kind == TrackerEventKind::Acquired)
+        .collect();
+    assert!(acquired.len() > 1, "{:?}", c.events);
+    assert!(acquired.iter().all(|e| e.track_id == 1
+        && matches!(e.source, Some(TargetSource::Flush | TargetSource::InitBox))));
+    assert!(acquired
+        .iter()
+        .any(|e| e.source == Some(TargetSource::Flush)));
+    for m in &c.frames {
+        if let Some(b) = m.bbox {
+            assert!(b.x >= 0.0 && b.y >= 0.0 && b.x + b.width <= 96.0 && b.y + b.height <= 72.0);
+        }
+    }
+}
+
+#[test]
+fn a_segment_seek_ends_with_segment_done() {
+    init();
+    let p = gst::parse::launch(
+        "videotestsrc pattern=ball ! video/x-raw,format=GRAY8,width=96,height=72 \
+         ! sparsetracker init-box=30,20,24,24 particles=40 ! fakesink sync=false",
+    )
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let bus = p.bus().unwrap();
+    p.set_state(gst::State::Paused).unwrap();
+    settle(&p);
+    p.seek(
+        1.0,
+        gst::SeekFlags::FLUSH | gst::SeekFlags::SEGMENT,
+        gst::SeekType::Set,
+        gst::ClockTime::ZERO,
+        gst::SeekType::Set,
+        gst::ClockTime::from_mseconds(500),
+    )
+    .unwrap();
+    settle(&p);
+    p.set_state(gst::State::Playing).unwrap();
+    let mut c = Collected::default();
+    let mut done = false;
+    for m in bus.iter_timed(gst::ClockTime::from_seconds(60)) {
+        collect(&mut c, &m);
+        match m.view() {
+            gst::MessageView::SegmentDone(_) => {
+                done = true;
+                break;
+            }
+            gst::MessageView::Eos(_) | gst::MessageView::Error(_) => break,
+            _ => (),
+        }
+    }
+    p.set_state(gst::State::Null).unwrap();
+    assert!(done, "no SEGMENT_DONE");
+    assert!(c.errors.is_empty(), "{:?}", c.errors);
+    let last = c.frames.last().unwrap();
+    assert!(last.timestamp.unwrap() < gst::ClockTime::from_mseconds(500));
+    assert!(c
+        .frames
+        .iter()
+        .all(|m| m.state == SparseTrackerState::Tracking));
+}
+
+#[test]
+fn reverse_playback_tracks_backwards_with_rising_running_time() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", init_box_for(20).to_value())],
+    );
+    let mut seg = gst::FormattedSegment::<gst::ClockTime>::new();
+    seg.set_rate(-1.0);
+    seg.set_start(gst::ClockTime::ZERO);
+    seg.set_stop(gst::ClockTime::from_mseconds(21 * 33));
+    r.h.push_event(gst::event::Segment::new(&seg));
+    for i in (0..=20).rev() {
+        r.push_scene(i);
+    }
+    let c = drain(&r.bus);
+    assert!(c.errors.is_empty());
+    assert_eq!(c.frames.len(), 21);
+    let rt: Vec<_> = c.frames.iter().map(|m| m.running_time.unwrap()).collect();
+    assert!(rt.windows(2).all(|w| w[0] < w[1]), "{rt:?}");
+    for (m, i) in c.frames.iter().zip((0..=20).rev()) {
+        assert!(centre_err(m, i) < 5.0, "frame {i}: {m:?}");
+    }
+}
+
+/// Makes a 30-frame H.264 MP4 and a JPEG sequence of a moving ball in `dir`.
+fn make_clips(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    init();
+    let mp4 = dir.join("clip.mp4");
+    let jpegs = dir.join("jpeg");
+    std::fs::create_dir_all(&jpegs).unwrap();
+    for line in [
+        format!(
+            "videotestsrc pattern=ball num-buffers=30 ! video/x-raw,width=160,height=120,framerate=30/1 \
+             ! x264enc speed-preset=ultrafast key-int-max=10 ! mp4mux faststart=true ! filesink location={}",
+            mp4.display()
+        ),
+        format!(
+            "videotestsrc pattern=ball num-buffers=20 ! video/x-raw,width=160,height=120,framerate=30/1 \
+             ! jpegenc ! multifilesink location={}/%03d.jpg",
+            jpegs.display()
+        ),
+    ] {
+        let p = gst::parse::launch(&line)
+            .unwrap()
+            .downcast::<gst::Pipeline>()
+            .unwrap();
+        run_pipeline(&p);
+    }
+    (mp4, jpegs)
+}
+
+/// Flips bytes in the second half of `data` (every 97th byte), keeping the headers intact.
+fn garble(data: &mut [u8]) {
+    let n = data.len();
+    for i in (n / 2..n).step_by(97) {
+        data[i] ^= 0x5a;
+    }
+}
+
+/// Every box reported inside the 160x120 frame, no tracker failure, and any error posted by
+/// another element than ours.
+fn assert_decoder_errors_only(c: &Collected, what: &str) {
+    for e in &c.errors {
+        assert!(!e.starts_with("sparsetracker"), "{what}: {e}");
+    }
+    assert!(
+        !c.events.iter().any(|e| e.kind == TrackerEventKind::Error),
+        "{what}: tracker failed: {:?}",
+        c.events
+    );
+    for m in &c.frames {
+        if let Some(b) = m.bbox {
+            assert!(
+                b.x >= 0.0 && b.y >= 0.0 && b.x + b.width <= 160.0 && b.y + b.height <= 120.0,
+                "{what}: {m:?}"
+            );
+            assert!(b.width >= 4.0 && b.height >= 4.0, "{what}: {m:?}");
+        }
+    }
+}
+
+#[test]
+fn truncated_and_garbled_files_through_decodebin_are_the_decoders_problem() {
+    let dir = tempfile::tempdir().unwrap();
+    let (mp4, jpegs) = make_clips(dir.path());
+    let original = std::fs::read(&mp4).unwrap();
+    let damaged = dir.path().join("damaged.mp4");
+    let run = |path: &std::path::Path| {
+        let p = gst::parse::launch(&format!(
+            "filesrc location={} ! decodebin ! videoconvert ! video/x-raw,format=I420 \
+             ! sparsetracker init-box=60,40,40,40 particles=40 ! fakesink",
+            path.display()
+        ))
+        .unwrap()
+        .downcast::<gst::Pipeline>()
+        .unwrap();
+        run_pipeline_to_end(&p)
+    };
+    let clean = run(&mp4);
+    assert!(clean.errors.is_empty(), "{:?}", clean.errors);
+    assert_eq!(clean.frames.len(), 30);
+    for (what, bytes) in [
+        (
+            "truncated to 60 %",
+            original[..original.len() * 6 / 10].to_vec(),
+        ),
+        (
+            "truncated to 95 %",
+            original[..original.len() * 95 / 100].to_vec(),
+        ),
+        ("garbled", {
+            let mut v = original.clone();
+            garble(&mut v);
+            v
+        }),
+    ] {
+        std::fs::write(&damaged, &bytes).unwrap();
+        let c = run(&damaged);
+        println!("{what}: {} frames, errors {:?}", c.frames.len(), c.errors);
+        assert_decoder_errors_only(&c, what);
+        // the damage is past the headers: frames up to it reach the tracker and are tracked
+        assert!(
+            c.frames.iter().filter(|m| m.bbox.is_some()).count() >= 10,
+            "{what}"
+        );
+    }
+    // a JPEG sequence with one truncated and one garbled frame
+    let frame = |i: u32| jpegs.join(format!("{i:03}.jpg"));
+    let f5 = std::fs::read(frame(5)).unwrap();
+    std::fs::write(frame(5), &f5[..f5.len() / 2]).unwrap();
+    let mut f9 = std::fs::read(frame(9)).unwrap();
+    garble(&mut f9);
+    std::fs::write(frame(9), &f9).unwrap();
+    let p = gst::parse::launch(&format!(
+        "multifilesrc location={}/%03d.jpg caps=image/jpeg,framerate=30/1 ! decodebin \
+         ! videoconvert ! video/x-raw,format=I420 \
+         ! sparsetracker init-box=60,40,40,40 particles=40 ! fakesink",
+        jpegs.display()
+    ))
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let c = run_pipeline_to_end(&p);
+    println!("jpeg: {} frames, errors {:?}", c.frames.len(), c.errors);
+    assert_decoder_errors_only(&c, "jpeg sequence");
+    assert!(c.frames.len() >= 5, "frames before the damage are tracked");
 }

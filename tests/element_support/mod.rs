@@ -303,24 +303,40 @@ pub fn centre_err(m: &TrackerMessage, i: u32) -> f64 {
     ((b.x + b.width / 2.0 - cx).powi(2) + (b.y + b.height / 2.0 - cy).powi(2)).sqrt()
 }
 
+/// Adds a bus message to `c`: our element messages, warnings and errors (as "source: text").
+pub fn collect(c: &mut Collected, m: &gst::Message) {
+    let src = m.src().map(|s| s.name().to_string()).unwrap_or_default();
+    match m.view() {
+        gst::MessageView::Warning(w) => c.warnings.push(w.error().to_string()),
+        gst::MessageView::Error(e) => c.errors.push(format!("{src}: {}", e.error())),
+        gst::MessageView::Element(e) => {
+            let s = e.structure().unwrap();
+            if s.name() == "sparsetracker" {
+                c.frames.push(TrackerMessage::try_from(s).unwrap());
+            } else if s.name().starts_with("sparsetracker-") {
+                c.events.push(TrackerEvent::try_from(s).unwrap());
+            }
+        }
+        _ => (),
+    }
+}
+
 /// Runs `p` to EOS (panicking on an error) and collects its messages.
 pub fn run_pipeline(p: &gst::Pipeline) -> Collected {
+    let c = run_pipeline_to_end(p);
+    assert!(c.errors.is_empty(), "error: {:?}", c.errors);
+    c
+}
+
+/// Runs `p` until EOS or its first error and collects its messages.
+pub fn run_pipeline_to_end(p: &gst::Pipeline) -> Collected {
     let bus = p.bus().unwrap();
     p.set_state(gst::State::Playing).unwrap();
     let mut c = Collected::default();
     for m in bus.iter_timed(gst::ClockTime::from_seconds(60)) {
+        collect(&mut c, &m);
         match m.view() {
-            gst::MessageView::Eos(_) => break,
-            gst::MessageView::Error(e) => panic!("error: {} ({:?})", e.error(), e.debug()),
-            gst::MessageView::Warning(w) => c.warnings.push(w.error().to_string()),
-            gst::MessageView::Element(e) => {
-                let s = e.structure().unwrap();
-                if s.name() == "sparsetracker" {
-                    c.frames.push(TrackerMessage::try_from(s).unwrap());
-                } else if s.name().starts_with("sparsetracker-") {
-                    c.events.push(TrackerEvent::try_from(s).unwrap());
-                }
-            }
+            gst::MessageView::Eos(_) | gst::MessageView::Error(_) => break,
             _ => (),
         }
     }
