@@ -7,7 +7,6 @@ mod element_support;
 
 use element_support::*;
 use gst::prelude::*;
-use gst_video::prelude::*;
 use gst_video::VideoFormat;
 
 use gstsparsetrack::sparsetracker::{SparseTrackerState, TargetSource, TrackerEventKind};
