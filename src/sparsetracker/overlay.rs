@@ -316,3 +316,38 @@ pub fn draw_target(
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangles_from_any_coordinates_are_small_integers() {
+        // a mouse drag from -1e30 to 1e30 (and NaN) used to overflow i64 arithmetic here
+        for (a, b) in [
+            (-1e30, 1e30),
+            (f64::NAN, 5.0),
+            (f64::NEG_INFINITY, f64::INFINITY),
+        ] {
+            let r = Rect::corners(a, a, b, b, 640, 360);
+            for v in [r.x0, r.x1] {
+                assert!((-16..=656).contains(&v), "{r:?}");
+            }
+            for v in [r.y0, r.y1] {
+                assert!((-16..=376).contains(&v), "{r:?}");
+            }
+            // the outline's offsets (thickness, dashes) cannot overflow from there
+            assert!(r.x0.checked_sub(1000).is_some() && r.y1.checked_add(1000).is_some());
+        }
+        let r = Rect::covering(&BBox::new(1.2, 2.7, 10.0, 10.0), 64, 48);
+        assert_eq!(
+            r,
+            Rect {
+                x0: 1,
+                y0: 2,
+                x1: 12,
+                y1: 13
+            }
+        );
+    }
+}

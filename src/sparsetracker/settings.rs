@@ -216,12 +216,31 @@ impl Settings {
 /// "particles=5", "tracker-params \"params, r3=2\"": what the user wrote, for messages.
 fn describe_write(name: &str, value: &glib::Value) -> String {
     if let Ok(Some(st)) = value.get::<Option<gst::Structure>>() {
-        return format!("{name} \"{st}\"");
+        let fields: Vec<String> = st
+            .iter()
+            .map(|(f, v)| format!("{f}={}", plain(v)))
+            .collect();
+        return format!(
+            "{name} \"{}\"",
+            [st.name().as_str()]
+                .into_iter()
+                .chain(fields.iter().map(String::as_str))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
     }
-    match value.serialize() {
-        Ok(v) => format!("{name}={v}"),
-        Err(_) => name.to_string(),
+    format!("{name}={}", plain(value))
+}
+
+/// A value as a user would type it: 0.05, not (double)0.050000000000000003.
+fn plain(v: &glib::Value) -> String {
+    if let Ok(f) = v.get::<f64>() {
+        return format!("{}", f as f32);
     }
+    if let Ok(Some(s)) = v.get::<Option<String>>() {
+        return s;
+    }
+    v.serialize().map(|s| s.to_string()).unwrap_or_default()
 }
 
 /// A validation error in the user's words: the setting, its value and the rule.
@@ -233,9 +252,9 @@ fn explain(e: &TrackerError) -> String {
             reason,
         } => match ParamDecl::find(name) {
             Some(d) if *reason == "out of range" => {
-                format!("{name}={value} is outside {}", d.range.describe())
+                format!("{name}={} is outside {}", *value as f32, d.range.describe())
             }
-            _ => format!("{reason} (it is {name}={value})"),
+            _ => format!("{reason} (it is {name}={})", *value as f32),
         },
         other => other.to_string(),
     }
