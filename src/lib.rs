@@ -30,10 +30,12 @@ gst::plugin_define!(
     env!("CARGO_PKG_DESCRIPTION"),
     plugin_init,
     concat!(env!("CARGO_PKG_VERSION"), "-", env!("COMMIT_ID")),
-    // MIT OR Apache-2.0; GStreamer's licence list knows "MIT/X11" (as gst-plugins-rs uses)
+    // the crate is MIT OR Apache-2.0 (LICENSE-MIT, LICENSE-APACHE); GStreamer's licence list
+    // has no way to say "or", so the plugin names the first choice, as gst-plugins-rs does
     "MIT/X11",
     env!("CARGO_PKG_NAME"),
     env!("CARGO_PKG_NAME"),
-    env!("CARGO_PKG_REPOSITORY"),
+    // there is no published home yet: GStreamer's own default origin for such builds
+    "Unknown package origin",
     env!("BUILD_REL_DATE")
 );

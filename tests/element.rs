@@ -26,10 +26,9 @@ fn property_surface_defaults_and_blurbs() {
     assert_eq!(e.property::<u64>("seed"), d.seed);
     assert_eq!(e.property::<u32>("threads"), d.threads as u32);
     assert_eq!(e.property::<u32>("lost-frames"), d.lost_frames);
-    assert_eq!(
-        e.property::<f64>("lost-confidence"),
-        d.lost_confidence as f64
-    );
+    // f32 parameters read back as the decimal they were written as
+    assert_eq!(e.property::<f64>("lost-confidence"), 0.3);
+    assert_eq!(d.lost_confidence, 0.3);
     assert_eq!(e.property::<String>("label"), "object");
     assert_eq!(e.property::<String>("seed-roi-type"), "");
     assert_eq!(e.property::<String>("init-box"), "");
@@ -570,4 +569,75 @@ fn tracker_params_reach_the_tracker() {
         base,
         "the fields reach the tracker"
     );
+}
+
+#[test]
+fn plugin_licence_and_origin_are_true() {
+    init();
+    let plugin = gst::Registry::get().find_plugin("sparsetrack").unwrap();
+    // Cargo.toml says MIT OR Apache-2.0; GStreamer can name one: the MIT choice
+    assert_eq!(plugin.license(), "MIT/X11");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    assert_eq!(env!("CARGO_PKG_LICENSE"), "MIT OR Apache-2.0");
+    for f in ["LICENSE-MIT", "LICENSE-APACHE"] {
+        assert!(root.join(f).is_file(), "{f} missing");
+    }
+    assert_eq!(plugin.origin(), "Unknown package origin");
+    assert_eq!(plugin.plugin_name(), "sparsetrack");
+}
+
+#[test]
+fn a_lost_target_is_drawn_dashed_and_the_label_shows_id_and_confidence() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[
+            ("init-box", boxed(&init_box_for(0))),
+            ("draw", true.to_value()),
+            ("draw-label", true.to_value()),
+        ],
+    );
+    let luma = |b: &gst::Buffer| b.map_readable().unwrap().to_vec();
+    let out = luma(&r.push_scene(0));
+    // GRAY8: the box is white (255), the label's text too, on a black (0) background above
+    let (x, y) = target_at(0);
+    let row = |img: &[u8], yy: u32| img[(yy * W) as usize..((yy + 1) * W) as usize].to_vec();
+    let top = row(&out, y);
+    assert!(top[(x + 2) as usize..(x + TS - 2) as usize]
+        .iter()
+        .all(|&v| v == 255));
+    let above: Vec<u8> = (0..y).flat_map(|yy| row(&out, yy)).collect();
+    assert!(
+        above.contains(&0) && above.contains(&255),
+        "no label above the box"
+    );
+    // the target leaves: once lost, the last box is drawn dashed in grey 128
+    for i in 1..12 {
+        let g = scene(W, H, W + 10, H + 10, TS);
+        r.h.push(buffer(&r.info, &g, i)).unwrap();
+        let out = r.h.pull().unwrap();
+        if r.elem.property::<SparseTrackerState>("state") == SparseTrackerState::Lost {
+            let img = luma(&out);
+            let c = drain(&r.bus);
+            let b = c
+                .events
+                .iter()
+                .rev()
+                .find(|e| e.kind == TrackerEventKind::Lost)
+                .and_then(|e| e.bbox)
+                .expect("lost event with the last box");
+            let (bx, by, bw) = (
+                b.x.round() as u32,
+                b.y.round() as u32,
+                b.width.round() as u32,
+            );
+            let edge = row(&img, by);
+            let seg = &edge[bx as usize..(bx + bw).min(W) as usize];
+            let dashes = seg.iter().filter(|&&v| v == 128).count();
+            assert!(dashes > 2 && dashes < seg.len(), "not dashed: {seg:?}");
+            return;
+        }
+    }
+    panic!("the target was never reported lost");
 }

@@ -12,14 +12,21 @@
  * settable while PLAYING, applied on the next frame), the `set-target` action signal
  * (four doubles x, y, w, h), an upstream `GstVideoRegionOfInterestMeta` of type `seed-roi-type`
  * while the element is idle, or a mouse drag (button 1 press, move, release) in a video sink
- * window. `reset` drops the target. A box outside the frame, empty or smaller than `min-size`
- * is refused with a warning and a `sparsetracker-init-rejected` message; frames then pass
- * through untouched.
+ * window. `reset` drops the target. Every box goes through the same checks at the next
+ * buffer: one that is not four finite numbers, empty, outside the frame or smaller than
+ * `min-size` is refused with a warning saying what and why and a
+ * `sparsetracker-init-rejected` message; frames then pass through untouched.
+ *
+ * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
+ * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
+ * field of the `tracker-params` structure ("params, tau=30.0, velocity-gain=0.5"). Settings
+ * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
+ * `start()`.
  *
  * ## Example launch lines
  * |[
  * gst-launch-1.0 multifilesrc location=img/%05d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec ! sparsetracker init-box=539,253,355,255 results-location=track.csv ! fakesink
- * gst-launch-1.0 filesrc location=in.mp4 ! decodebin ! sparsetracker init-box=100,80,40,30 draw=true ! videoconvert ! x264enc ! mp4mux ! filesink location=out.mp4
+ * gst-launch-1.0 filesrc location=in.mp4 ! decodebin ! sparsetracker init-box=100,80,40,30 draw=true draw-label=true ! videoconvert ! x264enc ! mp4mux ! filesink location=out.mp4
  * gst-launch-1.0 v4l2src ! videoconvert ! sparsetracker draw=true ! videoconvert ! autovideosink
  * ]|
  *
@@ -38,14 +45,16 @@
  * |[
  * sparsetracker, timestamp=(guint64), stream-time=(guint64), running-time=(guint64),
  *   duration=(guint64), frame=(guint64), track-id=(int), x=(double), y=(double),
- *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string)
+ *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string),
+ *   skipped=(string)
  * ]|
- * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN while not tracking;
+ * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
+ * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer) or `late` (see below);
  * `frame` counts buffers from 1 since the element started.
  *
- * Always, on each change of state:
+ * Always, on each change of state, with the timestamps of the buffer they are posted for:
  * |[
- * sparsetracker-acquired      (new target; field source = init-box|set-target|roi|navigation|resize|flush)
+ * sparsetracker-acquired      (new target; field source = init-box|set-target|roi|navigation|resize|flush|recovery)
  * sparsetracker-lost          (tracking -> lost)
  * sparsetracker-reacquired    (lost -> tracking)
  * sparsetracker-init-rejected (field reason; the box fields hold the refused box)
@@ -58,9 +67,10 @@
  * frame-width, frame-height and parent-id.
  *
  * ## State machine
- * idle -> tracking on a new target; tracking -> lost when the confidence stays under
- * `lost-confidence` for `lost-frames` frames, or the box leaves the frame or gets smaller than
- * `min-size`; lost -> tracking (reacquired) when confidence reaches `reacquire-confidence`.
+ * idle -> tracking on a new target; tracking -> lost when the confidence stays under the loss
+ * threshold for `lost-frames` frames, or the box leaves the frame or gets smaller than
+ * `min-size`; lost -> tracking (reacquired) when the confidence recovers. With `draw=true` a
+ * lost target's last box is drawn dashed.
  *
  * ## Stream events
  * A size change rescales the box and re-initialises the tracker there on the next frame (same
@@ -70,7 +80,9 @@
  * DISCONT are passed on; the tracker simply searches the next frame it gets.
  *
  * The `qos` property defaults to FALSE: a tracker needs every frame, and a dropped frame is a
- * larger jump for the motion model.
+ * larger jump for the motion model. On a live source, a buffer more than `max-lateness` late
+ * is passed on untracked instead (`skipped=late`), so a tracker that cannot keep up tracks
+ * the frames it can on time rather than falling further behind.
  *
  * Since: plugins-rs-0.1.0
  */

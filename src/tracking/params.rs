@@ -501,7 +501,9 @@ const fn with_bounds(kind: ParamRange, min: f64, max: f64) -> ParamRange {
 impl ParamField for f32 {
     const RANGE: ParamRange = ParamRange::Float { min: 0.0, max: 0.0 };
     fn to_param(self) -> ParamValue {
-        ParamValue::Float(self as f64)
+        // the f64 nearest the shortest decimal of the f32 (0.3, not 0.30000001192092896),
+        // so defaults and read-back values print as they were written
+        ParamValue::Float(self.to_string().parse().unwrap_or(self as f64))
     }
     fn from_param(v: ParamValue) -> Option<Self> {
         match v {
@@ -583,26 +585,26 @@ declare_params! {
     "particles" => particles: usize [1, 100_000], "Candidate boxes scored per frame; more search better and cost time in proportion", "P, Table III";
     "threads" => threads: usize [0, 256], "Threads scoring the candidates; 0 = one per core, shared with other elements; results do not depend on it", "";
     "seed" => seed: u64 [0, u64::MAX], "Seed of the random numbers; the same seed on the same input gives the same boxes", "";
-    "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side², Sec. V.A";
+    "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side²";
     "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
     "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";
     "lambda" => lambda: f32 [0, 100], "Sparsity weight: higher explains a candidate with fewer templates", "λ, eq. 17";
     "gamma" => gamma: f32 [0, 100], "Weight keeping the explanation of a candidate close to the previous frame's", "γ, eq. 9";
     "tau" => tau_deg: f32 [0, 90], "A template is replaced when the result differs from the templates by more than this angle in degrees", "τ, eq. 28";
-    "xi" => xi: f32 [0, 1], "Templates are not updated when more than this fraction of the target is occluded", "ξ, Algorithm 2";
-    "omega" => omega: f32 [1e-6, 1], "Largest weight one template may have; omega x positive-templates must be at least 1", "ω, Algorithm 2";
+    "xi" => xi: f32 [0, 1], "Templates are not updated when more than this fraction of the target is occluded", "ξ, Table III";
+    "omega" => omega: f32 [1e-6, 1], "Largest weight one template may have; omega x positive-templates must be at least 1", "ω, Table III";
     "r1" => r1: f32 [0, 1000], "Radius in pixels around the target where its views are sampled", "r1, eq. 3";
     "r2" => r2: f32 [0, 1000], "Inner radius in pixels of the ring where background patches are sampled; below r3", "r2, eq. 5";
     "r3" => r3: f32 [0, 1000], "Outer radius in pixels of the ring where background patches are sampled; above r2", "r3, eq. 5";
     "beta" => beta: f32 [1e-6, 1e6], "Sharpness of the candidate scores: higher trusts the best candidate more", "β, eq. 26";
     "kappa" => kappa: f32 [0, 100], "How much resembling the background counts against a candidate", "κ, eq. 26";
     // how the candidates move
-    "motion-translation" => motion.translation: f32 [0, 1000], "Spread in pixels of the candidates' position from one frame to the next (a floor when motion-translation-rel is set)", "translation variance, Sec. IV.F";
+    "motion-translation" => motion.translation: f32 [0, 1000], "Spread in pixels of the candidates' position from one frame to the next (a floor when motion-translation-rel is set)", "random walk, eq. 24";
     "motion-translation-rel" => motion.translation_rel: f32 [0, 10], "Position spread as a fraction of the target size sqrt(w x h): large targets move more pixels; 0 = off", "";
-    "motion-scale" => motion.scale: f32 [0, 10], "Spread of the candidates' log scale per frame", "affine variances, Sec. IV.F";
-    "motion-aspect" => motion.aspect: f32 [0, 10], "Spread of the candidates' log aspect ratio per frame", "affine variances, Sec. IV.F";
-    "motion-rotation" => motion.rotation: f32 [0, 10], "Spread of the candidates' rotation per frame, radians", "affine variances, Sec. IV.F";
-    "motion-skew" => motion.skew: f32 [0, 10], "Spread of the candidates' skew per frame", "affine variances, Sec. IV.F";
+    "motion-scale" => motion.scale: f32 [0, 10], "Spread of the candidates' log scale per frame", "random walk, eq. 24";
+    "motion-aspect" => motion.aspect: f32 [0, 10], "Spread of the candidates' log aspect ratio per frame", "random walk, eq. 24";
+    "motion-rotation" => motion.rotation: f32 [0, 10], "Spread of the candidates' rotation per frame, radians", "random walk, eq. 24";
+    "motion-skew" => motion.skew: f32 [0, 10], "Spread of the candidates' skew per frame", "random walk, eq. 24";
     // the solver
     "apg-max-iters" => apg_max_iters: usize [1, 100_000], "Iteration cap of the sparse-coding solver", "Algorithm 1";
     "apg-tol" => apg_tol: f32 [0, 1], "The sparse-coding solver stops when a step changes the solution by less than this fraction", "Algorithm 1";
