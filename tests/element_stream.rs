@@ -9,7 +9,9 @@ use element_support::*;
 use gst::prelude::*;
 use gst_video::VideoFormat;
 
-use gstsparsetrack::sparsetracker::{SparseTrackerState, TargetSource, TrackerEventKind};
+use gstsparsetrack::sparsetracker::{
+    SkipReason, SparseTrackerState, TargetSource, TrackerEventKind,
+};
 
 #[test]
 fn caps_change_rescales_and_continues() {
@@ -173,6 +175,17 @@ fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
     }
     let c = drain(&r.bus);
     assert_eq!(c.errors.len(), 0);
+    // the message of the corrupted buffer says so: skipped, no box, the track unchanged
+    let m = &c.frames[2];
+    assert_eq!(m.skipped, Some(SkipReason::Corrupted));
+    assert!(m.bbox.is_none());
+    assert_eq!((m.state, m.track_id), (SparseTrackerState::Tracking, 1));
+    assert!(c
+        .frames
+        .iter()
+        .enumerate()
+        .all(|(i, f)| i == 2 || f.skipped.is_none()));
+    assert!(!c.events.iter().any(|e| e.kind == TrackerEventKind::Lost));
     let last = c.frames.last().unwrap();
     assert_eq!(last.state, SparseTrackerState::Tracking);
     assert!(centre_err(last, 7) < 5.0, "{last:?}");
