@@ -40,9 +40,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     gst::init()?;
     gstsparsetrack::plugin_register_static()?;
 
+    // OTB names frames 0001.jpg or 00001.jpg: use the digits of the first file
+    let first_name = std::fs::read_dir(seq.join("img"))?
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.ends_with(".jpg"))
+        .min()
+        .ok_or("no img/*.jpg")?;
+    let digits = first_name.trim_end_matches(".jpg").len();
     let pipeline = gst::Pipeline::new();
     let src = gst::ElementFactory::make("multifilesrc")
-        .property("location", seq.join("img/%04d.jpg").to_str().ok_or("path")?)
+        .property(
+            "location",
+            seq.join(format!("img/%0{digits}d.jpg"))
+                .to_str()
+                .ok_or("path")?,
+        )
         .property("index", 1i32)
         .property(
             "caps",
@@ -75,9 +88,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     tracker.emit_by_name::<()>("set-target", &[&first[0], &first[1], &first[2], &first[3]]);
 
+    // the last box the tracker reported, kept by the appsink callback (streaming thread)
+    let last_tracked = std::sync::Arc::new(std::sync::Mutex::new(None::<(u32, u32, u32, u32)>));
+    let last = last_tracked.clone();
     sink.set_callbacks(
         gst_app::AppSinkCallbacks::builder()
-            .new_sample(|s| {
+            .new_sample(move |s| {
                 let sample = s.pull_sample().map_err(|_| gst::FlowError::Eos)?;
                 let buf = sample.buffer().ok_or(gst::FlowError::Error)?;
                 for m in buf.iter_meta::<VideoRegionOfInterestMeta>() {
@@ -96,6 +112,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         confidence: p.get("confidence").unwrap_or(f64::NAN),
                         occlusion: p.get("occlusion").unwrap_or(f64::NAN),
                     };
+                    *last.lock().unwrap() = Some((x, y, w, h));
                     println!("{}", serde_json::to_string(&line).unwrap());
                 }
                 Ok(gst::FlowSuccess::Ok)
@@ -105,7 +122,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     let bus = pipeline.bus().ok_or("no bus")?;
     pipeline.set_state(gst::State::Playing)?;
-    let mut last_box = None;
+    let mut retargeted = false;
     for msg in bus.iter_timed(gst::ClockTime::NONE) {
         match msg.view() {
             gst::MessageView::Eos(_) => break,
@@ -126,18 +143,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         track_id: ev.track_id
                     })?
                 );
-                match ev.kind {
-                    TrackerEventKind::Acquired | TrackerEventKind::Reacquired => last_box = ev.bbox,
-                    // an application policy: when lost, re-target at the last known box once
-                    TrackerEventKind::Lost => {
-                        if let Some(b) = last_box.take() {
-                            tracker.emit_by_name::<()>(
-                                "set-target",
-                                &[&b.x, &b.y, &b.width, &b.height],
-                            );
-                        }
+                // an application policy: when lost, re-target once at the last tracked box
+                // (set-target starts a new track, so the id changes)
+                if ev.kind == TrackerEventKind::Lost && !retargeted {
+                    if let Some((x, y, w, h)) = *last_tracked.lock().unwrap() {
+                        let v = [x as f64, y as f64, w as f64, h as f64];
+                        tracker.emit_by_name::<()>("set-target", &[&v[0], &v[1], &v[2], &v[3]]);
+                        retargeted = true;
                     }
-                    _ => (),
                 }
             }
             _ => (),

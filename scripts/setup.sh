@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
-# Installs what building, the demo and the tests need on Debian 12 (GStreamer 1.22), then builds.
-# Runs apt-get only when a package is missing; uses sudo when not root.
+# Installs what building, the demo and the tests need on Debian 12 (GStreamer 1.22).
+# Runs apt-get only when a package is missing; uses sudo when not root. It does not build:
+# demo.sh and test.sh each build exactly what they run (a plain `cargo build` here would build
+# the library with other dependency features than the examples and tests, and each would then
+# rebuild it, every run).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,7 +28,6 @@ if [ ${#missing[@]} -gt 0 ]; then
 fi
 
 if ! command -v cargo >/dev/null; then
-  echo "cargo not found: install Rust >= 1.92 with rustup (https://rustup.rs), then run this again" >&2
+  echo "cargo not found: install Rust >= 1.92 with rustup (https://rustup.rs) and run . \"\$HOME/.cargo/env\", then run this again" >&2
   exit 1
 fi
-cargo build --release

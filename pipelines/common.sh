@@ -1,0 +1,59 @@
+# Sourced by the pipeline scripts. Paths a user gives are taken relative to the directory the
+# script is run from (no cd into the repository); the plugin is found in the repository's
+# target/release unless GST_PLUGIN_PATH says otherwise.
+REPO="$(cd "$(dirname "$0")/.." && pwd)"
+export GST_PLUGIN_PATH="${GST_PLUGIN_PATH:-$REPO/target/release}"
+if ! gst-inspect-1.0 sparsetracker >/dev/null 2>&1; then
+  echo "sparsetracker not found in GST_PLUGIN_PATH=$GST_PLUGIN_PATH: run 'cargo build --release' in $REPO first" >&2
+  exit 1
+fi
+
+# DRY_RUN=1 prints the gst-launch-1.0 command line instead of running it.
+launch() {
+  if [ -n "${DRY_RUN:-}" ]; then
+    printf 'gst-launch-1.0'
+    for a in "$@"; do printf ' %s' "$a"; done
+    printf '\n'
+  else
+    gst-launch-1.0 "$@"
+  fi
+}
+
+# OTB folder helpers: the multifilesrc pattern for img/ (4- or 5-digit names, from the first
+# file) and a JPEG decoder that can read it (jpegdec 1.22 silently drops grey JPEGs with 2x2
+# sampled luma, such as OTB's Car4; avdec_mjpeg reads them).
+otb_pattern() {
+  first="$(ls "$1/img" 2>/dev/null | grep -iE '^[0-9]+\.jpe?g$' | sort | head -n1)"
+  [ -n "$first" ] || { echo "$1/img holds no numbered .jpg frames" >&2; exit 1; }
+  digits=$(( ${#first} - 4 ))
+  echo "$1/img/%0${digits}d.jpg"
+}
+
+jpeg_decoder() {
+  if [ -n "${DECODER:-}" ]; then echo "$DECODER"; return; fi
+  # -v prints a "chain" line for every buffer that reaches fakesink (-q would hide it)
+  if gst-launch-1.0 filesrc location="$1" ! jpegdec ! fakesink silent=false -v 2>/dev/null | grep -q chain; then
+    echo jpegdec
+  else
+    echo avdec_mjpeg
+  fi
+}
+
+# The first ground-truth line as x,y,w,h (commas, tabs or spaces in the file).
+otb_box() {
+  [ -f "$1/groundtruth_rect.txt" ] || { echo "$1/groundtruth_rect.txt is missing: give the initial box as BOX=x,y,w,h" >&2; exit 1; }
+  head -n1 "$1/groundtruth_rect.txt" | tr -s '\t ' ',,' | tr -d '\r'
+}
+
+# Creates the folder of an output prefix (not in a dry run).
+out_dir() {
+  [ -n "${DRY_RUN:-}" ] || mkdir -p "$(dirname "$1")"
+}
+
+# An output prefix without a trailing .csv or .mp4 (so OUT=x.csv does not give x.csv.csv).
+strip_ext() {
+  case "$1" in
+    *.csv|*.mp4) echo "${1%.*}" ;;
+    *) echo "$1" ;;
+  esac
+}
