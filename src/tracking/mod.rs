@@ -28,6 +28,7 @@ pub mod occlusion;
 pub mod params;
 pub mod particles;
 pub mod rng;
+pub mod targets;
 pub mod tracker;
 pub mod update;
 
