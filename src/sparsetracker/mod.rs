@@ -79,6 +79,7 @@ use gst::prelude::*;
 
 use crate::tracking::{Model, Preset};
 
+pub mod analytics;
 mod frame;
 mod imp;
 mod meta;

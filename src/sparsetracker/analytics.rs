@@ -1,0 +1,298 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! GstAnalytics (GStreamer ≥ 1.24, cargo feature `analytics`): our tracks out as
+//! `GstAnalyticsRelationMeta` tracking Mtds, and upstream object-detection Mtds in as
+//! detections for the [`Targets`](crate::tracking::targets::Targets) manager.
+//!
+//! Per track and buffer, [`attach_tracks`] adds to the buffer's relation meta (the upstream
+//! one when there is one, since Mtd ids only mean something inside one meta):
+//!
+//! - a TrackingMtd (track id, first seen and last seen in running time, lost flag);
+//! - unless the track is lost, the relation `RELATE_TO` from an ODMtd to it (the direction
+//!   `ioutracker` uses and `objectdetectionoverlay` and other consumers look up): the upstream
+//!   ODMtd the track was matched to on this buffer, or else an ODMtd of our own with the
+//!   track's box (rounded, clamped to the frame), confidence and class.
+//!
+//! A lost track gets no ODMtd: its box is where the tracker searches, not an object.
+//!
+//! Unlike the ROI meta's params, an ODMtd is rescaled by videoscale/videoconvertscale.
+
+#![cfg(feature = "analytics")]
+
+use gst::glib;
+use gst_analytics::{
+    AnalyticsMetaRefExt, AnalyticsMetaRefMutExt, AnalyticsODMtd, AnalyticsRelationMeta,
+    AnalyticsRelationMetaODExt, AnalyticsRelationMetaTrackingExt, AnalyticsTrackingMtd, RelTypes,
+};
+
+use crate::tracking::targets::{Detection, TargetStatus, TrackReport};
+use crate::tracking::BBox;
+
+/// One track of a frame, as written into the relation meta.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalyticsTrack {
+    pub id: u64,
+    /// Frame pixels; rounded and clamped to the frame for our own ODMtd.
+    pub bbox: BBox,
+    /// In [0, 1].
+    pub confidence: f32,
+    /// Class of our own ODMtd (e.g. the element's `label`, or the detection's class).
+    pub class: glib::Quark,
+    pub first_seen: gst::ClockTime,
+    pub last_seen: gst::ClockTime,
+    pub lost: bool,
+    /// The upstream ODMtd (id in this buffer's relation meta) the track was matched to.
+    pub upstream_od: Option<u32>,
+}
+
+impl AnalyticsTrack {
+    /// From the manager's report of a confirmed track (`None` for a tentative one). `od_id`
+    /// is the id of the upstream ODMtd behind the matched detection, if any; `label` is the
+    /// class when the track has none.
+    pub fn from_report(t: &TrackReport, od_id: Option<u32>, label: glib::Quark) -> Option<Self> {
+        if t.status == TargetStatus::Tentative {
+            return None;
+        }
+        let first_seen = gst::ClockTime::from_nseconds(t.first_seen.unwrap_or(0));
+        Some(AnalyticsTrack {
+            id: t.id,
+            bbox: t.bbox,
+            confidence: if t.confidence.is_finite() {
+                t.confidence.clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
+            class: t
+                .class
+                .map(|q| quark_from_u32(q).unwrap_or(label))
+                .unwrap_or(label),
+            first_seen,
+            last_seen: t
+                .last_seen
+                .map(gst::ClockTime::from_nseconds)
+                .unwrap_or(first_seen),
+            lost: t.status == TargetStatus::Lost,
+            upstream_od: od_id,
+        })
+    }
+}
+
+/// A class quark as the u32 the core's [`Detection::class`] carries.
+pub fn quark_to_u32(q: glib::Quark) -> u32 {
+    use glib::translate::IntoGlib;
+    q.into_glib()
+}
+
+/// Back from [`quark_to_u32`]; `None` for 0 or a value that is no quark.
+pub fn quark_from_u32(v: u32) -> Option<glib::Quark> {
+    // g_quark_to_string returns NULL for values never handed out, so only real quarks pass
+    let s = unsafe { glib::ffi::g_quark_to_string(v) };
+    if v == 0 || s.is_null() {
+        None
+    } else {
+        use glib::translate::FromGlib;
+        Some(unsafe { glib::Quark::from_glib(v) })
+    }
+}
+
+/// What [`attach_tracks`] added for one track: the TrackingMtd and the ODMtd it is related
+/// to (upstream or ours; `None` when lost).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AttachedTrack {
+    pub id: u64,
+    pub tracking_mtd: u32,
+    pub od_mtd: Option<u32>,
+    /// The ODMtd is ours (no upstream one matched).
+    pub own_od: bool,
+}
+
+/// Adds `tracks` to the buffer's relation meta (adding one if the buffer has none). A track
+/// whose `upstream_od` is not an ODMtd of that meta gets an ODMtd of its own. Fails only when
+/// the meta refuses more data; what was added before stays.
+pub fn attach_tracks(
+    buffer: &mut gst::BufferRef,
+    tracks: &[AnalyticsTrack],
+    frame_width: u32,
+    frame_height: u32,
+) -> Result<Vec<AttachedTrack>, glib::BoolError> {
+    if buffer.meta::<AnalyticsRelationMeta>().is_none() {
+        AnalyticsRelationMeta::add(buffer);
+    }
+    let mut attached = Vec::with_capacity(tracks.len());
+    for t in tracks {
+        let (tracking_mtd, od_mtd, own_od) = {
+            let mut meta = buffer
+                .meta_mut::<AnalyticsRelationMeta>()
+                .ok_or_else(|| glib::bool_error!("no relation meta"))?;
+            let tracking_mtd = meta.add_tracking_mtd(t.id, t.first_seen)?.id();
+            let upstream = t
+                .upstream_od
+                .filter(|&id| meta.as_ref().mtd::<AnalyticsODMtd>(id).is_some());
+            let (od, own) = match (t.lost, upstream) {
+                (true, _) => (None, false),
+                (false, Some(id)) => (Some(id), false),
+                (false, None) => {
+                    let [x, y, w, h] = pixel_box(&t.bbox, frame_width, frame_height);
+                    let od = meta.add_od_mtd(t.class, x, y, w, h, t.confidence)?.id();
+                    (Some(od), true)
+                }
+            };
+            if let Some(od) = od {
+                meta.set_relation(RelTypes::RELATE_TO, od, tracking_mtd)?;
+            }
+            (tracking_mtd, od, own)
+        };
+        // mtd_mut borrows the meta for as long as the meta itself lives: take it anew
+        let mut meta = buffer
+            .meta_mut::<AnalyticsRelationMeta>()
+            .ok_or_else(|| glib::bool_error!("no relation meta"))?;
+        if let Some(mut trk) = meta.mtd_mut::<AnalyticsTrackingMtd>(tracking_mtd) {
+            // both only fail for an Mtd that is not in the meta, and this one was just added
+            trk.update_last_seen(t.last_seen.max(t.first_seen))?;
+            if t.lost {
+                trk.set_lost()?;
+            }
+        }
+        attached.push(AttachedTrack {
+            id: t.id,
+            tracking_mtd,
+            od_mtd,
+            own_od,
+        });
+    }
+    Ok(attached)
+}
+
+/// The box in whole pixels inside a `w x h` frame (GstAnalytics boxes are integers).
+fn pixel_box(b: &BBox, w: u32, h: u32) -> [i32; 4] {
+    let c = b.clamp_to(w as f32, h as f32);
+    let x0 = c.x.round();
+    let y0 = c.y.round();
+    let x1 = (c.x + c.w).round();
+    let y1 = (c.y + c.h).round();
+    // finite and within 0..=65535 x 65535 frames after the clamp, so the casts are exact
+    let fin = |v: f32| if v.is_finite() { v as i32 } else { 0 };
+    [fin(x0), fin(y0), fin(x1 - x0), fin(y1 - y0)]
+}
+
+/// The upstream object detections of a buffer, as detections for the manager, with the ODMtd
+/// behind each (same order).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct UpstreamObjects {
+    pub detections: Vec<Detection>,
+    pub od_ids: Vec<u32>,
+}
+
+impl UpstreamObjects {
+    /// The ODMtd behind detection `index` (a [`TrackReport::matched`] when these detections
+    /// were the ones given to the manager, in this order).
+    pub fn od_id(&self, index: usize) -> Option<u32> {
+        self.od_ids.get(index).copied()
+    }
+}
+
+/// Reads the buffer's ODMtds: box, confidence and class (as [`quark_to_u32`]). Only classes in
+/// `classes` are kept (all when empty). ODMtds that are ours (related to a TrackingMtd, e.g.
+/// from a tracker earlier in the pipeline) are read like any other. Bad boxes are left to the
+/// manager's rules (ignored or clamped there).
+pub fn read_detections(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> UpstreamObjects {
+    let mut out = UpstreamObjects::default();
+    let Some(meta) = buffer.meta::<AnalyticsRelationMeta>() else {
+        return out;
+    };
+    for od in meta.iter::<AnalyticsODMtd>() {
+        let class = od.obj_type();
+        if !classes.is_empty() && !class.is_some_and(|c| classes.contains(&c)) {
+            continue;
+        }
+        let Ok(loc) = od.location() else {
+            continue;
+        };
+        let bbox = BBox::new(loc.x as f32, loc.y as f32, loc.w as f32, loc.h as f32);
+        out.detections.push(Detection {
+            bbox,
+            confidence: loc.loc_conf_lvl,
+            class: class.map(quark_to_u32),
+            upstream_id: None,
+        });
+        out.od_ids.push(od.id());
+    }
+    out
+}
+
+/// One TrackingMtd read back from a buffer, with the ODMtd related to it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ReadTrack {
+    pub id: u64,
+    pub first_seen: gst::ClockTime,
+    pub last_seen: gst::ClockTime,
+    pub lost: bool,
+    /// The ODMtd with a `RELATE_TO` relation to the tracking Mtd: id, class, box, confidence.
+    pub od: Option<(u32, Option<glib::Quark>, [i32; 4], f32)>,
+}
+
+/// Every TrackingMtd of the buffer with its related ODMtd (looked up with ANY relation type,
+/// as robust consumers do). For tests and applications.
+pub fn read_tracks(buffer: &gst::BufferRef) -> Vec<ReadTrack> {
+    let Some(meta) = buffer.meta::<AnalyticsRelationMeta>() else {
+        return Vec::new();
+    };
+    let ods: Vec<_> = meta
+        .iter::<AnalyticsODMtd>()
+        .filter_map(|od| {
+            let loc = od.location().ok()?;
+            Some((
+                od.id(),
+                od.obj_type(),
+                [loc.x, loc.y, loc.w, loc.h],
+                loc.loc_conf_lvl,
+            ))
+        })
+        .collect();
+    meta.iter::<AnalyticsTrackingMtd>()
+        .map(|trk| {
+            let (id, first_seen, last_seen, lost) = trk.info();
+            let od = ods.iter().copied().find(|(od, ..)| {
+                meta.relation(*od, trk.id()) != RelTypes::NONE
+                    || meta.relation(trk.id(), *od) != RelTypes::NONE
+            });
+            ReadTrack {
+                id,
+                first_seen,
+                last_seen,
+                lost,
+                od,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pixel_boxes_are_rounded_and_clamped() {
+        // the edges are rounded (1.4..11.6 -> 1..12), not the size
+        assert_eq!(
+            pixel_box(&BBox::new(1.4, 2.6, 10.2, 9.9), 100, 100),
+            [1, 3, 11, 10]
+        );
+        assert_eq!(
+            pixel_box(&BBox::new(-5.0, 95.0, 20.0, 20.0), 100, 100),
+            [0, 95, 15, 5]
+        );
+        assert_eq!(
+            pixel_box(&BBox::new(f32::NAN, 0.0, 1.0, 1.0), 100, 100)[2],
+            0
+        );
+    }
+
+    #[test]
+    fn quarks_round_trip_and_unknown_values_are_refused() {
+        gst::init().unwrap();
+        let q = glib::Quark::from_str("sparsetrack-test-class");
+        assert_eq!(quark_from_u32(quark_to_u32(q)), Some(q));
+        assert_eq!(quark_from_u32(0), None);
+        assert_eq!(quark_from_u32(u32::MAX), None);
+    }
+}
