@@ -632,3 +632,107 @@ fn reinitialise_rescales_and_keeps_ids() {
     assert_eq!(t.bbox, a.scaled(0.5, 0.5));
     assert!(r.events.is_empty());
 }
+
+#[test]
+fn reinitialise_leaves_lost_tracks_to_detections_or_restarts_them_where_last_seen() {
+    let frame = vanishing(3);
+    let start = BBox::new(100.0, 100.0, SIDE, SIDE);
+    for restart in [false, true] {
+        let cfg = TargetsConfig {
+            restart_lost_on_reinit: restart,
+            ..config(2)
+        };
+        let mut targets = Targets::new(params(4), cfg).unwrap();
+        targets.add_target(start).unwrap();
+        let mut last_tracked = start;
+        for k in 0.. {
+            let r = targets.update(&view(&frame(k)), &[], times(k));
+            match r.tracks[0].status {
+                TargetStatus::Lost => break,
+                _ => last_tracked = r.tracks[0].bbox,
+            }
+            assert!(k < 20, "never lost");
+        }
+        // a flushing seek back to the start
+        targets.reinitialise(1.0, 1.0);
+        let r = targets.update(&view(&frame(0)), &[], times(0));
+        let t = &r.tracks[0];
+        assert_eq!(t.id, 1);
+        if restart {
+            assert_eq!(t.status, TargetStatus::Tracking);
+            assert_eq!(t.bbox, last_tracked);
+            assert!(t.output.is_some());
+            assert_eq!(
+                r.events[0].kind,
+                EventKind::Reacquired {
+                    by_detection: false
+                }
+            );
+        } else {
+            assert_eq!(t.status, TargetStatus::Lost);
+            assert!(t.output.is_none() && targets.tracker(1).is_none());
+            assert!(r.events.is_empty());
+            // a detection brings it back with its id
+            let f = frame(1);
+            let r = targets.update(&view(&f), &[Detection::new(start, 0.9)], times(1));
+            assert_eq!(
+                (r.tracks[0].id, r.tracks[0].status),
+                (1, TargetStatus::Tracking)
+            );
+        }
+    }
+}
+
+#[test]
+fn a_track_the_detector_keeps_missing_is_taken_for_drifted() {
+    // the tracker holds a static object; the "detector" only ever sees another one, far away
+    let objects = [
+        Object {
+            at: |_| Some((60.0, 60.0)),
+            texture: |_, u, v| checker(u, v),
+        },
+        Object {
+            at: |_| Some((220.0, 150.0)),
+            texture: |_, u, v| cross(u, v),
+        },
+    ];
+    let other = Detection::new(BBox::new(220.0, 150.0, SIDE, SIDE), 0.9);
+    for limit in [None, Some(2)] {
+        let cfg = TargetsConfig {
+            max_missed_detections: limit,
+            probation_frames: 0,
+            ..config(4)
+        };
+        let mut targets = Targets::new(params(12), cfg).unwrap();
+        targets.add_target(truth(&objects[0], 0).unwrap()).unwrap();
+        let mut lost_at = None;
+        for k in 0..8 {
+            let f = render(&objects, k);
+            let dets = if k % 3 == 1 { vec![other] } else { Vec::new() };
+            let r = targets.update(&view(&f), &dets, times(k));
+            if r.events
+                .iter()
+                .any(|e| e.id == 1 && e.kind == EventKind::Lost)
+            {
+                lost_at = Some(k);
+            }
+            if k >= 1 {
+                // the other object got its own track at once
+                assert!(r.tracks.iter().any(|t| t.id == 2));
+            }
+        }
+        let t1 = targets.tracks()[0];
+        match limit {
+            None => {
+                assert_eq!(lost_at, None);
+                assert_eq!(t1.status, TargetStatus::Tracking);
+            }
+            // frames 1 and 4 had detections that were not it
+            Some(_) => {
+                assert_eq!(lost_at, Some(4));
+                assert_eq!(t1.status, TargetStatus::Lost);
+                assert!(t1.output.is_none() && targets.tracker(1).is_none());
+            }
+        }
+    }
+}

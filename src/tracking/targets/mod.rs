@@ -21,7 +21,10 @@
 //!    ([`TargetsConfig::max_targets`]), the most confident detections first.
 //! 5. Two tracks that are not lost overlapping by more than [`TargetsConfig::duplicate_iou`]
 //!    are **duplicates**: the younger is terminated and the older id kept.
-//! 6. A track lost for [`TargetsConfig::lost_timeout`] of stream time is **terminated**.
+//! 6. With [`TargetsConfig::max_missed_detections`], a track that the detector keeps not
+//!    seeing (frames with detections, none matched to it) is taken for a **drifted** one: it
+//!    is lost and waits without a tracker for a detection near it.
+//! 7. A track lost for [`TargetsConfig::lost_timeout`] of stream time is **terminated**.
 //!
 //! ## States and events
 //!
@@ -113,6 +116,16 @@ pub struct TargetsConfig {
     pub min_confidence: f32,
     /// At most this many detections per frame are used (the most confident). Default 256.
     pub max_detections: usize,
+    /// A track (tentative or tracking) that no detection matched on this many consecutive
+    /// frames that had detections is taken for a drifted one: it loses its tracker and waits,
+    /// lost, for a detection near it (reacquire stage) or the timeout; a tentative one is
+    /// dropped. `None` = the trackers alone decide (a detector that misses objects often).
+    /// Default `None`.
+    pub max_missed_detections: Option<u32>,
+    /// On [`Targets::reinitialise`], restart a lost track at the box where it was last tracked
+    /// (the single-target element's flush policy) instead of waiting for a detection.
+    /// Default false.
+    pub restart_lost_on_reinit: bool,
     /// Worker threads of the one pool that scores every track's particles; 0 = rayon's
     /// global pool. The per-track [`TrackerParams::threads`] is ignored.
     pub threads: usize,
@@ -132,6 +145,8 @@ impl Default for TargetsConfig {
             reacquire_distance: 2.0,
             min_confidence: 0.0,
             max_detections: 256,
+            max_missed_detections: None,
+            restart_lost_on_reinit: false,
             threads: 0,
         }
     }
@@ -352,6 +367,8 @@ struct Track {
     upstream_id: Option<u64>,
     /// Frames held in probation.
     held: u32,
+    /// Consecutive frames with detections none of which matched it.
+    missed: u32,
     /// Stream time spent lost, ns.
     lost_for: u64,
     first_seen: Option<u64>,
@@ -545,9 +562,10 @@ impl Targets {
 
     /// After a discontinuity (flushing seek) or a frame-size change by `(sx, sy)` (1, 1 for a
     /// flush): on the next frame, each tracking or tentative track gets a new tracker at its
-    /// last box scaled, with the same id and random stream; a lost track keeps its id without a
+    /// last box scaled, with the same id and random stream. A lost track keeps its id without a
     /// tracker (its search box means nothing in the new frame) until a detection matches it or
-    /// it times out. Boxes are scaled at once.
+    /// it times out; with [`TargetsConfig::restart_lost_on_reinit`] it is restarted at the box
+    /// where it was last tracked instead (`Reacquired`). Boxes are scaled at once.
     pub fn reinitialise(&mut self, sx: f32, sy: f32) {
         let (sx, sy) = if sx.is_finite() && sy.is_finite() && sx > 0.0 && sy > 0.0 {
             (sx, sy)
@@ -642,32 +660,54 @@ impl Targets {
                     }),
                 },
                 Request::Reinitialise => {
+                    let restart_lost = self.config.restart_lost_on_reinit;
+                    let mut dropped = false;
                     for i in 0..self.tracks.len() {
                         let params = self.params_for(self.tracks[i].id);
                         let t = &mut self.tracks[i];
-                        if t.status == TargetStatus::Lost {
+                        let was_lost = t.status == TargetStatus::Lost;
+                        if was_lost && !restart_lost {
                             t.tracker = None;
                             continue;
                         }
-                        match Tracker::new(params, frame, t.bbox) {
+                        let at = if was_lost { t.seen_at } else { t.bbox };
+                        match Tracker::new(params, frame, at) {
                             Ok(tracker) => {
                                 let c = t.confidence;
                                 t.start_on(tracker, c);
-                            }
-                            Err(_) => {
-                                // the box no longer fits the frame: keep the id, wait for a
-                                // detection
-                                t.tracker = None;
-                                if t.status == TargetStatus::Tracking {
-                                    t.status = TargetStatus::Lost;
-                                    t.lost_for = 0;
+                                if was_lost {
+                                    t.status = TargetStatus::Tracking;
                                     events.push(TrackEvent {
                                         id: t.id,
-                                        kind: EventKind::Lost,
+                                        kind: EventKind::Reacquired {
+                                            by_detection: false,
+                                        },
                                     });
                                 }
                             }
+                            // the box no longer fits the frame: a confirmed track keeps its id
+                            // and waits for a detection; a tentative one goes
+                            Err(_) => {
+                                t.tracker = None;
+                                match t.status {
+                                    TargetStatus::Tentative => dropped = true,
+                                    TargetStatus::Tracking => {
+                                        t.status = TargetStatus::Lost;
+                                        t.lost_for = 0;
+                                        events.push(TrackEvent {
+                                            id: t.id,
+                                            kind: EventKind::Lost,
+                                        });
+                                    }
+                                    TargetStatus::Lost => {}
+                                }
+                            }
                         }
+                    }
+                    if dropped {
+                        self.tracks.retain(|t| {
+                            !(t.status == TargetStatus::Tentative && t.tracker.is_none())
+                        });
                     }
                 }
             }
@@ -687,6 +727,7 @@ impl Targets {
             class: None,
             upstream_id: None,
             held: 0,
+            missed: 0,
             lost_for: 0,
             first_seen: times.running_time,
             last_seen: times.running_time,
@@ -846,6 +887,7 @@ impl Targets {
                 self.correct(i, k, frame, times, events);
             }
         }
+        self.count_misses(&matched_track, events);
         self.start_tracks(&kept, &track_of, frame, times, events);
         counts
     }
@@ -896,6 +938,42 @@ impl Targets {
                 events.push(acquired(id, t.source));
             }
             _ => {}
+        }
+    }
+
+    /// The detector saw something this frame: tracks it did not see count a miss (see
+    /// [`TargetsConfig::max_missed_detections`]). `matched[i]` is for track `i`.
+    fn count_misses(&mut self, matched: &[bool], events: &mut Vec<TrackEvent>) {
+        let limit = self.config.max_missed_detections;
+        let mut dropped = false;
+        for (t, &m) in self.tracks.iter_mut().zip(matched) {
+            if m || t.fresh {
+                t.missed = 0;
+                continue;
+            }
+            if t.status == TargetStatus::Lost {
+                continue;
+            }
+            t.missed = t.missed.saturating_add(1);
+            if limit.is_none_or(|l| t.missed < l) {
+                continue;
+            }
+            t.tracker = None;
+            t.output = None;
+            if t.status == TargetStatus::Tentative {
+                dropped = true;
+            } else {
+                t.status = TargetStatus::Lost;
+                t.lost_for = 0;
+                events.push(TrackEvent {
+                    id: t.id,
+                    kind: EventKind::Lost,
+                });
+            }
+        }
+        if dropped {
+            self.tracks
+                .retain(|t| !(t.status == TargetStatus::Tentative && t.tracker.is_none()));
         }
     }
 
