@@ -91,6 +91,7 @@ use gst::prelude::*;
 
 use crate::tracking::{BBox, Model, Preset};
 
+pub mod analytics;
 mod frame;
 mod imp;
 mod meta;
