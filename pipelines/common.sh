@@ -25,8 +25,10 @@ launch() {
 otb_pattern() {
   first="$(ls "$1/img" 2>/dev/null | grep -iE '^[0-9]+\.jpe?g$' | sort | head -n1)"
   [ -n "$first" ] || { echo "$1/img holds no numbered .jpg frames" >&2; exit 1; }
-  digits=$(( ${#first} - 4 ))
-  echo "$1/img/%0${digits}d.jpg"
+  stem="${first%.*}"
+  digits=${#stem}
+  ext="${first##*.}"
+  echo "$1/img/%0${digits}d.$ext"
 }
 
 jpeg_decoder() {

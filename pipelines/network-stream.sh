@@ -2,9 +2,9 @@
 # Network stream (RTSP H.264 from a drone or camera), tracked and shown; documented, not run in CI.
 #   pipelines/network-stream.sh rtsp://192.168.1.10:8554/main ["x,y,w,h"]
 # Without a box, select the target with a mouse drag in the window. The rtspsrc jitter buffer
-# absorbs network jitter; qos stays off on sparsetracker so every frame is tracked; the display
-# sink may drop late frames instead (sync=false shows as fast as possible). SINK as in
-# live-preview.sh.
+# absorbs network jitter; on this live source sparsetracker passes frames that arrive more than
+# max-lateness (100 ms) late on untracked rather than fall behind; sync=false on the display
+# shows as fast as possible. SINK as in live-preview.sh.
 set -e
 . "$(dirname "$0")/common.sh"
 URL="${1:?rtsp url}"; BOX="${2:-}"

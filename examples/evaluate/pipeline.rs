@@ -101,8 +101,26 @@ fn tracker_elements(
             set_prop(&t, "model", model)?;
             set_prop(&t, "seed", &seed.to_string())?;
             set_prop(&t, "init-box", &format!("{x},{y},{w},{h}"))?;
+            // names the element has as properties are set as such; every other tracker
+            // parameter (the paper's symbols, the extensions) goes into one `tracker-params`
+            // structure, checked as a whole by the element
+            let mut params = gst::Structure::builder("params");
+            let mut any = false;
             for (k, v) in spec.props.iter().chain(global_props) {
-                set_prop(&t, k, v)?;
+                if t.find_property(k).is_some() {
+                    set_prop(&t, k, v)?;
+                } else {
+                    params = params.field(k.as_str(), v.as_str());
+                    any = true;
+                }
+            }
+            if any {
+                let s = params.build();
+                t.set_property("tracker-params", &s);
+                let kept = t.property::<gst::Structure>("tracker-params");
+                if kept != s {
+                    return Err(format!("sparsetracker refused tracker-params {s}"));
+                }
             }
             if t.find_property("qos").is_some() {
                 t.set_property("qos", false);
