@@ -1,19 +1,26 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! Runs the tracker core (no GStreamer) over OTB sequences for several models and seeds and
-//! prints the OTB scores: the quick loop for measuring a core change.
+//! Runs the tracker core (no GStreamer in the loop) over OTB sequences for several models and
+//! seeds and prints the OTB scores: the quick loop for measuring a core change. Frames are
+//! decoded by the same GStreamer decoder as the evaluate pipeline and boxes are reported as the
+//! element reports them, so the scores equal the pipeline's.
 //!
 //! ```text
 //! cargo run --release --example track_core -- [--preset paper|uav] [--models full,l1,temporal,occlusion]
-//!     [--seeds 1,2,3] [--set name=value]... [--threads N] [--table FILE --label NAME] SEQ_DIR...
+//!     [--seeds 1,2,3] [--set name=value]... [--threads N] [--jobs N] [--boxes DIR]
+//!     [--table FILE --label NAME] SEQ_DIR...
 //! ```
 //!
-//! `--table` appends one markdown row per model (3-seed mean AUC per sequence and their mean).
+//! `--jobs` runs that many (sequence, seed) runs at once (default 2, each with `--threads`,
+//! default 1); `--boxes` writes every run's boxes as `DIR/NAME.seedS.txt` (OTB format, as the
+//! evaluate tool does); `--table` appends one markdown row per model (3-seed mean AUC per
+//! sequence and their mean).
 
 use std::path::PathBuf;
 use std::time::Instant;
 
-use gstsparsetrack::eval::{summarize, Rect, Sequence, Summary};
-use gstsparsetrack::tracking::{BBox, LumaView, Model, Preset, Tracker, TrackerParams};
+use gstsparsetrack::eval::{summarize, write_boxes, Sequence, Summary};
+use gstsparsetrack::tracking::{Model, Preset, TrackState, TrackerParams};
+use rayon::prelude::*;
 
 #[path = "../tests/common/frames.rs"]
 mod frames;
@@ -28,14 +35,28 @@ fn parse_model(s: &str) -> Model {
     }
 }
 
+struct RunOut {
+    seq: usize,
+    model: usize,
+    seed: u64,
+    summary: Summary,
+    frames: usize,
+    seconds: f64,
+    updates: usize,
+    lost: usize,
+    profile: gstsparsetrack::tracking::StepProfile,
+}
+
 fn main() {
     let mut preset = Preset::default();
     let mut models = vec![Model::Full];
     let mut seeds = vec![1u64, 2, 3];
     let mut sets: Vec<(String, String)> = Vec::new();
-    let mut threads = 0;
+    let mut threads = 1;
+    let mut jobs = 2;
     let mut dirs = Vec::new();
     let mut table: Option<PathBuf> = None;
+    let mut boxes_dir: Option<PathBuf> = None;
     let mut label = String::new();
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
@@ -63,16 +84,25 @@ fn main() {
                 sets.push((k.to_string(), v.to_string()));
             }
             "--threads" => threads = args.next().expect("--threads N").parse().expect("N"),
+            "--jobs" => jobs = args.next().expect("--jobs N").parse().expect("N"),
             "--table" => table = Some(PathBuf::from(args.next().expect("--table FILE"))),
+            "--boxes" => boxes_dir = Some(PathBuf::from(args.next().expect("--boxes DIR"))),
             "--label" => label = args.next().expect("--label NAME"),
             _ => dirs.push(PathBuf::from(a)),
         }
     }
-    let mut means: Vec<(Model, Vec<Summary>)> = models.iter().map(|&m| (m, Vec::new())).collect();
-    let mut total_frames = 0usize;
-    let mut total_time = 0.0f64;
-    for dir in &dirs {
-        let seq = Sequence::open(dir).unwrap_or_else(|e| panic!("{e}"));
+    let trace = std::env::var_os("TRACE").is_some();
+    let t_all = Instant::now();
+    let seqs: Vec<Sequence> = dirs
+        .iter()
+        .map(|d| Sequence::open(d).unwrap_or_else(|e| panic!("{e}")))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .expect("pool");
+    let mut results: Vec<RunOut> = Vec::new();
+    for (si, seq) in seqs.iter().enumerate() {
         let t0 = Instant::now();
         let frames = frames::load_grey(&seq.frames);
         eprintln!(
@@ -83,127 +113,155 @@ fn main() {
             frames[0].height,
             t0.elapsed().as_secs_f64()
         );
-        for (model, acc) in means.iter_mut() {
-            let mut per_seed = Vec::new();
-            for &seed in &seeds {
-                let mut params = TrackerParams::preset(preset);
-                params.model = *model;
-                params.seed = seed;
-                params.threads = threads;
-                for (k, v) in &sets {
-                    frames::set_param(&mut params, k, v);
-                }
-                let init = seq.init_box().expect("init box");
-                let init = BBox::new(init.x as f32, init.y as f32, init.w as f32, init.h as f32);
-                let view = |i: usize| {
-                    let f = &frames[i];
-                    LumaView::from_u8(&f.data, f.width, f.height, f.width).unwrap()
-                };
-                let t = Instant::now();
-                let mut tracker = Tracker::new(params, &view(0), init).expect("init");
-                let mut boxes = vec![Some(Rect::new(
-                    init.x as f64,
-                    init.y as f64,
-                    init.w as f64,
-                    init.h as f64,
-                ))];
-                let mut prof = gstsparsetrack::tracking::StepProfile::default();
-                let mut updates = 0;
-                let mut lost = 0;
-                for i in 1..frames.len() {
-                    let out = tracker.step(&view(i));
-                    updates += out.templates_updated as usize;
-                    prof += out.profile;
-                    lost += (out.track_state != gstsparsetrack::tracking::TrackState::Tracking)
-                        as usize;
-                    let b = out.state.to_box(init.w, init.h);
-                    boxes.push(Some(Rect::new(
-                        b.x as f64, b.y as f64, b.w as f64, b.h as f64,
-                    )));
-                    if std::env::var_os("TRACE").is_some() {
-                        eprintln!(
-                            "{} {:.1},{:.1},{:.1},{:.1} conf {:.3} occ {:.3} eps {:.3}/{:.3} {:?}",
-                            i,
-                            b.x,
-                            b.y,
-                            b.w,
-                            b.h,
-                            out.confidence,
-                            out.occlusion,
-                            out.eps_p,
-                            out.eps_n,
-                            out.track_state
-                        );
+        let runs: Vec<(usize, u64)> = (0..models.len())
+            .flat_map(|m| seeds.iter().map(move |&s| (m, s)))
+            .collect();
+        let init = seq.init_box().expect("init box");
+        let mut out: Vec<RunOut> = pool.install(|| {
+            runs.par_iter()
+                .map(|&(mi, seed)| {
+                    let mut params = TrackerParams::preset(preset);
+                    params.model = models[mi];
+                    params.seed = seed;
+                    params.threads = threads;
+                    for (k, v) in &sets {
+                        frames::set_param(&mut params, k, v);
                     }
-                }
-                let secs = t.elapsed().as_secs_f64();
-                total_frames += frames.len() - 1;
-                total_time += secs;
-                let s = summarize(&boxes, &seq.groundtruth);
-                println!(
-                    "{:10} {:10} seed {:2}: AUC {:.3} P@20 {:.3} IoU {:.3} CLE {:7.1} | {:5.1} fps, {} updates, {} lost frames",
-                    seq.name,
-                    format!("{model:?}"),
-                    seed,
-                    s.auc,
-                    s.precision_20,
-                    s.mean_iou,
-                    s.mean_centre_error,
-                    (frames.len() - 1) as f64 / secs,
-                    updates,
-                    lost
-                );
-                if std::env::var_os("PROFILE").is_some() {
-                    eprintln!("  profile: {prof:?}");
-                }
-                per_seed.push(s);
-            }
-            let m = Summary::mean(&per_seed);
+                    let run = frames::track_like_element(&params, &frames, &init);
+                    if trace {
+                        for (i, out) in run.outputs.iter().enumerate().skip(1) {
+                            let b = out.bbox;
+                            eprintln!(
+                                "{} s{} {} {:.1},{:.1},{:.1},{:.1} conf {:.3} occ {:.3} eps {:.3}/{:.3} {:?}",
+                                seq.name, seed, i, b.x, b.y, b.w, b.h, out.confidence,
+                                out.occlusion, out.eps_p, out.eps_n, out.track_state
+                            );
+                        }
+                    }
+                    if let Some(d) = &boxes_dir {
+                        std::fs::create_dir_all(d).expect("boxes dir");
+                        let p = d.join(format!("{}.seed{seed}.txt", seq.name));
+                        write_boxes(&p, &run.boxes).expect("write boxes");
+                    }
+                    let mut summary = summarize(&run.boxes, &seq.groundtruth);
+                    summary.failures = run.failures;
+                    let mut profile = gstsparsetrack::tracking::StepProfile::default();
+                    for o in &run.outputs[1..] {
+                        profile += o.profile;
+                    }
+                    RunOut {
+                        seq: si,
+                        model: mi,
+                        seed,
+                        summary,
+                        frames: frames.len() - 1,
+                        seconds: run.seconds,
+                        updates: run.outputs.iter().filter(|o| o.templates_updated).count(),
+                        lost: run
+                            .outputs
+                            .iter()
+                            .filter(|o| o.track_state != TrackState::Tracking)
+                            .count(),
+                        profile,
+                    }
+                })
+                .collect()
+        });
+        for r in &out {
+            let s = &r.summary;
             println!(
-                "{:10} {:10} mean   : AUC {:.3} P@20 {:.3} IoU {:.3} CLE {:7.1}",
+                "{:10} {:10} seed {:2}: AUC {:.3} P@20 {:.3} IoU {:.3} CLE {:7.1} | {:5.1} fps, {} updates, {} lost frames",
                 seq.name,
-                format!("{model:?}"),
-                m.auc,
-                m.precision_20,
-                m.mean_iou,
-                m.mean_centre_error
+                format!("{:?}", models[r.model]),
+                r.seed,
+                s.auc,
+                s.precision_20,
+                s.mean_iou,
+                s.mean_centre_error,
+                r.frames as f64 / r.seconds.max(1e-9),
+                r.updates,
+                r.lost
             );
-            acc.push(m);
+            if std::env::var_os("PROFILE").is_some() {
+                eprintln!("  profile: {:?}", r.profile);
+            }
         }
+        results.append(&mut out);
+    }
+
+    // per model: a row per sequence with the seeds, their mean and spread
+    let mut rows_for_table = Vec::new();
+    for (mi, model) in models.iter().enumerate() {
+        println!(
+            "\n{model:?} ({}):\n{:10} {:>7} {:>7} {}",
+            preset.name(),
+            "sequence",
+            "mean",
+            "spread",
+            seeds
+                .iter()
+                .map(|s| format!("{:>7}", format!("s{s}")))
+                .collect::<String>()
+        );
+        let mut means = Vec::new();
+        let mut worst_spread = 0.0f64;
+        for (si, seq) in seqs.iter().enumerate() {
+            let per: Vec<f64> = seeds
+                .iter()
+                .map(|&s| {
+                    results
+                        .iter()
+                        .find(|r| r.seq == si && r.model == mi && r.seed == s)
+                        .expect("run")
+                        .summary
+                        .auc
+                })
+                .collect();
+            let mean = per.iter().sum::<f64>() / per.len() as f64;
+            let spread = per.iter().cloned().fold(f64::MIN, f64::max)
+                - per.iter().cloned().fold(f64::MAX, f64::min);
+            worst_spread = worst_spread.max(spread);
+            println!(
+                "{:10} {:7.3} {:7.3} {}",
+                seq.name,
+                mean,
+                spread,
+                per.iter().map(|a| format!("{a:7.3}")).collect::<String>()
+            );
+            means.push(mean);
+        }
+        let avg = means.iter().sum::<f64>() / means.len().max(1) as f64;
+        let below = means.iter().filter(|&&m| m < 0.25).count();
+        println!(
+            "ALL        {avg:7.3}  worst spread {worst_spread:.3}, {below} sequences below 0.25"
+        );
+        rows_for_table.push((*model, means, avg));
     }
     if let Some(path) = &table {
-        // one markdown row per model: 3-seed mean AUC per sequence, then the mean
         use std::io::Write;
         let mut f = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
             .open(path)
             .expect("table file");
-        for (model, acc) in &means {
-            let cells: String = acc.iter().map(|m| format!(" {:.3} |", m.auc)).collect();
-            let mean = acc.iter().map(|m| m.auc).sum::<f64>() / acc.len().max(1) as f64;
+        for (model, means, avg) in &rows_for_table {
+            let cells: String = means.iter().map(|m| format!(" {m:.3} |")).collect();
             let name = if label.is_empty() {
                 format!("{model:?}")
             } else {
                 label.clone()
             };
-            writeln!(f, "| {name} |{cells} **{mean:.3}** |").expect("write table");
+            writeln!(f, "| {name} |{cells} **{avg:.3}** |").expect("write table");
         }
     }
-    for (model, acc) in &means {
-        let m = Summary::mean(acc);
-        println!(
-            "ALL        {:10} mean   : AUC {:.3} P@20 {:.3} IoU {:.3} CLE {:7.1}",
-            format!("{model:?}"),
-            m.auc,
-            m.precision_20,
-            m.mean_iou,
-            m.mean_centre_error
-        );
-    }
+    let frames: usize = results.iter().map(|r| r.frames).sum();
+    let secs: f64 = results.iter().map(|r| r.seconds).sum();
     println!(
-        "core speed: {:.1} frames/s over {} frames",
-        total_frames as f64 / total_time,
-        total_frames
+        "core speed: {:.1} frames/s per run over {} frames ({} threads per run, {} jobs); wall {:.0}s",
+        frames as f64 / secs.max(1e-9),
+        frames,
+        threads,
+        jobs,
+        t_all.elapsed().as_secs_f64()
     );
 }

@@ -6,8 +6,8 @@
 //! Prints centre error, precision@20, mean IoU and AUC for the paper preset's Models A-D and for
 //! the default preset, per seed and as 3-seed means, and asserts floors on 3-seed means.
 
-use gstsparsetrack::eval::{summarize, Rect, Sequence, Summary};
-use gstsparsetrack::tracking::{BBox, LumaView, Model, Preset, Tracker, TrackerParams};
+use gstsparsetrack::eval::{summarize, Sequence, Summary};
+use gstsparsetrack::tracking::{Model, Preset, TrackerParams};
 
 mod common;
 use common::frames;
@@ -24,21 +24,11 @@ const SEQUENCES: [&str; 7] = [
 ];
 
 fn track(params: &TrackerParams, frames: &[frames::GreyFrame], seq: &Sequence) -> Summary {
-    let r = seq.init_box().expect("first box");
-    let init = BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32);
-    let view = |i: usize| {
-        let f = &frames[i];
-        LumaView::from_u8(&f.data, f.width, f.height, f.width).unwrap()
-    };
-    let mut t = Tracker::new(params.clone(), &view(0), init).expect("init");
-    let mut boxes = vec![Some(r)];
-    for i in 1..frames.len() {
-        let b = t.step(&view(i)).bbox;
-        boxes.push(Some(Rect::new(
-            b.x as f64, b.y as f64, b.w as f64, b.h as f64,
-        )));
-    }
-    summarize(&boxes, &seq.groundtruth)
+    let init = seq.init_box().expect("first box");
+    let run = frames::track_like_element(params, frames, &init);
+    let mut s = summarize(&run.boxes, &seq.groundtruth);
+    s.failures = run.failures;
+    s
 }
 
 fn configs() -> Vec<(String, TrackerParams)> {

@@ -388,50 +388,5 @@ fn bus_error(pipeline: &gst::Pipeline) -> Option<String> {
     }
 }
 
-/// `(components, max horizontal, max vertical sampling factor)` from a JPEG's SOF marker.
-pub fn jpeg_layout(path: &std::path::Path) -> Option<(u8, u8, u8)> {
-    let d = std::fs::read(path).ok()?;
-    let mut i = 2;
-    while i + 9 < d.len() && d[i] == 0xff {
-        let marker = d[i + 1];
-        let len = usize::from(d[i + 2]) << 8 | usize::from(d[i + 3]);
-        if matches!(marker, 0xc0..=0xc3 | 0xc5..=0xc7 | 0xc9..=0xcb | 0xcd..=0xcf) {
-            let n = d[i + 9];
-            let (mut h, mut v) = (1, 1);
-            for k in 0..usize::from(n) {
-                let f = *d.get(i + 11 + 3 * k)?;
-                h = h.max(f >> 4);
-                v = v.max(f & 15);
-            }
-            return Some((n, h, v));
-        }
-        i += 2 + len;
-    }
-    None
-}
-
-/// The JPEG decoder for a sequence: `jpegdec`, except for single-component (grey) JPEGs with
-/// a sampling factor above 1, which GStreamer 1.22's jpegdec cannot decode ("Buffer passed
-/// to JPEG library is too small", every frame dropped; OTB Car4 is such a sequence): those
-/// go through `avdec_mjpeg` (gstreamer1.0-libav).
-pub fn choose_decoder(
-    first_frame: &std::path::Path,
-    forced: Option<&str>,
-) -> Result<String, String> {
-    if let Some(f) = forced {
-        return Ok(f.to_string());
-    }
-    let grey_subsampled = matches!(jpeg_layout(first_frame), Some((1, h, v)) if h > 1 || v > 1);
-    if !grey_subsampled {
-        return Ok("jpegdec".into());
-    }
-    if gst::ElementFactory::find("avdec_mjpeg").is_some() {
-        Ok("avdec_mjpeg".into())
-    } else {
-        Err(format!(
-            "{}: grey JPEG with subsampled luma, which jpegdec (GStreamer 1.22) cannot decode; \
-             install gstreamer1.0-libav (avdec_mjpeg) or pass --decoder",
-            first_frame.display()
-        ))
-    }
-}
+/// The decoder choice is shared with the core tests' frame loader, so both decode alike.
+pub use super::frames::choose_decoder;

@@ -5,7 +5,7 @@ use std::time::{Duration, Instant};
 
 use gstsparsetrack::eval::Sequence;
 use gstsparsetrack::tracking::{
-    BBox, LumaView, Model, Preset, StepProfile, Tracker, TrackerError, TrackerParams,
+    BBox, Model, Preset, StepProfile, Tracker, TrackerError, TrackerParams,
 };
 
 use super::cli::{Kind, TrackerSpec};
@@ -57,20 +57,8 @@ pub fn params_for(
     Ok((p, ignored))
 }
 
-fn decode(path: &std::path::Path) -> Result<image::GrayImage, String> {
-    image::open(path)
-        .map(|i| i.to_luma8())
-        .map_err(|e| format!("{}: unreadable image: {e}", path.display()))
-}
-
-fn view(img: &image::GrayImage) -> Result<LumaView<'_>, String> {
-    let (w, h) = img.dimensions();
-    LumaView::from_u8(img.as_raw(), w as usize, h as usize, w as usize)
-        .map_err(|e| format!("frame view: {e}"))
-}
-
-/// Runs the core on the first `n` frames of `seq` (decoded one at a time, not timed), adding
-/// to `acc`.
+/// Runs the core on the first `n` frames of `seq` (decoded first by the same GStreamer
+/// decoder as the pipeline, not timed), adding to `acc`.
 pub fn run_core(
     params: TrackerParams,
     seq: &Sequence,
@@ -78,13 +66,11 @@ pub fn run_core(
     init: BBox,
     acc: &mut CoreProfile,
 ) -> Result<(), String> {
-    let first = decode(&seq.frames[0])?;
-    let mut tracker = Tracker::new(params, &view(&first)?, init).map_err(|e| e.to_string())?;
-    for path in &seq.frames[1..n] {
-        let img = decode(path)?;
-        let v = view(&img)?;
+    let frames = super::frames::try_load_grey(&seq.frames[..n])?;
+    let mut tracker = Tracker::new(params, &frames[0].view(), init).map_err(|e| e.to_string())?;
+    for f in &frames[1..] {
         let t0 = Instant::now();
-        let out = tracker.step(&v);
+        let out = tracker.step(&f.view());
         acc.wall += t0.elapsed();
         acc.parts += out.profile;
         acc.frames += 1;
