@@ -230,6 +230,9 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
                 runs,
             });
         }
+        for (label, dir) in &opts.peers {
+            cells.push(peer_cell(label, dir, seq, *n, &pt, &st)?);
+        }
         results.push(SeqResult {
             name: seq.name.clone(),
             frames: *n,
@@ -238,10 +241,21 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
         });
     }
 
-    let labels: Vec<String> = opts.trackers.iter().map(|t| t.label.clone()).collect();
+    let labels: Vec<String> = opts
+        .trackers
+        .iter()
+        .map(|t| t.label.clone())
+        .chain(opts.peers.iter().map(|(l, _)| l.clone()))
+        .collect();
     let averages = report::averages(&labels, &results);
     let command = command_line(opts);
     let markdown = report::markdown(&results, &averages, &opts.seeds, &command);
+    let peers_json = opts.peers.iter().map(|(label, dir)| report::JsonTracker {
+        label: label.clone(),
+        spec: format!("stored results in {}", dir.display()),
+        element: "none (stored boxes)".into(),
+        properties: Vec::new(),
+    });
     let trackers_json: Vec<report::JsonTracker> = opts
         .trackers
         .iter()
@@ -259,6 +273,7 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
                 t.props.clone()
             },
         })
+        .chain(peers_json)
         .collect();
     let json = report::json(&results, &averages, &opts.seeds, &trackers_json, &command);
     let write = |name: &str, text: &str| {
@@ -288,6 +303,45 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
         averages,
         markdown,
         profile,
+    })
+}
+
+/// Scores the stored boxes `dir/NAME.txt` of another tracker on the first `n` frames of `seq`.
+fn peer_cell(
+    label: &str,
+    dir: &Path,
+    seq: &Sequence,
+    n: usize,
+    pt: &[f64],
+    st: &[f64],
+) -> Result<Cell, String> {
+    let path = dir.join(format!("{}.txt", seq.name));
+    let mut boxes = gstsparsetrack::eval::read_boxes(&path)
+        .map_err(|e| format!("peer {label}: {}: {e}", path.display()))?;
+    if boxes.len() < n {
+        return Err(format!(
+            "peer {label}: {} has {} boxes for {n} frames",
+            path.display(),
+            boxes.len()
+        ));
+    }
+    boxes.truncate(n);
+    let truth = &seq.groundtruth[..n];
+    let summary = summarize(&boxes, truth);
+    let scores = score_frames(&boxes, truth);
+    Ok(Cell {
+        tracker: label.to_string(),
+        summary,
+        fps: f64::NAN,
+        precision_curve: precision_curve(&scores, pt),
+        success_curve: success_curve(&scores, st),
+        runs: vec![Run {
+            seed: None,
+            summary,
+            fps: f64::NAN,
+            frames: n,
+            seconds: 0.0,
+        }],
     })
 }
 

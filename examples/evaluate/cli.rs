@@ -32,6 +32,9 @@ OPTIONS:
     --ablation            add Models A-D: sparse:full, sparse:l1, sparse:temporal,
                           sparse:occlusion (labelled \"A (full)\" ... \"D (occlusion)\")
     --cv-baselines        add cv:CSRT, cv:KCF, cv:MOSSE, cv:MedianFlow
+    --peer LABEL=DIR      add the stored results of another tracker: DIR/NAME.txt per
+                          sequence (OTB result format, one box a line, the first = the
+                          initial box), scored like the others (no frames/s); repeatable
     --set NAME=VALUE      set a sparsetracker property on every sparse tracker (repeatable;
                           applied after the spec's own properties)
     --seeds LIST          seeds for sparse trackers, e.g. 1,2,3 (default 1); scores are the
@@ -243,6 +246,8 @@ pub fn sanitize(s: &str) -> String {
 #[derive(Debug, Clone)]
 pub struct Options {
     pub trackers: Vec<TrackerSpec>,
+    /// Stored results of other trackers: (label, folder of NAME.txt files).
+    pub peers: Vec<(String, PathBuf)>,
     pub global_props: Vec<(String, String)>,
     pub seeds: Vec<u64>,
     pub out: PathBuf,
@@ -260,6 +265,7 @@ impl Default for Options {
     fn default() -> Self {
         Options {
             trackers: Vec::new(),
+            peers: Vec::new(),
             global_props: Vec::new(),
             seeds: vec![1],
             out: PathBuf::from("out/eval"),
@@ -288,6 +294,8 @@ impl std::error::Error for CliError {}
 
 /// What the command line asks for.
 #[derive(Debug)]
+// parsed once per run: the size of the options does not matter
+#[allow(clippy::large_enum_variant)]
 pub enum Command {
     Help,
     Run(Options),
@@ -354,6 +362,10 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
             }
             "--ablation" => o.trackers.extend(ablation_specs()),
             "--cv-baselines" => o.trackers.extend(cv_baseline_specs()),
+            "--peer" => {
+                let (label, dir) = parse_kv(&take(&mut args)?)?;
+                o.peers.push((label, PathBuf::from(dir)));
+            }
             "--set" => o.global_props.push(parse_kv(&take(&mut args)?)?),
             "--seeds" => {
                 let v = take(&mut args)?;
@@ -403,7 +415,7 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
     if o.sequences.is_empty() {
         return Err(CliError("no sequence folder given (see --help)".into()));
     }
-    if o.trackers.is_empty() {
+    if o.trackers.is_empty() && o.peers.is_empty() {
         o.trackers
             .push(TrackerSpec::parse("sparse:full").expect("valid"));
         o.trackers
@@ -411,11 +423,15 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
     }
     // Labels must be unique: they name output folders.
     let mut seen = std::collections::HashSet::new();
-    for t in &o.trackers {
-        if !seen.insert(t.dir_name()) {
+    let labels = o
+        .trackers
+        .iter()
+        .map(|t| t.dir_name())
+        .chain(o.peers.iter().map(|(l, _)| sanitize(l)));
+    for name in labels {
+        if !seen.insert(name.clone()) {
             return Err(CliError(format!(
-                "two trackers would share the label/folder `{}`; give one a --label",
-                t.dir_name()
+                "two trackers would share the label/folder `{name}`; give one a --label"
             )));
         }
     }

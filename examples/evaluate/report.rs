@@ -76,7 +76,12 @@ pub fn averages(trackers: &[String], seqs: &[SeqResult]) -> Vec<Average> {
             Average {
                 tracker: name.clone(),
                 summary,
-                fps: frames as f64 / secs.max(1e-9),
+                // stored peer results have no time
+                fps: if secs > 0.0 {
+                    frames as f64 / secs
+                } else {
+                    f64::NAN
+                },
                 precision_curve: mean_curves(
                     &cells
                         .iter()
@@ -142,6 +147,7 @@ pub fn markdown(seqs: &[SeqResult], avg: &[Average], seeds: &[u64], command: &st
         md.push_str(&row(&a.tracker, &a.summary, a.fps));
     }
     md.push('\n');
+    md.push_str(&auc_table(seqs, avg));
     for s in seqs {
         if s.decoder == "jpegdec" {
             md.push_str(&format!("## {} ({} frames)\n\n", s.name, s.frames));
@@ -156,7 +162,82 @@ pub fn markdown(seqs: &[SeqResult], avg: &[Average], seeds: &[u64], command: &st
             md.push_str(&row(&c.tracker, &c.summary, c.fps));
         }
         md.push('\n');
+        md.push_str(&seed_table(&s.cells));
     }
+    md
+}
+
+/// Max minus min of the per-run AUCs (0 for one run).
+pub fn auc_spread(c: &Cell) -> f64 {
+    let aucs = c.runs.iter().map(|r| r.summary.auc);
+    let max = aucs.clone().fold(f64::NEG_INFINITY, f64::max);
+    let min = aucs.fold(f64::INFINITY, f64::min);
+    if max >= min {
+        max - min
+    } else {
+        0.0
+    }
+}
+
+/// Success AUC per tracker and sequence (mean over seeds; the seed spread, max − min, in
+/// brackets where there are several seeds), and the mean over sequences.
+fn auc_table(seqs: &[SeqResult], avg: &[Average]) -> String {
+    let mut md = String::from(
+        "Success AUC per sequence: mean over seeds, (seed spread = max − min) where there are \
+         several seeds.\n\n| tracker |",
+    );
+    for s in seqs {
+        md.push_str(&format!(" {} |", s.name));
+    }
+    md.push_str(" mean |\n|---|");
+    md.push_str(&"---:|".repeat(seqs.len() + 1));
+    md.push('\n');
+    for (t, a) in avg.iter().enumerate() {
+        md.push_str(&format!("| {} |", a.tracker));
+        for s in seqs {
+            let c = &s.cells[t];
+            if c.runs.len() > 1 {
+                md.push_str(&format!(
+                    " {} ({}) |",
+                    f(c.summary.auc, 3),
+                    f(auc_spread(c), 2)
+                ));
+            } else {
+                md.push_str(&format!(" {} |", f(c.summary.auc, 3)));
+            }
+        }
+        md.push_str(&format!(" **{}** |\n", f(a.summary.auc, 3)));
+    }
+    md.push('\n');
+    md
+}
+
+/// AUC of each seed, their mean and spread, for the trackers run with several seeds.
+fn seed_table(cells: &[Cell]) -> String {
+    let multi: Vec<&Cell> = cells.iter().filter(|c| c.runs.len() > 1).collect();
+    let Some(first) = multi.first() else {
+        return String::new();
+    };
+    let mut md = String::from("| tracker | AUC mean | spread |");
+    for r in &first.runs {
+        md.push_str(&format!(" seed {} |", r.seed.unwrap_or(0)));
+    }
+    md.push_str("\n|---|---:|---:|");
+    md.push_str(&"---:|".repeat(first.runs.len()));
+    md.push('\n');
+    for c in multi {
+        md.push_str(&format!(
+            "| {} | {} | {} |",
+            c.tracker,
+            f(c.summary.auc, 3),
+            f(auc_spread(c), 3)
+        ));
+        for r in &c.runs {
+            md.push_str(&format!(" {} |", f(r.summary.auc, 3)));
+        }
+        md.push('\n');
+    }
+    md.push('\n');
     md
 }
 
@@ -211,6 +292,8 @@ struct JsonCell {
     tracker: String,
     #[serde(flatten)]
     summary: JsonSummary,
+    /// Max − min of the per-seed AUCs.
+    auc_spread: f64,
     runs: Vec<JsonRun>,
     precision_curve: Vec<f64>,
     success_curve: Vec<f64>,
@@ -284,6 +367,7 @@ pub fn json(
                     .map(|c| JsonCell {
                         tracker: c.tracker.clone(),
                         summary: JsonSummary::new(&c.summary, c.fps),
+                        auc_spread: auc_spread(c),
                         runs: c
                             .runs
                             .iter()
