@@ -132,9 +132,10 @@ fn main() {
                         for (i, out) in run.outputs.iter().enumerate().skip(1) {
                             let b = out.bbox;
                             eprintln!(
-                                "{} s{} {} {:.1},{:.1},{:.1},{:.1} conf {:.3} occ {:.3} eps {:.3}/{:.3} {:?}",
+                                "{} s{} {} {:.1},{:.1},{:.1},{:.1} conf {:.3} occ {:.3} eps {:.3}/{:.3} psr {:.1} cam {:.1},{:.1} {:?}",
                                 seq.name, seed, i, b.x, b.y, b.w, b.h, out.confidence,
-                                out.occlusion, out.eps_p, out.eps_n, out.track_state
+                                out.occlusion, out.eps_p, out.eps_n, out.cf_psr,
+                                out.camera_shift.0, out.camera_shift.1, out.track_state
                             );
                         }
                     }

@@ -195,7 +195,7 @@ impl Plane {
 
     /// Bilinear sample at plane coordinates, replicating the border (no panic anywhere).
     #[inline]
-    fn sample(&self, x: f32, y: f32) -> f32 {
+    pub fn sample(&self, x: f32, y: f32) -> f32 {
         if self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
             return 0.0;
         }

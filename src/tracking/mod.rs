@@ -18,9 +18,13 @@
 //! | Table III and the ablation models | [`params`] |
 
 pub mod apg;
+pub mod camera_motion;
 pub mod coding;
+pub mod correlation;
 pub mod dictionary;
 pub mod error;
+pub mod features;
+pub mod fft;
 pub mod geometry;
 pub mod graphcut;
 pub mod image;
@@ -28,6 +32,7 @@ pub mod occlusion;
 pub mod params;
 pub mod particles;
 pub mod rng;
+pub mod scale;
 pub mod tracker;
 pub mod update;
 

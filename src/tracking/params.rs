@@ -206,6 +206,28 @@ pub struct Extensions {
     /// Weight of a structure term in the likelihood: `−β w (1 − ZNCC(y, Dp α_p))`, which
     /// rejects flat candidates that unit-norm patches cannot tell from the target; 0 = off.
     pub structure_weight: f32,
+    /// Estimate the global frame-to-frame translation (phase correlation, see
+    /// [`camera_motion`](super::camera_motion)) and move the state and the particles with it
+    /// before the random walk; the velocity is then the target's own motion in the scene.
+    pub camera_motion: bool,
+    /// Weight of the correlation filter's response (relative to its peak, so in [0, 1] near
+    /// the target) in the log-likelihood of every particle; 0 = no correlation filter.
+    pub cf_weight: f32,
+    /// Fraction of the particles re-centred on the filter's peak (the proposal), when its
+    /// peak-to-sidelobe ratio reaches `cf_min_psr`.
+    pub cf_proposal: f32,
+    /// Learning rate η of the filter.
+    pub cf_learning_rate: f32,
+    /// Search window side over the target's geometric size sqrt(w h).
+    pub cf_padding: f32,
+    /// Feature cells per window side (the target covers `cf_cells / cf_padding` cells).
+    pub cf_cells: usize,
+    /// Peak-to-sidelobe ratio below which the filter's peak is not trusted (no proposal, no
+    /// filter update).
+    pub cf_min_psr: f32,
+    /// Estimate the scale change with a DSST-style 1-D scale filter at the located centre
+    /// (see [`scale`](super::scale)) instead of taking the MAP particle's scale.
+    pub scale_filter: bool,
 }
 
 impl Extensions {
@@ -223,6 +245,14 @@ impl Extensions {
         refine_particles: 0,
         position_prior: 0.0,
         structure_weight: 0.0,
+        camera_motion: false,
+        cf_weight: 0.0,
+        cf_proposal: 0.0,
+        cf_learning_rate: 0.02,
+        cf_padding: 4.0,
+        cf_cells: 48,
+        cf_min_psr: 6.0,
+        scale_filter: false,
     };
 }
 
@@ -292,6 +322,10 @@ impl TrackerParams {
                     refine_particles: 0,
                     position_prior: 2.0,
                     structure_weight: 0.0,
+                    camera_motion: true,
+                    cf_weight: 5.0,
+                    cf_proposal: 0.5,
+                    ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
             },
@@ -365,6 +399,14 @@ impl TrackerParams {
             "refine-particles" => p.extensions.refine_particles = parse_with(value, bad)?,
             "position-prior" => p.extensions.position_prior = parse_with(value, bad)?,
             "structure-weight" => p.extensions.structure_weight = parse_with(value, bad)?,
+            "camera-motion" => p.extensions.camera_motion = parse_bool()?,
+            "cf-weight" => p.extensions.cf_weight = parse_with(value, bad)?,
+            "cf-proposal" => p.extensions.cf_proposal = parse_with(value, bad)?,
+            "cf-learning-rate" => p.extensions.cf_learning_rate = parse_with(value, bad)?,
+            "cf-padding" => p.extensions.cf_padding = parse_with(value, bad)?,
+            "cf-cells" => p.extensions.cf_cells = parse_with(value, bad)?,
+            "cf-min-psr" => p.extensions.cf_min_psr = parse_with(value, bad)?,
+            "scale-filter" => p.extensions.scale_filter = parse_bool()?,
             _ => return Err(TrackerError::UnknownParameter(name.to_string())),
         }
         Ok(())
@@ -450,6 +492,12 @@ impl TrackerParams {
         count("refine-particles", e.refine_particles, 0, 100_000)?;
         finite_min("position-prior", e.position_prior, 0.0)?;
         finite_min("structure-weight", e.structure_weight, 0.0)?;
+        in_range("cf-weight", e.cf_weight, 0.0, 1000.0)?;
+        in_range("cf-proposal", e.cf_proposal, 0.0, 1.0)?;
+        in_range("cf-learning-rate", e.cf_learning_rate, 0.0, 1.0)?;
+        in_range("cf-padding", e.cf_padding, 1.5, 10.0)?;
+        count("cf-cells", e.cf_cells, 8, 128)?;
+        in_range("cf-min-psr", e.cf_min_psr, 0.0, 1000.0)?;
         Ok(())
     }
 }

@@ -5,15 +5,23 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
+use super::camera_motion::CameraMotion;
 use super::coding::{code_candidate, Coding, CodingOptions, CodingScratch};
+use super::correlation::{CorrelationFilter, FilterConfig, Response};
 use super::dictionary::Dictionary;
 use super::error::TrackerError;
+use super::features::Pyramid;
 use super::geometry::{AffineState, BBox};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
 use super::rng::TrackerRng;
+use super::scale::ScaleFilter;
 use super::update::{update_templates, UpdateRule};
+
+/// Scales and their ratio searched by the scale filter (DSST's 33 scales of 2 %).
+const SCALES: usize = 33;
+const SCALE_STEP: f32 = 1.02;
 
 /// Frames smaller than this on either side are refused.
 pub const MIN_FRAME_SIDE: usize = 8;
@@ -40,6 +48,11 @@ pub struct StepProfile {
     pub graph_cut: Duration,
     pub likelihood: Duration,
     pub update: Duration,
+    /// Extensions: the camera-motion estimate, the correlation filter (pyramid, detection
+    /// and training) and the scale filter.
+    pub camera: Duration,
+    pub cf: Duration,
+    pub scale: Duration,
     pub total: Duration,
     /// APG iterations and α/S rounds summed over the candidates coded.
     pub apg_iterations: u64,
@@ -67,6 +80,9 @@ impl std::ops::AddAssign for StepProfile {
         self.graph_cut += o.graph_cut;
         self.likelihood += o.likelihood;
         self.update += o.update;
+        self.camera += o.camera;
+        self.cf += o.cf;
+        self.scale += o.scale;
         self.total += o.total;
         self.apg_iterations += o.apg_iterations;
         self.rounds += o.rounds;
@@ -92,6 +108,10 @@ pub struct TrackOutput {
     pub track_state: TrackState,
     pub eps_p: f32,
     pub eps_n: f32,
+    /// Peak-to-sidelobe ratio of the correlation filter this frame (0 without one).
+    pub cf_psr: f32,
+    /// The global shift applied for camera motion this frame, frame pixels.
+    pub camera_shift: (f32, f32),
     pub profile: StepProfile,
 }
 
@@ -123,6 +143,13 @@ pub struct Tracker {
     radii: (f32, f32, f32),
     /// Occlusion mask S of the last result, template grid, row-major.
     mask: Vec<bool>,
+    /// Extension `camera_motion`.
+    camera: CameraMotion,
+    /// Extension `cf_weight`: the filter and the pyramid its windows are sampled from.
+    cf: Option<CorrelationFilter>,
+    pyramid: Pyramid,
+    /// Extension `scale_filter` (needs the pyramid, so only with the correlation filter).
+    scale_filter: Option<ScaleFilter>,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -228,7 +255,35 @@ impl Tracker {
             radii.2,
             &mut rng,
         );
+        let ext = params.extensions;
+        let mut camera = CameraMotion::new();
+        if ext.camera_motion {
+            camera.estimate(frame);
+        }
+        let mut pyramid = Pyramid::default();
+        let cf = (ext.cf_weight > 0.0).then(|| {
+            let mut cf = CorrelationFilter::new(FilterConfig {
+                cells: ext.cf_cells,
+                padding: ext.cf_padding,
+                ..FilterConfig::default()
+            });
+            let (cx, cy) = init.centre();
+            let side = cf.window_side((init.w * init.h).sqrt());
+            build_pyramid(&mut pyramid, frame, &cf, side);
+            cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0);
+            cf
+        });
+        let scale_filter = (cf.is_some() && ext.scale_filter).then(|| {
+            let mut sf = ScaleFilter::new(init.w, init.h, SCALES, SCALE_STEP);
+            let (cx, cy) = init.centre();
+            sf.train(&pyramid, cx, cy, init.w, init.h, 1.0);
+            sf
+        });
         let t = Tracker {
+            camera,
+            cf,
+            pyramid,
+            scale_filter,
             particles: ParticleSet::new(state, params.particles),
             w0: init.w,
             h0: init.h,
@@ -314,6 +369,8 @@ impl Tracker {
             track_state: TrackState::Tracking,
             eps_p: 0.0,
             eps_n: 0.0,
+            cf_psr: 0.0,
+            camera_shift: (0.0, 0.0),
             profile: StepProfile::default(),
         }
     }
@@ -404,6 +461,23 @@ impl Tracker {
         self.frame_w = frame.width();
         self.frame_h = frame.height();
         let p = self.params.clone();
+        let ext = p.extensions;
+        let mut camera_shift = (0.0, 0.0);
+        let t_cam = Instant::now();
+        if ext.camera_motion {
+            if let Some(g) = self.camera.estimate(frame) {
+                // the scene moved by (dx, dy): so did the target's last position and every
+                // hypothesis about it
+                camera_shift = (g.dx, g.dy);
+                self.state.cx += g.dx;
+                self.state.cy += g.dy;
+                for s in self.particles.states.iter_mut() {
+                    s.cx += g.dx;
+                    s.cy += g.dy;
+                }
+            }
+        }
+        prof.camera = t_cam.elapsed();
         let cur = self.state.to_box(self.w0, self.h0);
         let factor = if p.antialias {
             decimation_factor(cur.w, cur.h, p.template_size)
@@ -412,8 +486,16 @@ impl Tracker {
         };
         Plane::decimate(frame, factor, &mut self.plane);
 
+        // the correlation filter's search around the predicted centre
+        let size = (cur.w * cur.h).sqrt();
+        let t_cf = Instant::now();
+        let response = self.cf_detect(frame, size);
+        prof.cf = t_cf.elapsed();
+        let cf_sure = response
+            .as_ref()
+            .is_some_and(|r| r.psr >= ext.cf_min_psr && r.peak > 0.0);
+
         // line 4: resample, then the random walk
-        let ext = p.extensions;
         let lost = self.track_state == TrackState::Lost;
         let widen = if lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
@@ -429,8 +511,23 @@ impl Tracker {
             },
             &mut self.rng,
         );
+        if let (Some(r), true) = (&response, cf_sure) {
+            // the proposal: a fraction of the particles, spread evenly over the set, moves to
+            // the filter's peak (keeping its shape), jittered by a cell
+            let n = self.particles.len();
+            let k = ((ext.cf_proposal * n as f32).round() as usize).min(n);
+            let jitter = r.cell_px();
+            for i in 0..n {
+                if k > 0 && (i * k) / n != ((i + 1) * k) / n {
+                    let s = &mut self.particles.states[i];
+                    s.cx = r.peak_x + jitter * self.rng.normal();
+                    s.cy = r.peak_y + jitter * self.rng.normal();
+                }
+            }
+        }
         self.constrain_particles();
-        prof.prepare = t_start.elapsed();
+        // the extensions' parts are reported on their own
+        prof.prepare = t_start.elapsed().saturating_sub(prof.camera + prof.cf);
 
         // lines 5-13: code every particle
         let occlusion = p.model.uses_occlusion();
@@ -458,7 +555,11 @@ impl Tracker {
         let prior = self.log_prior();
         self.log_w.clear();
         for (c, st) in results.iter().zip(&self.particles.states) {
-            self.log_w.push(c.log_w + prior.at(st));
+            let mut lw = c.log_w + prior.at(st);
+            if let Some(r) = &response {
+                lw += ext.cf_weight * cf_term(r, st);
+            }
+            self.log_w.push(lw);
             prof.count(c);
         }
         // line 14 and 16: weights and the MAP particle
@@ -466,11 +567,20 @@ impl Tracker {
         if ext.refine_particles > 0 {
             best = self.refine(best, ext.refine_particles, all_occ || occlusion, &mut prof);
         }
-        let best_state = if ext.estimate_top > 1 {
+        let mut best_state = if ext.estimate_top > 1 {
             self.mean_of_top(ext.estimate_top)
         } else {
             self.particles.states[best]
         };
+        if let Some(sf) = self.scale_filter.as_mut() {
+            // the scale filter decides the size: the particles' scale walk is noise next to it
+            let t_sc = Instant::now();
+            if let Some(f) = sf.detect(&self.pyramid, best_state.cx, best_state.cy, cur.w, cur.h) {
+                best_state.scale = self.state.scale * f;
+                best_state.aspect = self.state.aspect;
+            }
+            prof.scale += t_sc.elapsed();
+        }
         prof.likelihood = t_lik.elapsed();
 
         // line 15: template update on the result
@@ -530,12 +640,38 @@ impl Tracker {
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
+        let cf_psr = response.as_ref().map_or(0.0, |r| r.psr);
+        let t_train = Instant::now();
+        if self.cf.is_some() && cf_sure && self.track_state == TrackState::Tracking && !low {
+            // learn only from confident results, so an occluder or a distractor does not
+            // become the model
+            let side = self.cf_side(bbox.w * bbox.h);
+            let (cx, cy) = (self.state.cx, self.state.cy);
+            let t_cf = Instant::now();
+            if let Some(cf) = self.cf.as_mut() {
+                cf.train(
+                    &self.pyramid,
+                    cx,
+                    cy,
+                    side,
+                    (bbox.w, bbox.h),
+                    ext.cf_learning_rate,
+                );
+            }
+            prof.cf += t_cf.elapsed();
+            if let Some(sf) = self.scale_filter.as_mut() {
+                let t_sc = Instant::now();
+                sf.train(&self.pyramid, cx, cy, bbox.w, bbox.h, ext.cf_learning_rate);
+                prof.scale += t_sc.elapsed();
+            }
+        }
         self.alpha0 = Some(s.alpha.clone());
+        let t_train = t_train.elapsed();
         let (w0, h0) = (self.w0, self.h0);
         let (_, r2, r3) = self.radii;
         self.dict
             .resample_negatives(&self.plane, &self.state, w0, h0, r2, r3, &mut self.rng);
-        prof.update = t_up.elapsed();
+        prof.update = t_up.elapsed().saturating_sub(t_train);
         prof.total = t_start.elapsed();
 
         TrackOutput {
@@ -548,8 +684,30 @@ impl Tracker {
             track_state: self.track_state,
             eps_p: coding.eps_p,
             eps_n: coding.eps_n,
+            cf_psr,
+            camera_shift,
             profile: prof,
         }
+    }
+
+    /// Window side of the correlation filter for a target of area `area`.
+    fn cf_side(&self, area: f32) -> f32 {
+        self.cf
+            .as_ref()
+            .map_or(0.0, |cf| cf.window_side(area.max(1.0).sqrt()))
+    }
+
+    /// Builds this frame's pyramid and runs the filter around the predicted centre (the
+    /// state, already moved by the camera, plus the target's own velocity).
+    fn cf_detect(&mut self, frame: &LumaView<'_>, size: f32) -> Option<Response> {
+        let cf = self.cf.as_mut()?;
+        let side = cf.window_side(size);
+        build_pyramid(&mut self.pyramid, frame, cf, side);
+        let (px, py) = (
+            self.state.cx + self.velocity.0,
+            self.state.cy + self.velocity.1,
+        );
+        cf.detect(&self.pyramid, px, py, side)
     }
 
     /// The log-priors that the extensions `scale_prior` (on the log-scale change) and
@@ -740,6 +898,27 @@ impl Tracker {
             None => work(),
         }
     }
+}
+
+/// The correlation term of a particle: the filter's response at its centre relative to the
+/// peak, floored at 0 (so a particle outside the window costs at most `cf_weight`).
+fn cf_term(r: &Response, s: &AffineState) -> f32 {
+    if r.peak > 0.0 {
+        (r.at(s.cx, s.cy) / r.peak).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Builds `pyr` from `frame` with the finest level the filter's window of `side` pixels needs.
+fn build_pyramid(pyr: &mut Pyramid, frame: &LumaView<'_>, cf: &CorrelationFilter, side: f32) {
+    let c = cf.config();
+    let step = side / (c.cells * c.cell) as f32;
+    let mut base = 1;
+    while ((base * 2) as f32) <= step && base < 64 {
+        base *= 2;
+    }
+    pyr.build(frame, base);
 }
 
 /// Per-frame constants of the extension priors, see [`Tracker::log_prior`].

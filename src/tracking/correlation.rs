@@ -1,0 +1,540 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! A multi-channel discriminative correlation filter (extension `cf_weight`): the
+//! discriminative appearance beside the sparse model.
+//!
+//! The search window is a square of `padding · sqrt(w h)` frame pixels around the target,
+//! resampled so that it always covers `cells x cells` feature cells (the target covers
+//! `cells / padding` cells whatever its size in pixels: this is what makes 12 px targets and
+//! 350 px targets equally trackable). Features are fHOG plus grey ([`super::features`]) under
+//! a cosine window. The filter is the closed-form ridge regression of MOSSE/DSST in the
+//! Fourier domain, one numerator per channel over a shared denominator,
+//!
+//! ```text
+//! A_l = Ĝ ⊙ conj(X̂_l),   B = Σ_l X̂_l ⊙ conj(X̂_l),   response(z) = F⁻¹{ Σ_l A_l ⊙ Ẑ_l / (B + λ) }
+//! ```
+//!
+//! with a Gaussian label `g` peaked at zero displacement; `A` and `B` are running averages
+//! with learning rate η. The response's peak is the target's displacement; its
+//! peak-to-sidelobe ratio (PSR) says how sure the filter is.
+//!
+//! References: D. S. Bolme et al., "Visual object tracking using adaptive correlation
+//! filters", CVPR 2010; M. Danelljan et al., "Accurate scale estimation for robust visual
+//! tracking" (DSST), BMVC 2014; J. F. Henriques et al., "High-speed tracking with kernelized
+//! correlation filters", TPAMI 2015.
+
+use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
+use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};
+use super::fft::{Complex32, Fft2};
+
+/// Fixed settings of a filter.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilterConfig {
+    /// Feature cells per window side.
+    pub cells: usize,
+    /// Pixels per cell side in the resampled window.
+    pub cell: usize,
+    /// Window side over the target's geometric size sqrt(w h).
+    pub padding: f32,
+    /// Gaussian label width over the target's size in cells (KCF's output sigma factor).
+    pub sigma: f32,
+    /// Ridge regulariser λ.
+    pub lambda: f32,
+    /// Constrain the filter's support to the target box (CSR-DCF, solved by ADMM) instead of
+    /// the whole window: with a 4x window a plain filter learns mostly background, and locks
+    /// onto it when the target moves across a textured scene.
+    pub constrained: bool,
+}
+
+impl Default for FilterConfig {
+    fn default() -> Self {
+        FilterConfig {
+            cells: 48,
+            cell: 4,
+            padding: 4.0,
+            sigma: 0.1,
+            lambda: 1e-3,
+            constrained: true,
+        }
+    }
+}
+
+/// A correlation response over the search window.
+#[derive(Debug, Clone, Default)]
+pub struct Response {
+    /// Window centre and side, frame pixels.
+    pub cx: f32,
+    pub cy: f32,
+    pub side: f32,
+    pub cells: usize,
+    /// `cells x cells`, row-major, centred: entry `(cells/2, cells/2)` is zero displacement.
+    pub map: Vec<f32>,
+    /// The peak, frame pixels (sub-cell).
+    pub peak_x: f32,
+    pub peak_y: f32,
+    pub peak: f32,
+    pub psr: f32,
+}
+
+impl Response {
+    /// Frame pixels per cell.
+    pub fn cell_px(&self) -> f32 {
+        self.side / self.cells.max(1) as f32
+    }
+
+    /// The response at frame point `(x, y)` (bilinear between cells); points outside the
+    /// window get the smallest value of the map.
+    pub fn at(&self, x: f32, y: f32) -> f32 {
+        let n = self.cells;
+        if n < 2 || self.map.len() != n * n {
+            return 0.0;
+        }
+        let c = self.cell_px();
+        let u = (x - self.cx) / c + (n / 2) as f32;
+        let v = (y - self.cy) / c + (n / 2) as f32;
+        let max = (n - 1) as f32;
+        if !(u >= 0.0 && v >= 0.0 && u <= max && v <= max) {
+            return self.min();
+        }
+        let (x0, y0) = ((u as usize).min(n - 2), (v as usize).min(n - 2));
+        let (fx, fy) = (u - x0 as f32, v - y0 as f32);
+        let i = y0 * n + x0;
+        let m = &self.map;
+        let top = m[i] + fx * (m[i + 1] - m[i]);
+        let bot = m[i + n] + fx * (m[i + n + 1] - m[i + n]);
+        top + fy * (bot - top)
+    }
+
+    pub fn min(&self) -> f32 {
+        self.map
+            .iter()
+            .copied()
+            .fold(f32::INFINITY, f32::min)
+            .min(0.0)
+    }
+
+    /// The `k` highest local maxima (3x3 neighbourhoods, at least `sep` cells apart), as
+    /// `(x, y, value)` in frame pixels, best first.
+    pub fn peaks(&self, k: usize, sep: usize) -> Vec<(f32, f32, f32)> {
+        let n = self.cells;
+        let m = &self.map;
+        let mut cand: Vec<(usize, usize, f32)> = Vec::new();
+        for y in 1..n.saturating_sub(1) {
+            for x in 1..n - 1 {
+                let v = m[y * n + x];
+                let local = (-1isize..=1).all(|dy| {
+                    (-1isize..=1).all(|dx| {
+                        let j = ((y as isize + dy) as usize) * n + (x as isize + dx) as usize;
+                        j == y * n + x || m[j] <= v
+                    })
+                });
+                if local {
+                    cand.push((x, y, v));
+                }
+            }
+        }
+        cand.sort_by(|a, b| b.2.total_cmp(&a.2).then((a.1, a.0).cmp(&(b.1, b.0))));
+        let mut out: Vec<(usize, usize, f32)> = Vec::new();
+        for c in cand {
+            if out.len() >= k {
+                break;
+            }
+            if out
+                .iter()
+                .all(|o| o.0.abs_diff(c.0).max(o.1.abs_diff(c.1)) >= sep)
+            {
+                out.push(c);
+            }
+        }
+        let cp = self.cell_px();
+        out.iter()
+            .map(|&(x, y, v)| {
+                (
+                    self.cx + (x as f32 - (n / 2) as f32) * cp,
+                    self.cy + (y as f32 - (n / 2) as f32) * cp,
+                    v,
+                )
+            })
+            .collect()
+    }
+}
+
+/// The filter and its working memory.
+#[derive(Debug, Clone)]
+pub struct CorrelationFilter {
+    cfg: FilterConfig,
+    fft: Fft2,
+    window: Vec<f32>,
+    label: Vec<Complex32>,
+    num: Vec<Complex32>,
+    den: Vec<f32>,
+    /// The constrained filters Ĥ_l (one per channel), when `constrained`.
+    filt: Vec<Complex32>,
+    trained: bool,
+    admm: Admm,
+    patch: Vec<f32>,
+    feat: FeatureMap,
+    spec: Vec<Complex32>,
+    acc: Vec<Complex32>,
+}
+
+impl CorrelationFilter {
+    pub fn new(cfg: FilterConfig) -> Self {
+        let cells = cfg.cells.max(4);
+        let cfg = FilterConfig { cells, ..cfg };
+        let n = cells * cells;
+        let hann: Vec<f32> = (0..cells)
+            .map(|i| {
+                let t = (i as f32 + 0.5) / cells as f32;
+                0.5 - 0.5 * (std::f32::consts::TAU * t).cos()
+            })
+            .collect();
+        let window = (0..n).map(|i| hann[i % cells] * hann[i / cells]).collect();
+        // Gaussian label, peak at zero displacement = index (0, 0) of the circular grid
+        let sigma = (cfg.sigma * cells as f32 / cfg.padding).max(0.25);
+        let wrap = |k: usize| {
+            if k > cells / 2 {
+                k as f32 - cells as f32
+            } else {
+                k as f32
+            }
+        };
+        let mut label: Vec<Complex32> = (0..n)
+            .map(|i| {
+                let (x, y) = (wrap(i % cells), wrap(i / cells));
+                Complex32::new((-(x * x + y * y) / (2.0 * sigma * sigma)).exp(), 0.0)
+            })
+            .collect();
+        let mut fft = Fft2::new(cells, cells);
+        fft.forward(&mut label);
+        CorrelationFilter {
+            cfg,
+            fft,
+            window,
+            label,
+            num: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            den: vec![0.0; n],
+            filt: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            trained: false,
+            admm: Admm::new(n),
+            patch: Vec::new(),
+            feat: FeatureMap::default(),
+            spec: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            acc: vec![Complex32::new(0.0, 0.0); n],
+        }
+    }
+
+    pub fn config(&self) -> &FilterConfig {
+        &self.cfg
+    }
+
+    pub fn is_trained(&self) -> bool {
+        self.trained
+    }
+
+    /// Window side in frame pixels for a target of geometric size `size` = sqrt(w h).
+    pub fn window_side(&self, size: f32) -> f32 {
+        (self.cfg.padding * size).max(self.cfg.cells as f32)
+    }
+
+    /// Features of the window at `(cx, cy)`, cosine-windowed and transformed, into `spec`.
+    fn extract(&mut self, pyr: &Pyramid, cx: f32, cy: f32, side: f32) {
+        let px = self.cfg.cells * self.cfg.cell;
+        pyr.sample_square(cx, cy, side, px, &mut self.patch);
+        cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
+        let n = self.cfg.cells * self.cfg.cells;
+        for c in 0..CHANNELS {
+            let src = self.feat.channel(c);
+            let dst = &mut self.spec[c * n..(c + 1) * n];
+            for ((d, &s), &w) in dst.iter_mut().zip(src).zip(&self.window) {
+                *d = Complex32::new(s * w, 0.0);
+            }
+            self.fft.forward(dst);
+        }
+    }
+
+    /// Learns the window at `(cx, cy)` with rate `rate` (1 replaces the model); `target` is
+    /// the target's `(w, h)` in frame pixels (the support of a constrained filter).
+    #[allow(clippy::too_many_arguments)]
+    pub fn train(
+        &mut self,
+        pyr: &Pyramid,
+        cx: f32,
+        cy: f32,
+        side: f32,
+        target: (f32, f32),
+        rate: f32,
+    ) {
+        self.extract(pyr, cx, cy, side);
+        let rate = if self.trained {
+            rate.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let n = self.cfg.cells * self.cfg.cells;
+        let keep = 1.0 - rate;
+        if self.cfg.constrained {
+            let cells = self.cfg.cells;
+            let cp = side / cells as f32;
+            self.admm.set_mask(cells, target.0 / cp, target.1 / cp);
+            let lambda = self.cfg.lambda;
+            for c in 0..CHANNELS {
+                let x = &self.spec[c * n..(c + 1) * n];
+                let h = self.admm.solve(&mut self.fft, x, &self.label, lambda);
+                for (slot, &v) in self.filt[c * n..(c + 1) * n].iter_mut().zip(h) {
+                    *slot = *slot * keep + v * rate;
+                }
+            }
+        } else {
+            for i in 0..n {
+                let mut e = 0.0;
+                for c in 0..CHANNELS {
+                    let x = self.spec[c * n + i];
+                    e += x.norm_sqr();
+                    let a = self.label[i] * x.conj();
+                    let slot = &mut self.num[c * n + i];
+                    *slot = *slot * keep + a * rate;
+                }
+                self.den[i] = self.den[i] * keep + e * rate;
+            }
+        }
+        self.trained = true;
+    }
+
+    /// The response over the window at `(cx, cy)`; `None` before the first training.
+    pub fn detect(&mut self, pyr: &Pyramid, cx: f32, cy: f32, side: f32) -> Option<Response> {
+        if !self.trained {
+            return None;
+        }
+        self.extract(pyr, cx, cy, side);
+        let cells = self.cfg.cells;
+        let n = cells * cells;
+        if self.cfg.constrained {
+            // response = F⁻¹ Σ_l Ẑ_l conj(Ĥ_l), channels weighted equally
+            self.acc
+                .iter_mut()
+                .for_each(|a| *a = Complex32::new(0.0, 0.0));
+            for c in 0..CHANNELS {
+                let z = &self.spec[c * n..(c + 1) * n];
+                let h = &self.filt[c * n..(c + 1) * n];
+                for ((a, &zv), &hv) in self.acc.iter_mut().zip(z).zip(h) {
+                    *a += zv * hv.conj();
+                }
+            }
+        } else {
+            // λ relative to the mean energy, so it means the same for every feature scale
+            let lambda = self.cfg.lambda * self.den.iter().sum::<f32>() / n as f32 + 1e-12;
+            for i in 0..n {
+                let mut s = Complex32::new(0.0, 0.0);
+                for c in 0..CHANNELS {
+                    s += self.num[c * n + i] * self.spec[c * n + i];
+                }
+                self.acc[i] = s / (self.den[i] + lambda);
+            }
+        }
+        self.fft.inverse(&mut self.acc);
+        let scale = if self.cfg.constrained {
+            1.0 / (n * CHANNELS) as f32
+        } else {
+            1.0 / n as f32
+        };
+        let mut map = vec![0.0f32; n];
+        let half = cells / 2;
+        for y in 0..cells {
+            for x in 0..cells {
+                // centre the circular response: displacement (0, 0) goes to (half, half)
+                let (mx, my) = ((x + half) % cells, (y + half) % cells);
+                map[my * cells + mx] = self.acc[y * cells + x].re * scale;
+            }
+        }
+        let mut best = 0;
+        for (i, &v) in map.iter().enumerate() {
+            if v > map[best] {
+                best = i;
+            }
+        }
+        let (bx, by) = (best % cells, best / cells);
+        let peak = map[best];
+        let psr = peak_to_sidelobe(&map, cells, cells, bx, by, peak);
+        let at = |x: usize, y: usize| map[y.min(cells - 1) * cells + x.min(cells - 1)];
+        let sx = if bx > 0 && bx + 1 < cells {
+            gaussian_vertex(at(bx - 1, by), peak, at(bx + 1, by))
+        } else {
+            0.0
+        };
+        let sy = if by > 0 && by + 1 < cells {
+            gaussian_vertex(at(bx, by - 1), peak, at(bx, by + 1))
+        } else {
+            0.0
+        };
+        let cp = side / cells as f32;
+        Some(Response {
+            cx,
+            cy,
+            side,
+            cells,
+            peak_x: cx + (bx as f32 + sx - half as f32) * cp,
+            peak_y: cy + (by as f32 + sy - half as f32) * cp,
+            peak,
+            psr,
+            map,
+        })
+    }
+}
+
+/// The ADMM of CSR-DCF for one channel: the filter `h` closest to the ridge-regression
+/// solution whose support is the mask `m` (the target box),
+///
+/// ```text
+/// Ĥ_c = (Ĝ X̂ + μ Ĥ_m − L̂) / (|X̂|² + μ)
+/// h_m = m ⊙ F⁻¹(L̂ + μ Ĥ_c) / (λ / 2D + μ)
+/// L̂  ← L̂ + μ (Ĥ_c − Ĥ_m),   μ ← min(β μ, μ_max)
+/// ```
+///
+/// with CSR-DCF's constants (4 iterations, μ = 5, β = 3, μ_max = 20). Reference: A. Lukežič
+/// et al., "Discriminative correlation filter with channel and spatial reliability", CVPR
+/// 2017 (OpenCV's CSRT).
+#[derive(Debug, Clone)]
+struct Admm {
+    mask: Vec<f32>,
+    hc: Vec<Complex32>,
+    hm: Vec<Complex32>,
+    l: Vec<Complex32>,
+    tmp: Vec<Complex32>,
+}
+
+impl Admm {
+    const ITERATIONS: usize = 4;
+    const MU: f32 = 5.0;
+    const BETA: f32 = 3.0;
+    const MU_MAX: f32 = 20.0;
+
+    fn new(n: usize) -> Self {
+        let z = vec![Complex32::new(0.0, 0.0); n];
+        Admm {
+            mask: vec![0.0; n],
+            hc: z.clone(),
+            hm: z.clone(),
+            l: z.clone(),
+            tmp: z,
+        }
+    }
+
+    /// The target box of `w x h` cells centred on the window (where the training target
+    /// sits), at least 2x2 cells.
+    fn set_mask(&mut self, cells: usize, w: f32, h: f32) {
+        let half = cells as f32 / 2.0;
+        let (hw, hh) = ((w / 2.0).max(1.0), (h / 2.0).max(1.0));
+        for (i, m) in self.mask.iter_mut().enumerate() {
+            let (x, y) = (
+                (i % cells) as f32 + 0.5 - half,
+                (i / cells) as f32 + 0.5 - half,
+            );
+            *m = if x.abs() <= hw && y.abs() <= hh {
+                1.0
+            } else {
+                0.0
+            };
+        }
+    }
+
+    fn solve(
+        &mut self,
+        fft: &mut Fft2,
+        x: &[Complex32],
+        g: &[Complex32],
+        lambda: f32,
+    ) -> &[Complex32] {
+        let n = x.len();
+        let d = n as f32;
+        self.hm
+            .iter_mut()
+            .for_each(|v| *v = Complex32::new(0.0, 0.0));
+        self.l
+            .iter_mut()
+            .for_each(|v| *v = Complex32::new(0.0, 0.0));
+        let mut mu = Self::MU;
+        for _ in 0..Self::ITERATIONS {
+            for i in 0..n {
+                self.hc[i] = (g[i] * x[i] + self.hm[i] * mu - self.l[i]) / (x[i].norm_sqr() + mu);
+                self.tmp[i] = self.l[i] + self.hc[i] * mu;
+            }
+            fft.inverse(&mut self.tmp);
+            let k = 1.0 / (d * (lambda / (2.0 * d) + mu));
+            for (t, &m) in self.tmp.iter_mut().zip(&self.mask) {
+                *t = Complex32::new(t.re * m * k, 0.0);
+            }
+            fft.forward(&mut self.tmp);
+            std::mem::swap(&mut self.hm, &mut self.tmp);
+            for i in 0..n {
+                self.l[i] += (self.hc[i] - self.hm[i]) * mu;
+            }
+            mu = (Self::BETA * mu).min(Self::MU_MAX);
+        }
+        &self.hm
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracking::image::LumaView;
+
+    /// A textured blob at `(tx, ty)` on a weaker texture that moves with it (a pan).
+    fn scene(w: usize, h: usize, tx: f32, ty: f32) -> Vec<u8> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let (u, v) = (x - tx, y - ty);
+                let bg = 90.0 + 20.0 * ((u * 0.21).sin() * (v * 0.17).cos());
+                if u.abs() < 12.0 && v.abs() < 12.0 {
+                    if (u.abs() < 3.0) ^ (v.abs() < 3.0) {
+                        230.0
+                    } else {
+                        40.0
+                    }
+                } else {
+                    bg
+                }
+                .clamp(0.0, 255.0) as u8
+            })
+            .collect()
+    }
+
+    #[test]
+    fn finds_a_displaced_target_with_sub_cell_accuracy() {
+        let (w, h) = (240, 200);
+        let f0 = scene(w, h, 120.0, 100.0);
+        let mut pyr = Pyramid::default();
+        pyr.build(&LumaView::from_u8(&f0, w, h, w).unwrap(), 1);
+        let mut cf = CorrelationFilter::new(FilterConfig {
+            cells: 32,
+            ..FilterConfig::default()
+        });
+        let side = cf.window_side(24.0);
+        assert!(cf.detect(&pyr, 120.0, 100.0, side).is_none());
+        cf.train(&pyr, 120.0, 100.0, side, (24.0, 24.0), 1.0);
+        for (dx, dy) in [(0.0f32, 0.0f32), (9.0, -5.0), (-17.5, 12.0), (22.0, 14.0)] {
+            let f = scene(w, h, 120.0 + dx, 100.0 + dy);
+            pyr.build(&LumaView::from_u8(&f, w, h, w).unwrap(), 1);
+            let r = cf.detect(&pyr, 120.0, 100.0, side).unwrap();
+            assert!(
+                (r.peak_x - 120.0 - dx).abs() < 1.5 && (r.peak_y - 100.0 - dy).abs() < 1.5,
+                "shift ({dx}, {dy}): peak at ({}, {})",
+                r.peak_x - 120.0,
+                r.peak_y - 100.0
+            );
+            assert!(r.psr > 5.0, "psr {}", r.psr);
+            let here = r.at(r.peak_x, r.peak_y);
+            assert!(here > 0.8 * r.peak && here <= r.peak + 1e-4);
+            assert!(r.at(r.peak_x + 20.0, r.peak_y) < 0.5 * r.peak);
+            assert!(r.at(-1e4, 0.0) <= r.min() + 1e-6);
+            let p = r.peaks(3, 4);
+            assert!((p[0].0 - r.peak_x).abs() < r.cell_px() + 1e-3);
+        }
+        // nothing to see: a low PSR
+        let flat = vec![100u8; w * h];
+        pyr.build(&LumaView::from_u8(&flat, w, h, w).unwrap(), 1);
+        let r = cf.detect(&pyr, 120.0, 100.0, side).unwrap();
+        assert!(r.psr < 8.0, "flat psr {}", r.psr);
+    }
+}

@@ -1,0 +1,172 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! 2-D FFTs of row-major complex grids, built on rustfft's 1-D plans (rows in one batched
+//! call, then the columns through a transpose), shared by the camera-motion estimate and the
+//! correlation filter. Plans and scratch are made once per grid size; no frame allocates.
+
+use std::sync::Arc;
+
+pub use rustfft::num_complex::Complex32;
+use rustfft::{Fft, FftPlanner};
+
+/// Forward and inverse 2-D transforms of a `height x width` grid. Unnormalised both ways:
+/// `inverse(forward(x)) = width * height * x`.
+pub struct Fft2 {
+    width: usize,
+    height: usize,
+    row_fwd: Arc<dyn Fft<f32>>,
+    row_inv: Arc<dyn Fft<f32>>,
+    col_fwd: Arc<dyn Fft<f32>>,
+    col_inv: Arc<dyn Fft<f32>>,
+    scratch: Vec<Complex32>,
+    transposed: Vec<Complex32>,
+}
+
+impl std::fmt::Debug for Fft2 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Fft2({}x{})", self.width, self.height)
+    }
+}
+
+impl Clone for Fft2 {
+    fn clone(&self) -> Self {
+        Fft2::new(self.width, self.height)
+    }
+}
+
+impl Fft2 {
+    /// Plans for a grid of `width x height` (both at least 1).
+    pub fn new(width: usize, height: usize) -> Self {
+        let (width, height) = (width.max(1), height.max(1));
+        let mut planner = FftPlanner::new();
+        let row_fwd = planner.plan_fft_forward(width);
+        let row_inv = planner.plan_fft_inverse(width);
+        let col_fwd = planner.plan_fft_forward(height);
+        let col_inv = planner.plan_fft_inverse(height);
+        let scratch_len = [&row_fwd, &row_inv, &col_fwd, &col_inv]
+            .iter()
+            .map(|p| p.get_inplace_scratch_len())
+            .max()
+            .unwrap_or(0);
+        Fft2 {
+            width,
+            height,
+            row_fwd,
+            row_inv,
+            col_fwd,
+            col_inv,
+            scratch: vec![Complex32::new(0.0, 0.0); scratch_len],
+            transposed: vec![Complex32::new(0.0, 0.0); width * height],
+        }
+    }
+
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    pub fn len(&self) -> usize {
+        self.width * self.height
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// In-place forward transform of `data` (`height` rows of `width`).
+    pub fn forward(&mut self, data: &mut [Complex32]) {
+        self.run(data, true);
+    }
+
+    /// In-place inverse transform (unnormalised).
+    pub fn inverse(&mut self, data: &mut [Complex32]) {
+        self.run(data, false);
+    }
+
+    fn run(&mut self, data: &mut [Complex32], forward: bool) {
+        let (w, h) = (self.width, self.height);
+        assert_eq!(data.len(), w * h, "grid size");
+        let (row, col) = if forward {
+            (&self.row_fwd, &self.col_fwd)
+        } else {
+            (&self.row_inv, &self.col_inv)
+        };
+        // every row in one batched call
+        row.process_with_scratch(data, &mut self.scratch);
+        transpose(data, &mut self.transposed, w, h);
+        col.process_with_scratch(&mut self.transposed, &mut self.scratch);
+        transpose(&self.transposed, data, h, w);
+    }
+}
+
+/// `out[x * h + y] = a[y * w + x]` for a `h x w` row-major `a`.
+fn transpose(a: &[Complex32], out: &mut [Complex32], w: usize, h: usize) {
+    // blocked, so both sides stay in cache for the larger grids
+    const B: usize = 16;
+    for y0 in (0..h).step_by(B) {
+        for x0 in (0..w).step_by(B) {
+            for y in y0..(y0 + B).min(h) {
+                for x in x0..(x0 + B).min(w) {
+                    out[x * h + y] = a[y * w + x];
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn forward_then_inverse_is_the_identity_times_the_size_and_a_delta_is_flat() {
+        let (w, h) = (12, 10);
+        let mut f = Fft2::new(w, h);
+        let orig: Vec<Complex32> = (0..w * h)
+            .map(|i| Complex32::new((i % 7) as f32, (i % 3) as f32 - 1.0))
+            .collect();
+        let mut d = orig.clone();
+        f.forward(&mut d);
+        f.inverse(&mut d);
+        for (a, b) in d.iter().zip(&orig) {
+            assert!((a / (w * h) as f32 - b).norm() < 1e-4);
+        }
+        let mut delta = vec![Complex32::new(0.0, 0.0); w * h];
+        delta[0] = Complex32::new(1.0, 0.0);
+        f.forward(&mut delta);
+        assert!(delta
+            .iter()
+            .all(|v| (v - Complex32::new(1.0, 0.0)).norm() < 1e-6));
+    }
+
+    #[test]
+    fn a_shift_is_a_phase_ramp() {
+        // x shifted by (dx, dy) circularly: X'(u, v) = X(u, v) e^{-2πi (u dx / w + v dy / h)}
+        let (w, h) = (8, 6);
+        let mut f = Fft2::new(w, h);
+        let x: Vec<Complex32> = (0..w * h)
+            .map(|i| Complex32::new(((i * 31) % 11) as f32, 0.0))
+            .collect();
+        let (dx, dy) = (3, 2);
+        let mut s = vec![Complex32::new(0.0, 0.0); w * h];
+        for y in 0..h {
+            for xx in 0..w {
+                s[((y + dy) % h) * w + (xx + dx) % w] = x[y * w + xx];
+            }
+        }
+        let mut fx = x.clone();
+        let mut fs = s;
+        f.forward(&mut fx);
+        f.forward(&mut fs);
+        for v in 0..h {
+            for u in 0..w {
+                let ph = -std::f32::consts::TAU
+                    * (u as f32 * dx as f32 / w as f32 + v as f32 * dy as f32 / h as f32);
+                let expect = fx[v * w + u] * Complex32::from_polar(1.0, ph);
+                assert!((fs[v * w + u] - expect).norm() < 1e-3);
+            }
+        }
+    }
+}
