@@ -1,34 +1,51 @@
 #!/bin/sh
-# Regenerates docs/RESULTS.md and docs/plots/*.png: sparsetracker (the paper preset's Models
-# A-D and the default uav preset, over seeds) and cvtracker CSRT, KCF, MOSSE, MedianFlow on every
-# shared sequence, through real pipelines; then the core-level ablation of the uav preset's
-# extensions (the default minus each one) with examples/track_core.
+# Regenerates docs/RESULTS.md and docs/plots/*.png on the eleven shared sequences:
+# sparsetracker (the paper preset's Models A-D and the default uav preset, seeds 1-3) and
+# cvtracker CSRT through real pipelines, the OpenCV 5.1 CSRT boxes from ../shared/data/peers
+# scored as a stored result, the core speed profile; then the ablation of the uav preset
+# (the default minus each added part, seeds 1-3, all sequences) with examples/track_core,
+# whose frames and boxes are the pipeline's (same decoder, same reporting).
 #
-#   scripts/results.sh                      # all shared sequences, seeds 1,2,3
-#   SEEDS=1 scripts/results.sh              # quicker: one seed
+#   scripts/results.sh                      # everything (about 1-2 hours on 2 idle cores)
+#   PAPER_MODELS=A scripts/results.sh       # only Model A of the paper preset (quicker)
+#   ABLATION=new scripts/results.sh         # ablate only the parts added for issue 9
+#   SEEDS=1 scripts/results.sh              # one seed (no spread)
 #   SPARSETRACK_SEQUENCES=/path scripts/results.sh
 #
 # Raw outputs (boxes per frame, results.md, results.json, all plots) stay in out/results/.
 set -eu
 cd "$(dirname "$0")/.."
 SEQ_ROOT=${SPARSETRACK_SEQUENCES:-../shared/data/sequences}
+PEERS=${PEERS:-$SEQ_ROOT/../peers/csrt-opencv-5.1}
 SEEDS=${SEEDS:-1,2,3}
 OUT=${OUT:-out/results}
-SEQS="Car4 jogging CarChase2 person11 truck2 S0601 horse"
+PAPER_MODELS=${PAPER_MODELS:-ABCD}
+ABLATION=${ABLATION:-all}
+SEQS="Car4 jogging CarChase2 person11 truck2 S0601 horse Gull1 boat1 truck4_2 wakeboard4"
 DIRS=""
 for s in $SEQS; do
     [ -d "$SEQ_ROOT/$s" ] || { echo "missing sequence $SEQ_ROOT/$s" >&2; exit 1; }
     DIRS="$DIRS $SEQ_ROOT/$s"
 done
+PAPER="--tracker paper-A=sparse:full@paper"
+case $PAPER_MODELS in
+*B*) PAPER="$PAPER --tracker paper-B=sparse:l1@paper" ;;
+esac
+case $PAPER_MODELS in
+*C*) PAPER="$PAPER --tracker paper-C=sparse:temporal@paper" ;;
+esac
+case $PAPER_MODELS in
+*D*) PAPER="$PAPER --tracker paper-D=sparse:occlusion@paper" ;;
+esac
+PEER=""
+[ -d "$PEERS" ] && PEER="--peer csrt-5.1=$PEERS"
 rm -rf "$OUT"
 # shellcheck disable=SC2086
 cargo run --release --example evaluate -- \
-    --tracker "paper-A=sparse:full@paper" --tracker "paper-B=sparse:l1@paper" \
-    --tracker "paper-C=sparse:temporal@paper" --tracker "paper-D=sparse:occlusion@paper" \
-    --tracker "uav=sparse:full@uav" --cv-baselines --seeds "$SEEDS" \
+    $PAPER --tracker "uav=sparse:full@uav" --tracker cv:CSRT $PEER --seeds "$SEEDS" \
     --profile --out "$OUT" $DIRS
 
-# core-level ablation: the uav preset minus each extension (one markdown row each)
+# core-level ablation: the uav preset minus each part (one markdown row each)
 ABL="$OUT/ablation.md"
 rm -f "$ABL"
 core() { # LABEL ARGS...
@@ -39,9 +56,20 @@ core() { # LABEL ARGS...
 cargo build --release --example track_core
 core "paper preset" --preset paper
 core "uav preset (default)" --preset uav
+# parts added for issue 9
 while read -r label setting; do
     [ -n "$label" ] && core "uav − $label" --preset uav --set "$setting"
 done <<'OPTIONS'
+camera-motion camera-motion=false
+correlation-filter cf-weight=0
+cf-proposal cf-proposal=0
+redetect redetect=false
+cf-relative-psr cf-relative-psr=0
+OPTIONS
+if [ "$ABLATION" = all ]; then
+    while read -r label setting; do
+        [ -n "$label" ] && core "uav − $label" --preset uav --set "$setting"
+    done <<'OPTIONS'
 velocity velocity-gain=0
 size-relative-spread motion-translation-rel=0
 wide-particles wide-fraction=0
@@ -50,39 +78,49 @@ scale-prior scale-prior=0
 freeze-when-lost freeze-when-lost=false
 lost-widen lost-widen=1
 OPTIONS
+fi
 
 mkdir -p docs/plots
 rm -f docs/plots/*.png
 cp "$OUT"/plots/*.png docs/plots/
+HEAD_ROW="| configuration |"
+SEP_ROW="|---|"
+for s in $SEQS; do HEAD_ROW="$HEAD_ROW $s |"; SEP_ROW="$SEP_ROW---:|"; done
 {
     cat <<HEADER
 # Results
 
-sparsetracker (the paper preset's Models A-D and the default \`uav\` preset) and GStreamer's own \`cvtracker\` (OpenCV 4.6, Debian 12
-package gstreamer1.0-opencv) on the shared sequences, one-pass evaluation, every tracker in a
-real pipeline on the same decoded frames:
+sparsetracker (the paper preset's Models $PAPER_MODELS and the default \`uav\` preset), GStreamer's own
+\`cvtracker\` CSRT (OpenCV 4.6, Debian 12 package gstreamer1.0-opencv) and the stored boxes of
+OpenCV 5.1's CSRT (\`../shared/data/peers/csrt-opencv-5.1\`, scored as any OTB result file) on the
+eleven shared sequences, one-pass evaluation, every tracker in a real pipeline on the same
+decoded frames:
 
     appsrc (image/jpeg, 30/1) ! jpegdec ! sparsetracker init-box=... model=... seed=... ! appsink
     appsrc (image/jpeg, 30/1) ! jpegdec ! videoconvert ! video/x-raw,format=RGB
-        ! cvtracker algorithm=... object-initial-x/y/width/height=... draw-rect=false qos=false ! appsink
+        ! cvtracker algorithm=CSRT object-initial-x/y/width/height=... draw-rect=false qos=false ! appsink
 
-Regenerate everything (tables, JSON, plots; about 15-40 minutes on 2 cores, depending on seeds):
+Regenerate everything (tables, JSON, plots):
 
     scripts/results.sh            # = cargo run --release --example evaluate -- --tracker ... \\
-                                  #     --cv-baselines --seeds $SEEDS --profile --out $OUT SEQ_DIR...
-                                  #   then examples/track_core for the extension ablation
+                                  #     --peer csrt-5.1=... --seeds $SEEDS --profile --out $OUT SEQ_DIR...
+                                  #   then examples/track_core for the ablation
 
 - paper-A..D: the \`paper\` preset (Table III, no extensions) with Model A = full (L1 + temporal
-  + occlusion), B = l1, C = temporal, D = occlusion (the paper's Table VII/VIII ablation);
-  uav: the default preset. Sparse rows are the mean over seeds $SEEDS.
+  + occlusion), B = l1, C = temporal, D = occlusion; uav: the default preset. Sparse rows are
+  the mean over seeds $SEEDS; the seed spread (max − min AUC) is in brackets in the AUC table
+  and per seed in each sequence's second table.
 - Boxes start from the first ground-truth box, rounded. A frame where a tracker reports no box
-  keeps the previous box and counts as a failure (cvtracker's first frame carries no box by
-  design: the initial box is used there).
+  (sparsetracker while \`lost\`) keeps the previous box and counts as a failure (cvtracker's
+  first frame carries no box by design: the initial box is used there).
 - frames/s is the whole pipeline (file read, JPEG decode, conversion, tracking) on this 2-core
-  machine; "Speed profile" below times the tracker core alone.
-- Car4 is a grey JPEG with 2x2-sampled luma, which jpegdec 1.22 cannot decode (every frame
-  dropped, "Buffer passed to JPEG library is too small"): the tool uses avdec_mjpeg
-  (gstreamer1.0-libav) for it.
+  machine, which other builds shared while this ran: take the speeds from the README's
+  speed table (measured idle), not from here.
+- Car4 is a grey JPEG with 2x2-sampled luma, which jpegdec 1.22 cannot decode: the tool uses
+  avdec_mjpeg (gstreamer1.0-libav) for it.
+- Core and pipeline see the same pixels: the core tests, \`track_core\` and the profile decode
+  with the same GStreamer decoder and keep plane 0, and report boxes as the element does
+  (rounded, none while lost); the boxes are identical to the pipeline's (checked per file).
 - Raw per-frame boxes: \`$OUT/TRACKER/SEQUENCE.txt\` (OTB format), numbers also in
   \`$OUT/results.json\`.
 
@@ -95,13 +133,15 @@ HEADER
     sed -e '1,/^## Average/{/^## Average/!d}' "$OUT/results.md"
     echo
     cat <<ABLATION
-## Ablation of the uav preset's extensions (tracker core)
+## Ablation of the uav preset (tracker core, all sequences)
 
-Success AUC, mean over seeds $SEEDS, tracker core alone (\`examples/track_core\`, same frames
-decoded once with the \`image\` crate), the default preset minus one extension per row:
+Success AUC, mean over seeds $SEEDS, tracker core (\`examples/track_core\`: the pipeline's frames
+and box reporting, so the same numbers as the pipeline), the default preset minus one part per
+row. Removing the correlation filter also removes what rests on it (its proposal, the
+re-detection).
 
-| configuration | Car4 | jogging | CarChase2 | person11 | truck2 | S0601 | horse | mean |
-|---|---:|---:|---:|---:|---:|---:|---:|---:|
+$HEAD_ROW mean |
+$SEP_ROW---:|
 ABLATION
     cat "$ABL"
     echo

@@ -1,27 +1,42 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! Accuracy of the tracker core against ground truth on the shared OTB-layout sequences
+//! Accuracy of the tracker core against ground truth on the eleven shared OTB-layout sequences
 //! (`../shared/data/sequences`, or `$SPARSETRACK_SEQUENCES`). Skipped, with a message, when the
 //! sequences are absent; CI always has them.
 //!
-//! Prints centre error, precision@20, mean IoU and AUC for the paper preset's Models A-D and for
-//! the default preset, per seed and as 3-seed means, and asserts floors on 3-seed means.
+//! The frames are decoded by GStreamer as in the pipeline and the boxes are reported as the
+//! element reports them, so these scores are the pipeline's. Runs the default (`uav`) preset
+//! on every sequence and the paper preset's Model A on the three with the issue's floors (Car4,
+//! CarChase2, horse), over seeds 1-3; prints AUC per seed, the 3-seed mean and the seed
+//! spread, and asserts floors on the 3-seed means: the issue's for Model A, and for the
+//! default preset a margin below what it reaches (docs/RESULTS.md). Models B-D and Model A on
+//! the other sequences are measured by `scripts/results.sh`, not here (CI time).
 
 use gstsparsetrack::eval::{summarize, Sequence, Summary};
-use gstsparsetrack::tracking::{Model, Preset, TrackerParams};
+use gstsparsetrack::tracking::{Preset, TrackerParams};
+use rayon::prelude::*;
 
 mod common;
 use common::frames;
 
 const SEEDS: [u64; 3] = [1, 2, 3];
-const SEQUENCES: [&str; 7] = [
-    "Car4",
-    "jogging",
-    "CarChase2",
-    "person11",
-    "truck2",
-    "S0601",
-    "horse",
+
+/// Every shared sequence with the default preset's floor on its 3-seed mean AUC.
+const SEQUENCES: [(&str, f64); 11] = [
+    ("Car4", 0.78),
+    ("jogging", 0.55),
+    ("CarChase2", 0.85),
+    ("person11", 0.38),
+    ("truck2", 0.26),
+    ("S0601", 0.20),
+    ("horse", 0.58),
+    ("Gull1", 0.30),
+    ("boat1", 0.70),
+    ("truck4_2", 0.02),
+    ("wakeboard4", 0.05),
 ];
+
+/// The issue's floors for the paper's full model (Model A, Table III).
+const PAPER_FLOORS: [(&str, f64); 3] = [("Car4", 0.60), ("CarChase2", 0.80), ("horse", 0.55)];
 
 fn track(params: &TrackerParams, frames: &[frames::GreyFrame], seq: &Sequence) -> Summary {
     let init = seq.init_box().expect("first box");
@@ -31,79 +46,89 @@ fn track(params: &TrackerParams, frames: &[frames::GreyFrame], seq: &Sequence) -
     s
 }
 
-fn configs() -> Vec<(String, TrackerParams)> {
-    let mut v = Vec::new();
-    for (name, model) in [
-        ("A", Model::Full),
-        ("B", Model::L1),
-        ("C", Model::Temporal),
-        ("D", Model::Occlusion),
-    ] {
-        let p = TrackerParams {
-            model,
-            ..TrackerParams::preset(Preset::Paper)
-        };
-        v.push((format!("paper-{name}"), p));
-    }
-    v.push(("default".to_string(), TrackerParams::default()));
-    v
-}
-
 #[test]
 fn accuracy_on_shared_sequences() {
     let Some(dir) = frames::sequences_dir() else {
         println!("SKIPPED accuracy_on_shared_sequences: no shared sequences (../shared/data/sequences or $SPARSETRACK_SEQUENCES)");
         return;
     };
-    let configs = configs();
-    // means[config][sequence]
-    let mut means: Vec<Vec<Summary>> = vec![Vec::new(); configs.len()];
-    for name in SEQUENCES {
+    let configs = [
+        ("paper-A", TrackerParams::preset(Preset::Paper)),
+        ("default", TrackerParams::default()),
+    ];
+    // auc[config][sequence][seed]
+    let mut auc = vec![vec![Vec::new(); SEQUENCES.len()]; configs.len()];
+    for (si, (name, _)) in SEQUENCES.iter().enumerate() {
         let seq = Sequence::open(&dir.join(name)).unwrap_or_else(|e| panic!("{e}"));
         let frames = frames::load_grey(&seq.frames);
-        for (ci, (cname, base)) in configs.iter().enumerate() {
-            let runs: Vec<Summary> = SEEDS
-                .iter()
-                .map(|&seed| {
-                    let p = TrackerParams {
-                        seed,
-                        ..base.clone()
-                    };
-                    let s = track(&p, &frames, &seq);
-                    println!(
-                        "{name:10} {cname:8} seed {seed}: CLE {:7.1}  P@20 {:.3}  IoU {:.3}  AUC {:.3}",
-                        s.mean_centre_error, s.precision_20, s.mean_iou, s.auc
-                    );
-                    s
-                })
-                .collect();
-            let m = Summary::mean(&runs);
+        // one tracker per (config, seed), single-threaded each, in parallel: the boxes do not
+        // depend on the thread count
+        // Model A only where it has a floor (CI time)
+        let paper = PAPER_FLOORS.iter().any(|(s, _)| s == name);
+        let jobs: Vec<(usize, u64)> = (0..configs.len())
+            .filter(|&c| c > 0 || paper)
+            .flat_map(|c| SEEDS.iter().map(move |&s| (c, s)))
+            .collect();
+        let runs: Vec<(usize, u64, Summary)> = jobs
+            .par_iter()
+            .map(|&(ci, seed)| {
+                let p = TrackerParams {
+                    seed,
+                    threads: 1,
+                    ..configs[ci].1.clone()
+                };
+                (ci, seed, track(&p, &frames, &seq))
+            })
+            .collect();
+        for (ci, seed, s) in runs {
             println!(
-                "{name:10} {cname:8} mean  : CLE {:7.1}  P@20 {:.3}  IoU {:.3}  AUC {:.3}",
-                m.mean_centre_error, m.precision_20, m.mean_iou, m.auc
+                "{name:10} {:8} seed {seed}: CLE {:7.1}  P@20 {:.3}  IoU {:.3}  AUC {:.3}",
+                configs[ci].0, s.mean_centre_error, s.precision_20, s.mean_iou, s.auc
             );
-            means[ci].push(m);
+            auc[ci][si].push(s.auc);
         }
     }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let spread = |v: &[f64]| {
+        v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+    };
     println!(
-        "\n3-seed mean AUC     {}",
-        SEQUENCES.map(|s| format!("{s:>9}")).join("")
+        "\n3-seed mean AUC (spread) {}",
+        SEQUENCES
+            .iter()
+            .map(|(s, _)| format!("{s:>14}"))
+            .collect::<String>()
     );
     for (ci, (cname, _)) in configs.iter().enumerate() {
-        let row: String = means[ci].iter().map(|m| format!("{:9.3}", m.auc)).collect();
-        let avg = means[ci].iter().map(|m| m.auc).sum::<f64>() / means[ci].len() as f64;
-        println!("{cname:19} {row}   mean {avg:.3}");
+        let row: String = auc[ci]
+            .iter()
+            .map(|v| {
+                if v.is_empty() {
+                    format!("{:>14}", "–")
+                } else {
+                    format!("{:>7.3} ({:.2})", mean(v), spread(v))
+                }
+            })
+            .collect();
+        let run: Vec<&Vec<f64>> = auc[ci].iter().filter(|v| !v.is_empty()).collect();
+        let avg = run.iter().map(|v| mean(v)).sum::<f64>() / run.len().max(1) as f64;
+        println!(
+            "{cname:24} {row}   mean {avg:.3} over {} sequences",
+            run.len()
+        );
     }
-    let auc =
-        |ci: usize, seq: &str| means[ci][SEQUENCES.iter().position(|s| *s == seq).unwrap()].auc;
-    // issue floors for the paper's full model (Model A, Table III)
+    let idx = |seq: &str| SEQUENCES.iter().position(|(s, _)| *s == seq).unwrap();
     let mut failures = Vec::new();
-    for (seq, floor) in [("Car4", 0.60), ("CarChase2", 0.80), ("horse", 0.55)] {
-        if auc(0, seq) < floor {
-            failures.push(format!(
-                "paper Model A on {seq}: AUC {:.3} < {floor}",
-                auc(0, seq)
-            ));
+    for (seq, floor) in PAPER_FLOORS {
+        let m = mean(&auc[0][idx(seq)]);
+        if m < floor {
+            failures.push(format!("paper Model A on {seq}: AUC {m:.3} < {floor}"));
+        }
+    }
+    for (si, (seq, floor)) in SEQUENCES.iter().enumerate() {
+        let m = mean(&auc[1][si]);
+        if m < *floor {
+            failures.push(format!("default preset on {seq}: AUC {m:.3} < {floor}"));
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");

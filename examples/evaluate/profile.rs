@@ -82,8 +82,8 @@ pub fn run_core(
 pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
     let mut s = String::from(
         "## Speed profile (tracker core alone on decoded frames, no GStreamer)\n\n\
-         | tracker | core frames/s | pipeline frames/s | warp | APG | graph cut | likelihood | template update | prepare | other |\n\
-         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+         | tracker | core frames/s | pipeline frames/s | warp | APG | graph cut | likelihood | template update | camera motion | correlation filter | scale filter | prepare | other |\n\
+         |---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for (p, pipe_fps) in profiles {
         let parts = p.parts;
@@ -93,6 +93,9 @@ pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
             parts.graph_cut,
             parts.likelihood,
             parts.update,
+            parts.camera,
+            parts.cf,
+            parts.scale,
             parts.prepare,
         ];
         let sum: Duration = named.iter().sum();
@@ -102,7 +105,7 @@ pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
         let denom = (sum + other).as_secs_f64().max(1e-12);
         let pct = |d: Duration| format!("{:.1}%", 100.0 * d.as_secs_f64() / denom);
         s.push_str(&format!(
-            "| {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             p.tracker,
             p.fps(),
             pipe_fps.map_or("–".into(), |f| format!("{f:.1}")),
@@ -111,6 +114,9 @@ pub fn format(profiles: &[(CoreProfile, Option<f64>)]) -> String {
             pct(parts.graph_cut),
             pct(parts.likelihood),
             pct(parts.update),
+            pct(parts.camera),
+            pct(parts.cf),
+            pct(parts.scale),
             pct(parts.prepare),
             pct(other),
         ));

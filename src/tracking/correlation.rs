@@ -170,6 +170,9 @@ pub struct CorrelationFilter {
     /// The constrained filters Ĥ_l (one per channel), when `constrained`.
     filt: Vec<Complex32>,
     trained: bool,
+    /// Counts trainings, so the wide search knows when its cached filters are stale.
+    version: u64,
+    wide: Option<Wide>,
     admm: Admm,
     patch: Vec<f32>,
     feat: FeatureMap,
@@ -215,6 +218,8 @@ impl CorrelationFilter {
             den: vec![0.0; n],
             filt: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
             trained: false,
+            version: 0,
+            wide: None,
             admm: Admm::new(n),
             patch: Vec::new(),
             feat: FeatureMap::default(),
@@ -298,6 +303,7 @@ impl CorrelationFilter {
             }
         }
         self.trained = true;
+        self.version += 1;
     }
 
     /// The response over the window at `(cx, cy)`; `None` before the first training.
@@ -332,52 +338,173 @@ impl CorrelationFilter {
             }
         }
         self.fft.inverse(&mut self.acc);
-        let scale = if self.cfg.constrained {
-            1.0 / (n * CHANNELS) as f32
+        let scale = self.response_scale(cells);
+        Some(build_response(&self.acc, cells, cells, scale, cx, cy, side))
+    }
+
+    /// 1 / (grid size · channel weight sum) of the response computed over `grid x grid`.
+    fn response_scale(&self, grid: usize) -> f32 {
+        let channels = if self.cfg.constrained { CHANNELS } else { 1 };
+        1.0 / (grid * grid * channels) as f32
+    }
+
+    /// The filter's spectrum for channel `c` in the constrained convention, response =
+    /// F⁻¹ Σ_c Ẑ_c conj(Ĥ_c).
+    fn channel_spectrum(&self, c: usize, out: &mut [Complex32]) {
+        let n = self.cfg.cells * self.cfg.cells;
+        if self.cfg.constrained {
+            out.copy_from_slice(&self.filt[c * n..(c + 1) * n]);
         } else {
-            1.0 / n as f32
-        };
-        let mut map = vec![0.0f32; n];
-        let half = cells / 2;
-        for y in 0..cells {
-            for x in 0..cells {
-                // centre the circular response: displacement (0, 0) goes to (half, half)
-                let (mx, my) = ((x + half) % cells, (y + half) % cells);
-                map[my * cells + mx] = self.acc[y * cells + x].re * scale;
+            let lambda = self.cfg.lambda * self.den.iter().sum::<f32>() / n as f32 + 1e-12;
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = (self.num[c * n + i] / (self.den[i] + lambda)).conj();
             }
         }
-        let mut best = 0;
-        for (i, &v) in map.iter().enumerate() {
-            if v > map[best] {
-                best = i;
+    }
+
+    /// The response over a window `factor` times wider than the filter's (`factor · side`
+    /// frame pixels, `factor · cells` cells of the same size) at `(cx, cy)`: the re-detection
+    /// search. The filter is taken to the spatial domain, zero-padded to the wide grid and
+    /// transformed back (cached until the filter is trained again); the wide window has no
+    /// cosine window, a constrained filter only sees its own support anyway.
+    pub fn detect_wide(
+        &mut self,
+        pyr: &Pyramid,
+        cx: f32,
+        cy: f32,
+        side: f32,
+        factor: usize,
+    ) -> Option<Response> {
+        if !self.trained {
+            return None;
+        }
+        let factor = factor.clamp(1, 8);
+        let cells = self.cfg.cells;
+        let m = cells * factor;
+        let (nn, mm) = (cells * cells, m * m);
+        let stale = self
+            .wide
+            .as_ref()
+            .is_none_or(|w| w.grid != m || w.version != self.version);
+        if stale {
+            let mut wide = self
+                .wide
+                .take()
+                .filter(|w| w.grid == m)
+                .unwrap_or_else(|| Wide {
+                    grid: m,
+                    version: 0,
+                    fft: Fft2::new(m, m),
+                    filters: vec![Complex32::new(0.0, 0.0); CHANNELS * mm],
+                    spec: vec![Complex32::new(0.0, 0.0); mm],
+                    acc: vec![Complex32::new(0.0, 0.0); mm],
+                });
+            let mut h = vec![Complex32::new(0.0, 0.0); nn];
+            for c in 0..CHANNELS {
+                self.channel_spectrum(c, &mut h);
+                self.fft.inverse(&mut h);
+                let dst = &mut wide.filters[c * mm..(c + 1) * mm];
+                dst.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
+                // the filter's cells keep their coordinates in the top-left corner
+                for y in 0..cells {
+                    for x in 0..cells {
+                        dst[y * m + x] = Complex32::new(h[y * cells + x].re / nn as f32, 0.0);
+                    }
+                }
+                wide.fft.forward(dst);
+            }
+            wide.version = self.version;
+            self.wide = Some(wide);
+        }
+        let scale = self.response_scale(cells) * nn as f32 / mm as f32;
+        let px = m * self.cfg.cell;
+        let wside = side * factor as f32;
+        pyr.sample_square(cx, cy, wside, px, &mut self.patch);
+        cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
+        let wide = self.wide.as_mut()?;
+        wide.acc
+            .iter_mut()
+            .for_each(|a| *a = Complex32::new(0.0, 0.0));
+        for c in 0..CHANNELS {
+            for (d, &v) in wide.spec.iter_mut().zip(self.feat.channel(c)) {
+                *d = Complex32::new(v, 0.0);
+            }
+            wide.fft.forward(&mut wide.spec);
+            let h = &wide.filters[c * mm..(c + 1) * mm];
+            for ((a, &z), &hv) in wide.acc.iter_mut().zip(&wide.spec).zip(h) {
+                *a += z * hv.conj();
             }
         }
-        let (bx, by) = (best % cells, best / cells);
-        let peak = map[best];
-        let psr = peak_to_sidelobe(&map, cells, cells, bx, by, peak);
-        let at = |x: usize, y: usize| map[y.min(cells - 1) * cells + x.min(cells - 1)];
-        let sx = if bx > 0 && bx + 1 < cells {
-            gaussian_vertex(at(bx - 1, by), peak, at(bx + 1, by))
-        } else {
-            0.0
-        };
-        let sy = if by > 0 && by + 1 < cells {
-            gaussian_vertex(at(bx, by - 1), peak, at(bx, by + 1))
-        } else {
-            0.0
-        };
-        let cp = side / cells as f32;
-        Some(Response {
-            cx,
-            cy,
-            side,
-            cells,
-            peak_x: cx + (bx as f32 + sx - half as f32) * cp,
-            peak_y: cy + (by as f32 + sy - half as f32) * cp,
-            peak,
-            psr,
-            map,
-        })
+        wide.fft.inverse(&mut wide.acc);
+        Some(build_response(&wide.acc, cells, m, scale, cx, cy, wside))
+    }
+}
+
+/// The filter spectra zero-padded to a wide grid, for [`CorrelationFilter::detect_wide`].
+#[derive(Debug, Clone)]
+struct Wide {
+    grid: usize,
+    version: u64,
+    fft: Fft2,
+    filters: Vec<Complex32>,
+    spec: Vec<Complex32>,
+    acc: Vec<Complex32>,
+}
+
+/// The centred response map of a circular correlation `r` over a `grid x grid` window of
+/// `side` frame pixels at `(cx, cy)` by a filter of `cells` cells: `r[d]` scores the target
+/// at cell `cells/2 + d` of the window, so map cell `q` holds `r[(q − cells/2) mod grid]`.
+#[allow(clippy::too_many_arguments)]
+fn build_response(
+    r: &[Complex32],
+    cells: usize,
+    grid: usize,
+    scale: f32,
+    cx: f32,
+    cy: f32,
+    side: f32,
+) -> Response {
+    let mut map = vec![0.0f32; grid * grid];
+    let shift = grid - (cells / 2) % grid;
+    for qy in 0..grid {
+        let ry = (qy + shift) % grid;
+        for qx in 0..grid {
+            let rx = (qx + shift) % grid;
+            map[qy * grid + qx] = r[ry * grid + rx].re * scale;
+        }
+    }
+    let mut best = 0;
+    for (i, &v) in map.iter().enumerate() {
+        if v > map[best] {
+            best = i;
+        }
+    }
+    let (bx, by) = (best % grid, best / grid);
+    let peak = map[best];
+    let psr = peak_to_sidelobe(&map, grid, grid, bx, by, peak);
+    let at = |x: usize, y: usize| map[y.min(grid - 1) * grid + x.min(grid - 1)];
+    let sx = if bx > 0 && bx + 1 < grid {
+        gaussian_vertex(at(bx - 1, by), peak, at(bx + 1, by))
+    } else {
+        0.0
+    };
+    let sy = if by > 0 && by + 1 < grid {
+        gaussian_vertex(at(bx, by - 1), peak, at(bx, by + 1))
+    } else {
+        0.0
+    };
+    let cp = side / grid as f32;
+    let half = (grid / 2) as f32;
+    Response {
+        cx,
+        cy,
+        side,
+        cells: grid,
+        peak_x: cx + (bx as f32 + sx - half) * cp,
+        peak_y: cy + (by as f32 + sy - half) * cp,
+        peak,
+        psr,
+        map,
     }
 }
 
@@ -531,6 +658,25 @@ mod tests {
             let p = r.peaks(3, 4);
             assert!((p[0].0 - r.peak_x).abs() < r.cell_px() + 1e-3);
         }
+        // the wide search finds it far outside the normal window, and agrees with the normal
+        // detection where both see it
+        let f = scene(w, h, 120.0 - 70.0, 100.0 + 55.0);
+        pyr.build(&LumaView::from_u8(&f, w, h, w).unwrap(), 1);
+        let r = cf.detect_wide(&pyr, 120.0, 100.0, side, 3).unwrap();
+        assert!(
+            (r.peak_x - 50.0).abs() < 2.0 && (r.peak_y - 155.0).abs() < 2.0,
+            "wide peak at ({}, {})",
+            r.peak_x,
+            r.peak_y
+        );
+        let near = cf.detect(&pyr, 55.0, 150.0, side).unwrap();
+        assert!((near.peak_x - 50.0).abs() < 1.5 && (near.peak_y - 155.0).abs() < 1.5);
+        assert!(
+            (r.peak - near.peak).abs() < 0.5 * near.peak,
+            "{} vs {}",
+            r.peak,
+            near.peak
+        );
         // nothing to see: a low PSR
         let flat = vec![100u8; w * h];
         pyr.build(&LumaView::from_u8(&flat, w, h, w).unwrap(), 1);

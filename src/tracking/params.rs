@@ -225,9 +225,16 @@ pub struct Extensions {
     /// Peak-to-sidelobe ratio below which the filter's peak is not trusted (no proposal, no
     /// filter update).
     pub cf_min_psr: f32,
+    /// The filter's peak is also not trusted below this fraction of its typical PSR while
+    /// tracking (see `Tracker::cf_sure_psr`); 0 = the absolute floor only.
+    pub cf_relative_psr: f32,
     /// Estimate the scale change with a DSST-style 1-D scale filter at the located centre
     /// (see [`scale`](super::scale)) instead of taking the MAP particle's scale.
     pub scale_filter: bool,
+    /// While lost, search a window three times wider than the tracking window with the
+    /// correlation filter, alternately around the last position and over tiles of the whole
+    /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
+    pub redetect: bool,
 }
 
 impl Extensions {
@@ -252,7 +259,9 @@ impl Extensions {
         cf_padding: 4.0,
         cf_cells: 48,
         cf_min_psr: 6.0,
+        cf_relative_psr: 0.0,
         scale_filter: false,
+        redetect: false,
     };
 }
 
@@ -325,6 +334,8 @@ impl TrackerParams {
                     camera_motion: true,
                     cf_weight: 5.0,
                     cf_proposal: 0.5,
+                    cf_relative_psr: 0.4,
+                    redetect: true,
                     ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
@@ -406,7 +417,9 @@ impl TrackerParams {
             "cf-padding" => p.extensions.cf_padding = parse_with(value, bad)?,
             "cf-cells" => p.extensions.cf_cells = parse_with(value, bad)?,
             "cf-min-psr" => p.extensions.cf_min_psr = parse_with(value, bad)?,
+            "cf-relative-psr" => p.extensions.cf_relative_psr = parse_with(value, bad)?,
             "scale-filter" => p.extensions.scale_filter = parse_bool()?,
+            "redetect" => p.extensions.redetect = parse_bool()?,
             _ => return Err(TrackerError::UnknownParameter(name.to_string())),
         }
         Ok(())
@@ -498,6 +511,7 @@ impl TrackerParams {
         in_range("cf-padding", e.cf_padding, 1.5, 10.0)?;
         count("cf-cells", e.cf_cells, 8, 128)?;
         in_range("cf-min-psr", e.cf_min_psr, 0.0, 1000.0)?;
+        in_range("cf-relative-psr", e.cf_relative_psr, 0.0, 1.0)?;
         Ok(())
     }
 }

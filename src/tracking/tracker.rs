@@ -15,6 +15,7 @@ use super::geometry::{AffineState, BBox};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
+use super::redetect::{Redetector, CANDIDATES, FACTOR};
 use super::rng::TrackerRng;
 use super::scale::ScaleFilter;
 use super::update::{update_templates, UpdateRule};
@@ -150,6 +151,10 @@ pub struct Tracker {
     pyramid: Pyramid,
     /// Extension `scale_filter` (needs the pyramid, so only with the correlation filter).
     scale_filter: Option<ScaleFilter>,
+    /// Extension `redetect`.
+    redetector: Redetector,
+    /// Running mean of the filter's PSR on confident frames (0 before the first).
+    typical_psr: f32,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -284,6 +289,8 @@ impl Tracker {
             cf,
             pyramid,
             scale_filter,
+            redetector: Redetector::default(),
+            typical_psr: 0.0,
             particles: ParticleSet::new(state, params.particles),
             w0: init.w,
             h0: init.h,
@@ -486,14 +493,26 @@ impl Tracker {
         };
         Plane::decimate(frame, factor, &mut self.plane);
 
-        // the correlation filter's search around the predicted centre
+        // the correlation filter's search around the predicted centre, after a re-detection
+        // while lost
         let size = (cur.w * cur.h).sqrt();
         let t_cf = Instant::now();
-        let response = self.cf_detect(frame, size);
+        if let Some(cf) = &self.cf {
+            build_pyramid(&mut self.pyramid, frame, cf, cf.window_side(size));
+        }
+        if self.track_state == TrackState::Lost {
+            if ext.redetect {
+                self.redetect(size);
+            }
+        } else {
+            self.redetector.reset();
+        }
+        let response = self.cf_detect(size);
         prof.cf = t_cf.elapsed();
+        let sure_psr = self.cf_sure_psr();
         let cf_sure = response
             .as_ref()
-            .is_some_and(|r| r.psr >= ext.cf_min_psr && r.peak > 0.0);
+            .is_some_and(|r| r.psr >= sure_psr && r.peak > 0.0);
 
         // line 4: resample, then the random walk
         let lost = self.track_state == TrackState::Lost;
@@ -603,7 +622,11 @@ impl Tracker {
         let confidence = self.confidence(&s.y, &s.mask);
         self.mask.clear();
         self.mask.extend_from_slice(&s.mask);
-        let low = confidence < self.loss_threshold();
+        // with the correlation filter, a frame is low only when both models doubt it: the
+        // sparse confidence alone is flat on blurred, thermal or tiny targets
+        let cf_psr = response.as_ref().map_or(0.0, |r| r.psr);
+        let cf_vote = response.as_ref().map(|_| cf_sure);
+        let low = confidence < self.loss_threshold() && cf_vote != Some(true);
         if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
@@ -620,7 +643,13 @@ impl Tracker {
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
         let visible = clamped.w >= p.min_box_size && clamped.h >= p.min_box_size;
-        self.update_track_state(confidence, visible);
+        let reacquire_psr = 1.5 * sure_psr;
+        self.update_track_state(
+            confidence,
+            visible,
+            cf_vote.map(|_| cf_psr >= reacquire_psr),
+            low,
+        );
 
         let np = self.dict.np;
         let outcome = update_templates(
@@ -640,9 +669,12 @@ impl Tracker {
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
-        let cf_psr = response.as_ref().map_or(0.0, |r| r.psr);
         let t_train = Instant::now();
-        if self.cf.is_some() && cf_sure && self.track_state == TrackState::Tracking && !low {
+        if self.cf.is_some()
+            && cf_sure
+            && self.track_state == TrackState::Tracking
+            && confidence >= self.loss_threshold()
+        {
             // learn only from confident results, so an occluder or a distractor does not
             // become the model
             let side = self.cf_side(bbox.w * bbox.h);
@@ -659,6 +691,13 @@ impl Tracker {
                 );
             }
             prof.cf += t_cf.elapsed();
+            // the running typical PSR while tracking well, fast at first
+            let g = if self.frame <= 6 { 0.5 } else { 0.05 };
+            self.typical_psr = if self.typical_psr > 0.0 {
+                (1.0 - g) * self.typical_psr + g * cf_psr
+            } else {
+                cf_psr
+            };
             if let Some(sf) = self.scale_filter.as_mut() {
                 let t_sc = Instant::now();
                 sf.train(&self.pyramid, cx, cy, bbox.w, bbox.h, ext.cf_learning_rate);
@@ -690,6 +729,61 @@ impl Tracker {
         }
     }
 
+    /// Extension `redetect`: one wide search while lost (see [`super::redetect`]). Each of
+    /// the best peaks is verified by a normal detection centred on it (a clear peak) and by
+    /// the sparse model (its confidence at least the loss threshold); the state and all
+    /// particles move to the most confident one, and the velocity is forgotten.
+    fn redetect(&mut self, size: f32) {
+        let Some(mut cf) = self.cf.take() else {
+            return;
+        };
+        let side = cf.window_side(size);
+        let centre = self.redetector.next_centre(
+            (self.state.cx, self.state.cy),
+            side * FACTOR as f32,
+            self.frame_w,
+            self.frame_h,
+        );
+        let min_psr = 1.5 * self.cf_sure_psr();
+        let threshold = self.loss_threshold();
+        let mut best: Option<(f32, AffineState)> = None;
+        if let Some(wide) = cf.detect_wide(&self.pyramid, centre.0, centre.1, side, FACTOR) {
+            let mut y = vec![0.0; self.dict.q];
+            for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
+                let Some(r) = cf.detect(&self.pyramid, x, yy, side) else {
+                    continue;
+                };
+                if r.psr.is_nan() || r.psr < min_psr {
+                    continue;
+                }
+                let cand = AffineState {
+                    cx: r.peak_x,
+                    cy: r.peak_y,
+                    ..self.state
+                };
+                warp_patch(&self.plane, &cand, self.w0, self.h0, self.dict.side, &mut y);
+                let conf = self.confidence(&y, &[]);
+                if conf >= threshold && best.is_none_or(|(c, _)| conf > c) {
+                    best = Some((conf, cand));
+                }
+            }
+        }
+        self.cf = Some(cf);
+        if let Some((_, cand)) = best {
+            self.state = cand;
+            self.particles.reset(cand);
+            self.velocity = (0.0, 0.0);
+        }
+    }
+
+    /// The PSR at which the filter's peak is trusted: `cf_min_psr`, or a fraction
+    /// `cf_relative_psr` of the typical PSR while tracking if that is higher (a well-textured
+    /// target peaks at 30, while the filter on plain background still gives 6-8).
+    fn cf_sure_psr(&self) -> f32 {
+        let e = &self.params.extensions;
+        e.cf_min_psr.max(e.cf_relative_psr * self.typical_psr)
+    }
+
     /// Window side of the correlation filter for a target of area `area`.
     fn cf_side(&self, area: f32) -> f32 {
         self.cf
@@ -697,12 +791,11 @@ impl Tracker {
             .map_or(0.0, |cf| cf.window_side(area.max(1.0).sqrt()))
     }
 
-    /// Builds this frame's pyramid and runs the filter around the predicted centre (the
-    /// state, already moved by the camera, plus the target's own velocity).
-    fn cf_detect(&mut self, frame: &LumaView<'_>, size: f32) -> Option<Response> {
+    /// Runs the filter on this frame's pyramid around the predicted centre (the state,
+    /// already moved by the camera, plus the target's own velocity).
+    fn cf_detect(&mut self, size: f32) -> Option<Response> {
         let cf = self.cf.as_mut()?;
         let side = cf.window_side(size);
-        build_pyramid(&mut self.pyramid, frame, cf, side);
         let (px, py) = (
             self.state.cx + self.velocity.0,
             self.state.cy + self.velocity.1,
@@ -823,7 +916,15 @@ impl Tracker {
             .max(p.lost_relative * self.typical_confidence)
     }
 
-    fn update_track_state(&mut self, confidence: f32, visible: bool) {
+    /// `cf_strong`: with a correlation filter, whether its peak is clear enough to reacquire
+    /// on; `low`: whether this frame counts towards loss.
+    fn update_track_state(
+        &mut self,
+        confidence: f32,
+        visible: bool,
+        cf_strong: Option<bool>,
+        low: bool,
+    ) {
         let threshold = self.loss_threshold();
         let p = &self.params;
         if !visible {
@@ -831,11 +932,11 @@ impl Tracker {
             self.low_frames = p.lost_frames;
             return;
         }
-        if confidence < threshold {
+        if low {
             self.low_frames = self.low_frames.saturating_add(1);
         } else {
             self.low_frames = 0;
-            if self.track_state == TrackState::Tracking {
+            if self.track_state == TrackState::Tracking && confidence >= threshold {
                 // the first frames set the scale quickly, later ones slowly
                 let g = if self.frame <= 6 { 0.5 } else { 0.05 };
                 let t = if self.frame == 2 {
@@ -847,9 +948,11 @@ impl Tracker {
             }
         }
         let reacquire = p.reacquire_confidence.max(threshold + 0.1);
+        // a clear filter peak on a candidate the sparse model does not reject is the target
+        let by_filter = cf_strong == Some(true) && confidence >= threshold;
         self.track_state = match self.track_state {
             TrackState::Tracking if self.low_frames >= p.lost_frames => TrackState::Lost,
-            TrackState::Lost if confidence >= reacquire => TrackState::Tracking,
+            TrackState::Lost if confidence >= reacquire || by_filter => TrackState::Tracking,
             s => s,
         };
     }

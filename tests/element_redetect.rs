@@ -1,0 +1,118 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! Re-detection through the element in a pipeline (`appsrc ! sparsetracker ! appsink`, GRAY8):
+//! a target hidden for 30 frames that reappears 200 px away gives a `sparsetracker-lost`
+//! message, then `sparsetracker-reacquired` within 5 frames of its return, and ROI meta at the
+//! new place.
+
+use gst::prelude::*;
+use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerEventKind};
+
+mod common;
+use common::scenes;
+
+const W: usize = 640;
+const H: usize = 480;
+const SIDE: f32 = 40.0;
+
+#[test]
+fn hidden_target_reappearing_far_away_is_lost_then_reacquired_in_the_pipeline() {
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().expect("register plugin");
+    let (a, b) = ((120.0, 220.0), (320.0, 220.0));
+    let (before, hidden, after) = (20usize, 30usize, 20usize);
+    let (frames, _) = scenes::hide_and_reappear(W, H, SIDE, a, b, (before, hidden, after));
+
+    let pipeline = gst::Pipeline::new();
+    let caps = gst_video::VideoInfo::builder(gst_video::VideoFormat::Gray8, W as u32, H as u32)
+        .fps(gst::Fraction::new(30, 1))
+        .build()
+        .unwrap()
+        .to_caps()
+        .unwrap();
+    let src = gst_app::AppSrc::builder()
+        .caps(&caps)
+        .format(gst::Format::Time)
+        .build();
+    let tracker = gst::ElementFactory::make("sparsetracker")
+        .property("init-box", format!("{},{},{SIDE},{SIDE}", a.0, a.1))
+        .property("seed", 1u64)
+        .property("post-messages", false)
+        .build()
+        .unwrap();
+    let sink = gst_app::AppSink::builder().sync(false).build();
+    let rois = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let r2 = rois.clone();
+    sink.set_callbacks(
+        gst_app::AppSinkCallbacks::builder()
+            .new_sample(move |s| {
+                let sample = s.pull_sample().map_err(|_| gst::FlowError::Eos)?;
+                let buf = sample.buffer().expect("buffer");
+                let roi = buf
+                    .meta::<gst_video::VideoRegionOfInterestMeta>()
+                    .map(|m| m.rect());
+                r2.lock().unwrap().push(roi);
+                Ok(gst::FlowSuccess::Ok)
+            })
+            .build(),
+    );
+    pipeline
+        .add_many([src.upcast_ref(), &tracker, sink.upcast_ref()])
+        .unwrap();
+    gst::Element::link_many([src.upcast_ref(), &tracker, sink.upcast_ref()]).unwrap();
+    pipeline.set_state(gst::State::Playing).unwrap();
+    let dur = gst::ClockTime::SECOND / 30;
+    for (i, f) in frames.iter().enumerate() {
+        let mut buf = gst::Buffer::from_slice(f.clone());
+        {
+            let b = buf.get_mut().unwrap();
+            b.set_pts(dur * i as u64);
+            b.set_duration(dur);
+        }
+        src.push_buffer(buf).unwrap();
+    }
+    src.end_of_stream().unwrap();
+    let bus = pipeline.bus().unwrap();
+    let mut events = Vec::new();
+    for msg in bus.iter_timed(gst::ClockTime::from_seconds(60)) {
+        match msg.view() {
+            gst::MessageView::Eos(..) => break,
+            gst::MessageView::Error(e) => panic!("{e:?}"),
+            gst::MessageView::Element(m) => {
+                if let Some(s) = m.structure() {
+                    if let Ok(e) = TrackerEvent::try_from(s) {
+                        events.push(e);
+                    }
+                }
+            }
+            _ => {}
+        }
+    }
+    pipeline.set_state(gst::State::Null).unwrap();
+
+    // frames count from 1: the target is back in frame before + hidden + 1
+    let back = (before + hidden + 1) as u64;
+    let lost = events
+        .iter()
+        .find(|e| e.kind == TrackerEventKind::Lost)
+        .unwrap_or_else(|| panic!("no lost message: {events:?}"));
+    assert!(
+        lost.frame > before as u64 && lost.frame < back,
+        "lost at frame {}",
+        lost.frame
+    );
+    let re = events
+        .iter()
+        .find(|e| e.kind == TrackerEventKind::Reacquired && e.frame >= back)
+        .unwrap_or_else(|| panic!("no reacquired message after frame {back}: {events:?}"));
+    assert!(re.frame < back + 5, "reacquired at frame {}", re.frame);
+    let rois = rois.lock().unwrap();
+    assert_eq!(rois.len(), frames.len());
+    let (x, y, w, h) = rois[rois.len() - 1].expect("ROI on the last frame");
+    let (cx, cy) = (x as f32 + w as f32 / 2.0, y as f32 + h as f32 / 2.0);
+    let (bx, by) = (b.0 + SIDE / 2.0, b.1 + SIDE / 2.0);
+    assert!(
+        (cx - bx).abs() < 6.0 && (cy - by).abs() < 6.0,
+        "last ROI {:?}, target at {b:?}",
+        rois[rois.len() - 1]
+    );
+}
