@@ -11,6 +11,7 @@
 #   ABLATION=new scripts/results.sh         # ablate only the parts added for issue 9
 #   SEEDS=1 scripts/results.sh              # one seed (no spread)
 #   SPARSETRACK_SEQUENCES=/path scripts/results.sh
+#   STEP=docs scripts/results.sh            # only rebuild docs/RESULTS.md from out/results/
 #
 # Raw outputs (boxes per frame, results.md, results.json, all plots) stay in out/results/.
 set -eu
@@ -21,6 +22,7 @@ SEEDS=${SEEDS:-1,2,3}
 OUT=${OUT:-out/results}
 PAPER_MODELS=${PAPER_MODELS:-ABCD}
 ABLATION=${ABLATION:-all}
+STEP=${STEP:-all}
 SEQS="Car4 jogging CarChase2 person11 truck2 S0601 horse Gull1 boat1 truck4_2 wakeboard4"
 DIRS=""
 for s in $SEQS; do
@@ -39,6 +41,8 @@ case $PAPER_MODELS in
 esac
 PEER=""
 [ -d "$PEERS" ] && PEER="--peer csrt-5.1=$PEERS"
+ABL="$OUT/ablation.md"
+if [ "$STEP" != docs ]; then
 rm -rf "$OUT"
 # shellcheck disable=SC2086
 cargo run --release --example evaluate -- \
@@ -46,7 +50,6 @@ cargo run --release --example evaluate -- \
     --profile --out "$OUT" $DIRS
 
 # core-level ablation: the uav preset minus each part (one markdown row each)
-ABL="$OUT/ablation.md"
 rm -f "$ABL"
 core() { # LABEL ARGS...
     label=$1; shift
@@ -78,6 +81,7 @@ scale-prior scale-prior=0
 freeze-when-lost freeze-when-lost=false
 lost-widen lost-widen=1
 OPTIONS
+fi
 fi
 
 mkdir -p docs/plots

@@ -313,6 +313,9 @@ impl TrackerParams {
             // velocity and loss handling helped everywhere; wide particles only pay while lost
             // (on every frame they pull Car4 onto look-alike background); the top-k mean
             // estimate, relative radii and the refinement pass measured worse and stay off.
+            // Issue 9 (3-seed means over all eleven): camera motion, the constrained
+            // correlation filter and re-detection; the filter trusted at 0.6 of its typical
+            // PSR (0.4 and 1.0 measured worse); the scale filter stays off.
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -334,7 +337,7 @@ impl TrackerParams {
                     camera_motion: true,
                     cf_weight: 5.0,
                     cf_proposal: 0.5,
-                    cf_relative_psr: 0.4,
+                    cf_relative_psr: 0.6,
                     redetect: true,
                     ..Extensions::NONE
                 },
