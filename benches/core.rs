@@ -96,5 +96,58 @@ fn bench_warp(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_core, bench_warp);
+/// The parts added for UAV video, one at a time on CarChase2 frames (1280x720, the 355x255 car):
+/// the camera-motion estimate, the pyramid, the correlation filter's detection, training and
+/// wide (re-detection) search.
+fn bench_parts(c: &mut Criterion) {
+    use gstsparsetrack::tracking::camera_motion::CameraMotion;
+    use gstsparsetrack::tracking::correlation::{CorrelationFilter, FilterConfig};
+    use gstsparsetrack::tracking::features::Pyramid;
+    let Some(dir) = frames::sequences_dir() else {
+        eprintln!("SKIPPED parts bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
+        return;
+    };
+    let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
+    let f = frames::load_grey(&seq.frames[..2]);
+    let (v0, v1) = (f[0].view(), f[1].view());
+    let r = seq.init_box().unwrap();
+    let (cx, cy) = ((r.x + r.w / 2.0) as f32, (r.y + r.h / 2.0) as f32);
+    let size = ((r.w * r.h) as f32).sqrt();
+    let mut group = c.benchmark_group("parts-CarChase2");
+    group.bench_function("camera-motion", |b| {
+        let mut cm = CameraMotion::new();
+        cm.estimate(&v0);
+        let mut k = 0;
+        b.iter(|| {
+            k += 1;
+            std::hint::black_box(cm.estimate(if k % 2 == 0 { &v0 } else { &v1 }))
+        })
+    });
+    let mut cf = CorrelationFilter::new(FilterConfig::default());
+    let side = cf.window_side(size);
+    let base = {
+        let step = side / (48.0 * 4.0);
+        let mut b = 1;
+        while (b * 2) as f32 <= step {
+            b *= 2;
+        }
+        b
+    };
+    let mut pyr = Pyramid::default();
+    group.bench_function("pyramid", |b| b.iter(|| pyr.build(&v1, base)));
+    pyr.build(&v1, base);
+    cf.train(&pyr, cx, cy, side, (r.w as f32, r.h as f32), 1.0);
+    group.bench_function("cf-detect", |b| {
+        b.iter(|| std::hint::black_box(cf.detect(&pyr, cx + 3.0, cy, side)))
+    });
+    group.bench_function("cf-train", |b| {
+        b.iter(|| cf.train(&pyr, cx, cy, side, (r.w as f32, r.h as f32), 0.02))
+    });
+    group.bench_function("cf-wide-search", |b| {
+        b.iter(|| std::hint::black_box(cf.detect_wide(&pyr, cx, cy, side, 3)))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_core, bench_warp, bench_parts);
 criterion_main!(benches);

@@ -25,6 +25,7 @@
 use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
 use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};
 use super::fft::{Complex32, Fft2};
+use rayon::prelude::*;
 
 /// Fixed settings of a filter.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -246,15 +247,20 @@ impl CorrelationFilter {
         let px = self.cfg.cells * self.cfg.cell;
         pyr.sample_square(cx, cy, side, px, &mut self.patch);
         cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
-        let n = self.cfg.cells * self.cfg.cells;
-        for c in 0..CHANNELS {
-            let src = self.feat.channel(c);
-            let dst = &mut self.spec[c * n..(c + 1) * n];
-            for ((d, &s), &w) in dst.iter_mut().zip(src).zip(&self.window) {
-                *d = Complex32::new(s * w, 0.0);
-            }
-            self.fft.forward(dst);
-        }
+        let cells = self.cfg.cells;
+        let n = cells * cells;
+        let (feat, window) = (&self.feat, &self.window);
+        // one transform per channel, each into its own slot: the same numbers whatever the
+        // thread count (a per-task plan, as plans keep scratch)
+        self.spec.par_chunks_mut(n).enumerate().for_each_init(
+            || Fft2::new(cells, cells),
+            |fft, (c, dst)| {
+                for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(c)).zip(window) {
+                    *d = Complex32::new(s * w, 0.0);
+                }
+                fft.forward(dst);
+            },
+        );
     }
 
     /// Learns the window at `(cx, cy)` with rate `rate` (1 replaces the model); `target` is
@@ -282,13 +288,21 @@ impl CorrelationFilter {
             let cp = side / cells as f32;
             self.admm.set_mask(cells, target.0 / cp, target.1 / cp);
             let lambda = self.cfg.lambda;
-            for c in 0..CHANNELS {
-                let x = &self.spec[c * n..(c + 1) * n];
-                let h = self.admm.solve(&mut self.fft, x, &self.label, lambda);
-                for (slot, &v) in self.filt[c * n..(c + 1) * n].iter_mut().zip(h) {
-                    *slot = *slot * keep + v * rate;
-                }
-            }
+            let (label, mask) = (&self.label, &self.admm.mask);
+            // channels are solved independently (CSR-DCF), each into its own slot: the same
+            // numbers whatever the thread count
+            self.filt
+                .par_chunks_mut(n)
+                .zip(self.spec.par_chunks(n))
+                .for_each_init(
+                    || (Fft2::new(cells, cells), Admm::new(n)),
+                    |(fft, admm), (model, x)| {
+                        let h = admm.solve(fft, x, label, mask, lambda);
+                        for (slot, &v) in model.iter_mut().zip(h) {
+                            *slot = *slot * keep + v * rate;
+                        }
+                    },
+                );
         } else {
             for i in 0..n {
                 let mut e = 0.0;
@@ -564,11 +578,14 @@ impl Admm {
         }
     }
 
+    /// Solves for one channel `x` with label `g` and support `mask` (this `Admm`'s own mask
+    /// is not used, so a per-thread scratch `Admm` can share the filter's).
     fn solve(
         &mut self,
         fft: &mut Fft2,
         x: &[Complex32],
         g: &[Complex32],
+        mask: &[f32],
         lambda: f32,
     ) -> &[Complex32] {
         let n = x.len();
@@ -587,7 +604,7 @@ impl Admm {
             }
             fft.inverse(&mut self.tmp);
             let k = 1.0 / (d * (lambda / (2.0 * d) + mu));
-            for (t, &m) in self.tmp.iter_mut().zip(&self.mask) {
+            for (t, &m) in self.tmp.iter_mut().zip(mask) {
                 *t = Complex32::new(t.re * m * k, 0.0);
             }
             fft.forward(&mut self.tmp);

@@ -275,7 +275,9 @@ impl Tracker {
             let (cx, cy) = init.centre();
             let side = cf.window_side((init.w * init.h).sqrt());
             build_pyramid(&mut pyramid, frame, &cf, side);
-            cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0);
+            install(pool.as_ref(), || {
+                cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0)
+            });
             cf
         });
         let scale_filter = (cf.is_some() && ext.scale_filter).then(|| {
@@ -643,7 +645,7 @@ impl Tracker {
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
         let visible = clamped.w >= p.min_box_size && clamped.h >= p.min_box_size;
-        let reacquire_psr = 1.5 * sure_psr;
+        let reacquire_psr = self.cf_reacquire_psr();
         self.update_track_state(
             confidence,
             visible,
@@ -681,14 +683,10 @@ impl Tracker {
             let (cx, cy) = (self.state.cx, self.state.cy);
             let t_cf = Instant::now();
             if let Some(cf) = self.cf.as_mut() {
-                cf.train(
-                    &self.pyramid,
-                    cx,
-                    cy,
-                    side,
-                    (bbox.w, bbox.h),
-                    ext.cf_learning_rate,
-                );
+                let pyr = &self.pyramid;
+                install(self.pool.as_ref(), || {
+                    cf.train(pyr, cx, cy, side, (bbox.w, bbox.h), ext.cf_learning_rate)
+                });
             }
             prof.cf += t_cf.elapsed();
             // the running typical PSR while tracking well, fast at first
@@ -744,13 +742,19 @@ impl Tracker {
             self.frame_w,
             self.frame_h,
         );
-        let min_psr = 1.5 * self.cf_sure_psr();
+        let min_psr = self.cf_reacquire_psr();
         let threshold = self.loss_threshold();
         let mut best: Option<(f32, AffineState)> = None;
-        if let Some(wide) = cf.detect_wide(&self.pyramid, centre.0, centre.1, side, FACTOR) {
+        let pyr = &self.pyramid;
+        let wide = install(self.pool.as_ref(), || {
+            cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
+        });
+        if let Some(wide) = wide {
             let mut y = vec![0.0; self.dict.q];
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
-                let Some(r) = cf.detect(&self.pyramid, x, yy, side) else {
+                let pyr = &self.pyramid;
+                let near = install(self.pool.as_ref(), || cf.detect(pyr, x, yy, side));
+                let Some(r) = near else {
                     continue;
                 };
                 if r.psr.is_nan() || r.psr < min_psr {
@@ -784,6 +788,12 @@ impl Tracker {
         e.cf_min_psr.max(e.cf_relative_psr * self.typical_psr)
     }
 
+    /// The PSR a peak needs to reacquire on: 1.5x the absolute floor, and at least the
+    /// trusted level (the relative part is already a margin over background).
+    fn cf_reacquire_psr(&self) -> f32 {
+        (1.5 * self.params.extensions.cf_min_psr).max(self.cf_sure_psr())
+    }
+
     /// Window side of the correlation filter for a target of area `area`.
     fn cf_side(&self, area: f32) -> f32 {
         self.cf
@@ -800,7 +810,8 @@ impl Tracker {
             self.state.cx + self.velocity.0,
             self.state.cy + self.velocity.1,
         );
-        cf.detect(&self.pyramid, px, py, side)
+        let pyr = &self.pyramid;
+        install(self.pool.as_ref(), || cf.detect(pyr, px, py, side))
     }
 
     /// The log-priors that the extensions `scale_prior` (on the log-scale change) and
@@ -1000,6 +1011,16 @@ impl Tracker {
             Some(pool) => pool.install(work),
             None => work(),
         }
+    }
+}
+
+/// Runs `f` on the tracker's own pool when it has one (the `threads` parameter), else on
+/// rayon's current pool; the filter's parallel parts write their own slots, so the result is
+/// the same either way.
+fn install<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Send) -> R {
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
     }
 }
 
