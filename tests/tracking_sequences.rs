@@ -20,19 +20,23 @@ use common::frames;
 
 const SEEDS: [u64; 3] = [1, 2, 3];
 
-/// Every shared sequence with the default preset's floor on its 3-seed mean AUC.
+/// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
+/// what it reaches (Car4 0.848, jogging 0.719, CarChase2 0.906, person11 0.433, truck2 0.547,
+/// S0601 0.427, horse 0.596, Gull1 0.371, boat1 0.781, truck4_2 0.087, wakeboard4 0.156), wider
+/// where the seeds disagree. truck4_2 and wakeboard4 are far below the 0.25: these
+/// floors record where the tracker is, they do not claim the target (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
-    ("Car4", 0.78),
-    ("jogging", 0.55),
-    ("CarChase2", 0.85),
+    ("Car4", 0.80),
+    ("jogging", 0.65),
+    ("CarChase2", 0.87),
     ("person11", 0.38),
-    ("truck2", 0.26),
-    ("S0601", 0.20),
-    ("horse", 0.58),
-    ("Gull1", 0.30),
-    ("boat1", 0.70),
-    ("truck4_2", 0.02),
-    ("wakeboard4", 0.05),
+    ("truck2", 0.45),
+    ("S0601", 0.35),
+    ("horse", 0.55),
+    ("Gull1", 0.32),
+    ("boat1", 0.73),
+    ("truck4_2", 0.06),
+    ("wakeboard4", 0.12),
 ];
 
 /// The floors for the paper's full model (Model A, Table III).
