@@ -94,7 +94,7 @@ for s in $SEQS; do HEAD_ROW="$HEAD_ROW $s |"; SEP_ROW="$SEP_ROW---:|"; done
     cat <<HEADER
 # Results
 
-sparsetracker (the paper preset's Models $PAPER_MODELS and the default \`uav\` preset), GStreamer's own
+sparsetracker (the paper preset, Model(s) $PAPER_MODELS, and the default \`uav\` preset), GStreamer's own
 \`cvtracker\` CSRT (OpenCV 4.6, Debian 12 package gstreamer1.0-opencv) and the stored boxes of
 OpenCV 5.1's CSRT (\`../shared/data/peers/csrt-opencv-5.1\`, scored as any OTB result file) on the
 eleven shared sequences, one-pass evaluation, every tracker in a real pipeline on the same
