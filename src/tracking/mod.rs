@@ -18,16 +18,22 @@
 //! | Table III and the ablation models | [`params`] |
 
 pub mod apg;
+pub mod camera_motion;
 pub mod coding;
+pub mod correlation;
 pub mod dictionary;
 pub mod error;
+pub mod features;
+pub mod fft;
 pub mod geometry;
 pub mod graphcut;
 pub mod image;
 pub mod occlusion;
 pub mod params;
 pub mod particles;
+pub mod redetect;
 pub mod rng;
+pub mod scale;
 pub mod targets;
 pub mod tracker;
 pub mod update;

@@ -198,6 +198,35 @@ pub struct Extensions {
     /// Weight of a structure term in the likelihood: `−β w (1 − ZNCC(y, Dp α_p))`, which
     /// rejects flat candidates that unit-norm patches cannot tell from the target; 0 = off.
     pub structure_weight: f32,
+    /// Estimate the global frame-to-frame translation (phase correlation, see
+    /// [`camera_motion`](super::camera_motion)) and move the state and the particles with it
+    /// before the random walk; the velocity is then the target's own motion in the scene.
+    pub camera_motion: bool,
+    /// Weight of the correlation filter's response (relative to its peak, so in [0, 1] near
+    /// the target) in the log-likelihood of every particle; 0 = no correlation filter.
+    pub cf_weight: f32,
+    /// Fraction of the particles re-centred on the filter's peak (the proposal), when its
+    /// peak-to-sidelobe ratio reaches `cf_min_psr`.
+    pub cf_proposal: f32,
+    /// Learning rate η of the filter.
+    pub cf_learning_rate: f32,
+    /// Search window side over the target's geometric size sqrt(w h).
+    pub cf_padding: f32,
+    /// Feature cells per window side (the target covers `cf_cells / cf_padding` cells).
+    pub cf_cells: usize,
+    /// Peak-to-sidelobe ratio below which the filter's peak is not trusted (no proposal, no
+    /// filter update).
+    pub cf_min_psr: f32,
+    /// The filter's peak is also not trusted below this fraction of its typical PSR while
+    /// tracking (see `Tracker::cf_sure_psr`); 0 = the absolute floor only.
+    pub cf_relative_psr: f32,
+    /// Estimate the scale change with a DSST-style 1-D scale filter at the located centre
+    /// (see [`scale`](super::scale)) instead of taking the MAP particle's scale.
+    pub scale_filter: bool,
+    /// While lost, search a window three times wider than the tracking window with the
+    /// correlation filter, alternately around the last position and over tiles of the whole
+    /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
+    pub redetect: bool,
 }
 
 impl Extensions {
@@ -215,6 +244,16 @@ impl Extensions {
         refine_particles: 0,
         position_prior: 0.0,
         structure_weight: 0.0,
+        camera_motion: false,
+        cf_weight: 0.0,
+        cf_proposal: 0.0,
+        cf_learning_rate: 0.02,
+        cf_padding: 4.0,
+        cf_cells: 48,
+        cf_min_psr: 6.0,
+        cf_relative_psr: 0.0,
+        scale_filter: false,
+        redetect: false,
     };
 }
 
@@ -266,6 +305,9 @@ impl TrackerParams {
             // velocity and loss handling helped everywhere; wide particles only pay while lost
             // (on every frame they pull Car4 onto look-alike background); the top-k mean
             // estimate, relative radii and the refinement pass measured worse and stay off.
+            // Issue 9 (3-seed means over all eleven): camera motion, the constrained
+            // correlation filter and re-detection; the filter trusted at 0.6 of its typical
+            // PSR (0.4 and 1.0 measured worse); the scale filter stays off.
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -284,6 +326,12 @@ impl TrackerParams {
                     refine_particles: 0,
                     position_prior: 2.0,
                     structure_weight: 0.0,
+                    camera_motion: true,
+                    cf_weight: 5.0,
+                    cf_proposal: 0.5,
+                    cf_relative_psr: 0.6,
+                    redetect: true,
+                    ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
             },
@@ -631,6 +679,17 @@ declare_params! {
     "refine-particles" => extensions.refine_particles: usize [0, 100_000], "Candidates of a second, finer search around the best one; 0 = off", "";
     "position-prior" => extensions.position_prior: f32 [0, 1000], "Prefers candidates near the predicted position: spread in units of the position spread; 0 = off", "";
     "structure-weight" => extensions.structure_weight: f32 [0, 100], "Weight of a term that rejects flat, featureless candidates; 0 = off", "";
+    // added for real UAV video (issue 9)
+    "camera-motion" => extensions.camera_motion: bool, "Follow the camera: estimate the global shift between frames and move the search with it", "";
+    "cf-weight" => extensions.cf_weight: f32 [0, 1000], "Weight of the correlation filter (gradient features, discriminative) in the candidate scores; 0 = no filter, no re-detection", "";
+    "cf-proposal" => extensions.cf_proposal: f32 [0, 1], "Fraction of the candidates placed at the correlation filter's peak when the filter is sure", "";
+    "cf-learning-rate" => extensions.cf_learning_rate: f32 [0, 1], "How fast the correlation filter follows appearance changes", "";
+    "cf-padding" => extensions.cf_padding: f32 [1.5, 10], "Correlation filter search window side over the target size", "";
+    "cf-cells" => extensions.cf_cells: usize [8, 128], "Feature cells per side of the correlation filter's window (finer is slower)", "";
+    "cf-min-psr" => extensions.cf_min_psr: f32 [0, 1000], "Peak-to-sidelobe ratio below which the correlation filter is never trusted", "";
+    "cf-relative-psr" => extensions.cf_relative_psr: f32 [0, 1], "The correlation filter is trusted above this fraction of its typical peak-to-sidelobe ratio; 0 = the floor only", "";
+    "scale-filter" => extensions.scale_filter: bool, "Estimate scale with a separate 1-D scale filter instead of the candidates' scale", "";
+    "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
 }
 
 /// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the
