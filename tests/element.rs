@@ -612,8 +612,10 @@ fn a_lost_target_is_drawn_dashed_and_the_label_shows_id_and_confidence() {
         above.contains(&0) && above.contains(&255),
         "no label above the box"
     );
-    // the target leaves: once lost, the last box is drawn dashed in grey 128
-    for i in 1..12 {
+    // the target leaves: once lost, the last box is drawn dashed in grey 128 (the default
+    // preset's correlation filter bridges up to 2 x lost-frames doubted frames, then
+    // lost-frames more make it lost)
+    for i in 1..30 {
         let g = scene(W, H, W + 10, H + 10, TS);
         r.h.push(buffer(&r.info, &g, i)).unwrap();
         let out = r.h.pull().unwrap();

@@ -135,6 +135,9 @@ pub struct Tracker {
     pool: Option<rayon::ThreadPool>,
     track_state: TrackState,
     low_frames: u32,
+    /// Consecutive frames the sparse model doubted (confidence below the loss threshold),
+    /// whatever the correlation filter said.
+    doubt_frames: u32,
     /// Running mean of the confidence over tracked frames.
     typical_confidence: f32,
     log_w: Vec<f32>,
@@ -308,6 +311,7 @@ impl Tracker {
             pool,
             track_state: TrackState::Tracking,
             low_frames: 0,
+            doubt_frames: 0,
             typical_confidence: 1.0,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
@@ -628,7 +632,17 @@ impl Tracker {
         // sparse confidence alone is flat on blurred, thermal or tiny targets
         let cf_psr = response.as_ref().map_or(0.0, |r| r.psr);
         let cf_vote = response.as_ref().map(|_| cf_sure);
-        let low = confidence < self.loss_threshold() && cf_vote != Some(true);
+        // The filter's vote bridges a few doubted frames (an occluder, motion blur) but not
+        // for ever: a filter that is no longer trained finds "sure" peaks in textured
+        // background, and a target that has left must be reported lost.
+        let doubted = confidence < self.loss_threshold();
+        self.doubt_frames = if doubted {
+            self.doubt_frames.saturating_add(1)
+        } else {
+            0
+        };
+        let bridged = cf_vote == Some(true) && self.doubt_frames <= 2 * p.lost_frames;
+        let low = doubted && !bridged;
         if ext.velocity_gain > 0.0 && !lost && !low {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
