@@ -49,6 +49,13 @@ fn truth(o: &Object, k: usize) -> Option<BBox> {
     (o.at)(k).map(|(x, y)| BBox::new(x, y, SIDE, SIDE))
 }
 
+/// A restarted tracker reports its box through the affine state, which rounds the box it was
+/// given by an ulp or so; 1e-3 px is far below anything a tracker step could move.
+fn assert_close(a: BBox, b: BBox) {
+    let d = [a.x - b.x, a.y - b.y, a.w - b.w, a.h - b.h];
+    assert!(d.iter().all(|d| d.abs() < 1e-3), "{a:?} != {b:?}");
+}
+
 fn checker(u: f32, v: f32) -> f32 {
     if ((u as usize / 4) + (v as usize / 4)).is_multiple_of(2) {
         240.0
@@ -629,7 +636,7 @@ fn reinitialise_rescales_and_keeps_ids() {
     let r = targets.update(&hv, &[], times(1));
     let t = &r.tracks[0];
     assert_eq!((t.id, t.status), (1, TargetStatus::Tracking));
-    assert_eq!(t.bbox, a.scaled(0.5, 0.5));
+    assert_close(t.bbox, a.scaled(0.5, 0.5));
     assert!(r.events.is_empty());
 }
 
@@ -660,7 +667,7 @@ fn reinitialise_leaves_lost_tracks_to_detections_or_restarts_them_where_last_see
         assert_eq!(t.id, 1);
         if restart {
             assert_eq!(t.status, TargetStatus::Tracking);
-            assert_eq!(t.bbox, last_tracked);
+            assert_close(t.bbox, last_tracked);
             assert!(t.output.is_some());
             assert_eq!(
                 r.events[0].kind,
