@@ -25,6 +25,7 @@
 use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
 use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};
 use super::fft::{Complex32, Fft2};
+use super::per_thread::PerThread;
 use rayon::prelude::*;
 
 /// Fixed settings of a filter.
@@ -175,6 +176,8 @@ pub struct CorrelationFilter {
     version: u64,
     wide: Option<Wide>,
     admm: Admm,
+    /// Each pool thread's transform and solver for the per-channel work.
+    workers: PerThread<(Fft2, Admm)>,
     patch: Vec<f32>,
     feat: FeatureMap,
     spec: Vec<Complex32>,
@@ -222,6 +225,7 @@ impl CorrelationFilter {
             version: 0,
             wide: None,
             admm: Admm::new(n),
+            workers: PerThread::new(),
             patch: Vec::new(),
             feat: FeatureMap::default(),
             spec: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
@@ -249,18 +253,22 @@ impl CorrelationFilter {
         cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
         let cells = self.cfg.cells;
         let n = cells * cells;
-        let (feat, window) = (&self.feat, &self.window);
+        self.workers.fit(|| (Fft2::new(cells, cells), Admm::new(n)));
+        let (feat, window, workers) = (&self.feat, &self.window, &self.workers);
         // one transform per channel, each into its own slot: the same numbers whatever the
-        // thread count (a per-task plan, as plans keep scratch)
-        self.spec.par_chunks_mut(n).enumerate().for_each_init(
-            || Fft2::new(cells, cells),
-            |fft, (c, dst)| {
+        // thread count (a plan per thread, as plans keep scratch)
+        self.spec
+            .par_chunks_mut(n)
+            .enumerate()
+            .for_each(|(c, dst)| {
                 for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(c)).zip(window) {
                     *d = Complex32::new(s * w, 0.0);
                 }
-                fft.forward(dst);
-            },
-        );
+                match workers.get() {
+                    Some(mut w) => w.0.forward(dst),
+                    None => Fft2::new(cells, cells).forward(dst),
+                }
+            });
     }
 
     /// Learns the window at `(cx, cy)` with rate `rate` (1 replaces the model); `target` is
@@ -291,18 +299,26 @@ impl CorrelationFilter {
             let (label, mask) = (&self.label, &self.admm.mask);
             // channels are solved independently (CSR-DCF), each into its own slot: the same
             // numbers whatever the thread count
+            let workers = &self.workers;
             self.filt
                 .par_chunks_mut(n)
                 .zip(self.spec.par_chunks(n))
-                .for_each_init(
-                    || (Fft2::new(cells, cells), Admm::new(n)),
-                    |(fft, admm), (model, x)| {
-                        let h = admm.solve(fft, x, label, mask, lambda);
-                        for (slot, &v) in model.iter_mut().zip(h) {
-                            *slot = *slot * keep + v * rate;
+                .for_each(|(model, x)| {
+                    let mut own;
+                    let mut slot = workers.get();
+                    let (fft, admm) = match slot.as_deref_mut() {
+                        Some((f, a)) => (f, a),
+                        // not reached: `extract` fitted the slots
+                        None => {
+                            own = (Fft2::new(cells, cells), Admm::new(n));
+                            (&mut own.0, &mut own.1)
                         }
-                    },
-                );
+                    };
+                    let h = admm.solve(fft, x, label, mask, lambda);
+                    for (slot, &v) in model.iter_mut().zip(h) {
+                        *slot = *slot * keep + v * rate;
+                    }
+                });
         } else {
             for i in 0..n {
                 let mut e = 0.0;

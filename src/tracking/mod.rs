@@ -31,6 +31,7 @@ pub mod image;
 pub mod occlusion;
 pub mod params;
 pub mod particles;
+pub mod per_thread;
 pub mod redetect;
 pub mod rng;
 pub mod scale;

@@ -15,6 +15,7 @@ use super::geometry::{AffineState, BBox};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
+use super::per_thread::PerThread;
 use super::redetect::{Redetector, CANDIDATES, FACTOR};
 use super::rng::TrackerRng;
 use super::scale::ScaleFilter;
@@ -158,6 +159,11 @@ pub struct Tracker {
     redetector: Redetector,
     /// Running mean of the filter's PSR on confident frames (0 before the first).
     typical_psr: f32,
+    /// Coding scratch, one slot per thread of the pool that scores the particles, kept from
+    /// frame to frame so the particle loop allocates nothing in the steady state.
+    scratch: PerThread<CodingScratch>,
+    /// The same for coding the result, kept between frames (taken out while a step runs).
+    result_scratch: Option<CodingScratch>,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -317,6 +323,8 @@ impl Tracker {
             velocity: (0.0, 0.0),
             radii,
             mask: vec![false; params.template_size * params.template_size],
+            scratch: PerThread::new(),
+            result_scratch: None,
             params,
         };
         Ok(t)
@@ -420,7 +428,13 @@ impl Tracker {
             alpha0: &[],
         };
         let mut alpha = vec![0.0; np];
-        super::apg::solve(&problem, 200, 1e-5, &mut alpha, &mut Default::default());
+        super::apg::solve(
+            &problem,
+            self.params.apg_max_iters,
+            self.params.apg_tol,
+            &mut alpha,
+            &mut Default::default(),
+        );
         let mut rec = vec![0.0; d.q];
         for (k, &a) in alpha.iter().enumerate() {
             for (r, v) in rec.iter_mut().zip(d.atom(k)) {
@@ -473,6 +487,7 @@ impl Tracker {
         }
         self.frame_w = frame.width();
         self.frame_h = frame.height();
+        self.fit_scratch();
         let p = self.params.clone();
         let ext = p.extensions;
         let mut camera_shift = (0.0, 0.0);
@@ -611,7 +626,10 @@ impl Tracker {
         // line 15: template update on the result
         let t_up = Instant::now();
         let opts = self.coding_options(occlusion);
-        let mut s = CodingScratch::new(self.dict.q, self.dict.n());
+        let mut s = self
+            .result_scratch
+            .take()
+            .unwrap_or_else(|| CodingScratch::new(self.dict.q, self.dict.n()));
         warp_patch(
             &self.plane,
             &best_state,
@@ -620,11 +638,15 @@ impl Tracker {
             self.dict.side,
             &mut s.y,
         );
-        let alpha0 = self
-            .alpha0
-            .clone()
-            .unwrap_or_else(|| vec![0.0; self.dict.n()]);
-        let coding = code_candidate(&self.dict, &opts, &alpha0, &mut s);
+        let zeros;
+        let alpha0: &[f32] = match &self.alpha0 {
+            Some(a) => a,
+            None => {
+                zeros = vec![0.0; self.dict.n()];
+                &zeros
+            }
+        };
+        let coding = code_candidate(&self.dict, &opts, alpha0, &mut s);
         let confidence = self.confidence(&s.y, &s.mask);
         self.mask.clear();
         self.mask.extend_from_slice(&s.mask);
@@ -716,7 +738,14 @@ impl Tracker {
                 prof.scale += t_sc.elapsed();
             }
         }
-        self.alpha0 = Some(s.alpha.clone());
+        match self.alpha0.as_mut() {
+            Some(a) => {
+                a.clear();
+                a.extend_from_slice(&s.alpha);
+            }
+            None => self.alpha0 = Some(s.alpha.clone()),
+        }
+        self.result_scratch = Some(s);
         let t_train = t_train.elapsed();
         let (w0, h0) = (self.w0, self.h0);
         let (_, r2, r3) = self.radii;
@@ -984,7 +1013,9 @@ impl Tracker {
 
     /// Scores candidate states in parallel. Each is independent and written to its own slot,
     /// so the result does not depend on the thread count.
+    /// [`Tracker::fit_scratch`] must have run in this step.
     fn score(&self, states: &[AffineState], opts: CodingOptions) -> Vec<Candidate> {
+        let slots = &self.scratch;
         let dict = &self.dict;
         let plane = &self.plane;
         let (w0, h0) = (self.w0, self.h0);
@@ -1001,30 +1032,49 @@ impl Tracker {
         let work = || {
             states
                 .par_iter()
-                .map_init(
-                    || CodingScratch::new(dict.q, dict.n()),
-                    |s, st| {
-                        let t0 = Instant::now();
-                        warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
-                        let warp = t0.elapsed();
-                        let coding = code_candidate(dict, &opts, alpha0, s);
-                        let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
-                        if structure > 0.0 {
-                            log_w -= beta * structure * (1.0 - positive_structure(dict, s));
+                .map(|st| {
+                    let mut own;
+                    let mut slot = slots.get();
+                    let s = match slot.as_deref_mut() {
+                        Some(s) => s,
+                        // not reached: `fit_scratch` ran in this step
+                        None => {
+                            own = CodingScratch::new(dict.q, dict.n());
+                            &mut own
                         }
-                        Candidate {
-                            log_w,
-                            coding,
-                            warp,
-                        }
-                    },
-                )
+                    };
+                    let t0 = Instant::now();
+                    warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
+                    let warp = t0.elapsed();
+                    let coding = code_candidate(dict, &opts, alpha0, s);
+                    let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
+                    if structure > 0.0 {
+                        log_w -= beta * structure * (1.0 - positive_structure(dict, s));
+                    }
+                    Candidate {
+                        log_w,
+                        coding,
+                        warp,
+                    }
+                })
                 .collect()
         };
         match &self.pool {
             Some(pool) => pool.install(work),
             None => work(),
         }
+    }
+}
+
+impl Tracker {
+    /// One scratch slot per thread of the pool the particles are scored on (the tracker's own
+    /// or, without one, the pool it is called from: the multi-target manager's).
+    fn fit_scratch(&mut self) {
+        let (q, n) = (self.dict.q, self.dict.n());
+        let scratch = &mut self.scratch;
+        install(self.pool.as_ref(), || {
+            scratch.fit(|| CodingScratch::new(q, n))
+        });
     }
 }
 
