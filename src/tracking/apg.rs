@@ -98,7 +98,7 @@ pub fn matvec(g: &[f32], x: &[f32], out: &mut [f32]) {
     }
 }
 
-/// Dot product with four accumulators, so the compiler can vectorise it.
+/// Dot product with eight independent accumulators, so the compiler can vectorise it.
 #[inline]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
