@@ -25,14 +25,108 @@ use rayon::prelude::*;
 #[path = "../tests/common/frames.rs"]
 mod frames;
 
-fn parse_model(s: &str) -> Model {
-    match s {
-        "full" | "A" => Model::Full,
-        "l1" | "B" => Model::L1,
-        "temporal" | "C" => Model::Temporal,
-        "occlusion" | "D" => Model::Occlusion,
-        _ => panic!("unknown model {s}"),
+const USAGE: &str = "\
+usage: track_core [--preset paper|uav] [--models full,l1,temporal,occlusion] [--seeds 1,2,3]
+                  [--set name=value]... [--threads N] [--jobs N] [--boxes DIR]
+                  [--table FILE --label NAME] SEQ_DIR...
+
+Runs the tracker core over OTB sequences (SEQ_DIR/img/*.jpg, SEQ_DIR/groundtruth_rect.txt) and
+prints the OTB scores per sequence, model and seed.
+  --preset   parameter preset (default uav)
+  --models   ablation models, by name or letter A-D (default full)
+  --seeds    comma-separated seeds (default 1,2,3)
+  --set      a tracker parameter by its tracker-params name, e.g. --set cf-weight=0
+  --threads  threads per run (default 1)
+  --jobs     runs at once (default 2)
+  --boxes    write each run's boxes to DIR/NAME.seedS.txt
+  --table    append one markdown row per model to FILE, labelled --label
+  -h, --help this text";
+
+/// A model by name or by the paper's letter (A-D, in [`Model::ALL`] order).
+fn parse_model(s: &str) -> Result<Model, String> {
+    let by_letter = ["A", "B", "C", "D"]
+        .iter()
+        .position(|l| *l == s)
+        .map(|i| Model::ALL[i]);
+    Model::from_name(s).or(by_letter).ok_or(format!(
+        "unknown model '{s}' (full, l1, temporal, occlusion or A-D)"
+    ))
+}
+
+struct Args {
+    preset: Preset,
+    models: Vec<Model>,
+    seeds: Vec<u64>,
+    sets: Vec<(String, String)>,
+    threads: usize,
+    jobs: usize,
+    dirs: Vec<PathBuf>,
+    table: Option<PathBuf>,
+    boxes_dir: Option<PathBuf>,
+    label: String,
+}
+
+/// `Ok(None)` for `--help`.
+fn parse_args(mut args: impl Iterator<Item = String>) -> Result<Option<Args>, String> {
+    let mut a = Args {
+        preset: Preset::default(),
+        models: vec![Model::Full],
+        seeds: vec![1, 2, 3],
+        sets: Vec::new(),
+        threads: 1,
+        jobs: 2,
+        dirs: Vec::new(),
+        table: None,
+        boxes_dir: None,
+        label: String::new(),
+    };
+    while let Some(arg) = args.next() {
+        let mut value = || args.next().ok_or(format!("{arg} needs a value"));
+        let number = |v: String| {
+            v.parse::<usize>()
+                .map_err(|_| format!("{arg} takes a whole number, not '{v}'"))
+        };
+        match arg.as_str() {
+            "-h" | "--help" => return Ok(None),
+            "--preset" => {
+                let v = value()?;
+                a.preset =
+                    Preset::from_name(&v).ok_or(format!("unknown preset '{v}' (paper or uav)"))?
+            }
+            "--models" => {
+                a.models = value()?
+                    .split(',')
+                    .map(parse_model)
+                    .collect::<Result<_, _>>()?
+            }
+            "--seeds" => {
+                a.seeds = value()?
+                    .split(',')
+                    .map(|s| s.parse().map_err(|_| format!("'{s}' is not a seed")))
+                    .collect::<Result<_, _>>()?
+            }
+            "--set" => {
+                let kv = value()?;
+                let (k, v) = kv
+                    .split_once('=')
+                    .ok_or(format!("--set takes name=value, not '{kv}'"))?;
+                let mut probe = TrackerParams::default();
+                probe.set(k, v).map_err(|e| format!("--set {kv}: {e}"))?;
+                a.sets.push((k.to_string(), v.to_string()));
+            }
+            "--threads" => a.threads = number(value()?)?,
+            "--jobs" => a.jobs = number(value()?)?,
+            "--table" => a.table = Some(PathBuf::from(value()?)),
+            "--boxes" => a.boxes_dir = Some(PathBuf::from(value()?)),
+            "--label" => a.label = value()?,
+            s if s.starts_with('-') => return Err(format!("unknown option {s}")),
+            _ => a.dirs.push(PathBuf::from(arg)),
+        }
     }
+    if a.dirs.is_empty() {
+        return Err("no sequence directory given".into());
+    }
+    Ok(Some(a))
 }
 
 struct RunOut {
@@ -48,54 +142,38 @@ struct RunOut {
 }
 
 fn main() {
-    let mut preset = Preset::default();
-    let mut models = vec![Model::Full];
-    let mut seeds = vec![1u64, 2, 3];
-    let mut sets: Vec<(String, String)> = Vec::new();
-    let mut threads = 1;
-    let mut jobs = 2;
-    let mut dirs = Vec::new();
-    let mut table: Option<PathBuf> = None;
-    let mut boxes_dir: Option<PathBuf> = None;
-    let mut label = String::new();
-    let mut args = std::env::args().skip(1);
-    while let Some(a) = args.next() {
-        match a.as_str() {
-            "--preset" => preset = frames::parse_preset(&args.next().expect("--preset value")),
-            "--models" => {
-                models = args
-                    .next()
-                    .expect("--models value")
-                    .split(',')
-                    .map(parse_model)
-                    .collect()
-            }
-            "--seeds" => {
-                seeds = args
-                    .next()
-                    .expect("--seeds value")
-                    .split(',')
-                    .map(|s| s.parse().expect("seed"))
-                    .collect()
-            }
-            "--set" => {
-                let kv = args.next().expect("--set name=value");
-                let (k, v) = kv.split_once('=').expect("--set name=value");
-                sets.push((k.to_string(), v.to_string()));
-            }
-            "--threads" => threads = args.next().expect("--threads N").parse().expect("N"),
-            "--jobs" => jobs = args.next().expect("--jobs N").parse().expect("N"),
-            "--table" => table = Some(PathBuf::from(args.next().expect("--table FILE"))),
-            "--boxes" => boxes_dir = Some(PathBuf::from(args.next().expect("--boxes DIR"))),
-            "--label" => label = args.next().expect("--label NAME"),
-            _ => dirs.push(PathBuf::from(a)),
+    let Args {
+        preset,
+        models,
+        seeds,
+        sets,
+        threads,
+        jobs,
+        dirs,
+        table,
+        boxes_dir,
+        label,
+    } = match parse_args(std::env::args().skip(1)) {
+        Ok(Some(a)) => a,
+        Ok(None) => {
+            println!("{USAGE}");
+            return;
         }
-    }
+        Err(e) => {
+            eprintln!("track_core: {e}\n\n{USAGE}");
+            std::process::exit(2);
+        }
+    };
     let trace = std::env::var_os("TRACE").is_some();
     let t_all = Instant::now();
     let seqs: Vec<Sequence> = dirs
         .iter()
-        .map(|d| Sequence::open(d).unwrap_or_else(|e| panic!("{e}")))
+        .map(|d| {
+            Sequence::open(d).unwrap_or_else(|e| {
+                eprintln!("track_core: {e}");
+                std::process::exit(1)
+            })
+        })
         .collect();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))

@@ -246,3 +246,36 @@ fn file_to_mp4_and_infrared_take_relative_paths() {
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(csv_rows(&s.path().join("seq4-gray16.csv")), 5);
 }
+
+/// An example binary `cargo test` built beside this test (`target/<profile>/examples/`).
+fn example(name: &str) -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent()
+        .and_then(Path::parent)
+        .unwrap()
+        .join("examples")
+        .join(name)
+}
+
+#[test]
+fn track_core_explains_itself_and_refuses_bad_arguments_without_a_panic() {
+    let tc = example("track_core");
+    let help = Command::new(&tc).arg("--help").output().unwrap();
+    assert!(help.status.success(), "{}", text(&help));
+    assert!(String::from_utf8_lossy(&help.stdout).contains("usage: track_core"));
+    for bad in [
+        &["--bogus"][..],
+        &["--seeds"],
+        &["--models", "X", "/tmp"],
+        &["--set", "cf-weight=x", "/tmp"],
+        &["--jobs", "two", "/tmp"],
+        &[],
+        &["/nonexistent/sequence"],
+    ] {
+        let o = Command::new(&tc).args(bad).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(!o.status.success(), "{bad:?} was accepted");
+        assert!(!err.contains("panicked"), "{bad:?}: {err}");
+        assert!(err.starts_with("track_core: "), "{bad:?}: {err}");
+    }
+}
