@@ -185,7 +185,7 @@ fn synthetic_sequence_sparsetracker() {
     } else if c.summary.precision_20 <= 0.8 {
         println!("NOTE: sparsetracker precision@20 {:.3} <= 0.8 on the synthetic square (SPARSETRACK_EVAL_STRICT=1 makes this fail)", c.summary.precision_20);
     }
-    assert!(out.join("sparse-full/synth.seed2.txt").is_file());
+    assert!(out.join("sparse-full@uav/synth.seed2.txt").is_file());
 }
 
 #[test]
@@ -212,7 +212,7 @@ fn core_profile_on_synthetic_sequence() {
     let p = outcome.profile.expect("profile requested");
     println!("{p}");
     assert!(
-        p.contains("core frames/s") && p.contains("graph cut") && p.contains("| sparse:full |"),
+        p.contains("core frames/s") && p.contains("graph cut") && p.contains("| sparse:full@uav |"),
         "{p}"
     );
     assert!(fs::read_to_string(out.join("results.md"))

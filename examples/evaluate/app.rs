@@ -370,7 +370,6 @@ fn write_plots(
             "Precision",
             &pt,
             &prec,
-            false,
         )?;
         let succ: Vec<plot::Curve> = cells
             .iter()
@@ -387,7 +386,6 @@ fn write_plots(
             "Success rate",
             &st,
             &succ,
-            true,
         )
     };
     for s in results {

@@ -120,6 +120,22 @@ impl TrackerSpec {
         s
     }
 
+    /// The spec text with the preset always named (`sparse:full` is labelled
+    /// `sparse:full@uav`), so a plot never hides which preset a curve is.
+    fn default_label(&self) -> String {
+        if self.is_sparse() && self.preset.is_none() {
+            let mut named = self.clone();
+            named.preset = Some(
+                gstsparsetrack::tracking::Preset::default()
+                    .name()
+                    .to_string(),
+            );
+            named.spec_string()
+        } else {
+            self.spec_string()
+        }
+    }
+
     /// Parses `[LABEL=]KIND[:ARG][@PRESET][,PROP=VALUE...]`.
     pub fn parse(text: &str) -> Result<TrackerSpec, CliError> {
         let bad = |msg: &str| CliError(format!("bad tracker spec `{text}`: {msg}"));
@@ -173,7 +189,7 @@ impl TrackerSpec {
             preset,
             props,
         };
-        spec.label = label.unwrap_or_else(|| spec.spec_string());
+        spec.label = label.unwrap_or_else(|| spec.default_label());
         Ok(spec)
     }
 }
@@ -453,6 +469,9 @@ mod tests {
         );
         assert_eq!(s.preset.as_deref(), Some("paper"));
         assert_eq!(s.label, "sparse:full@paper");
+        let s = TrackerSpec::parse("sparse:l1,particles=200").unwrap();
+        assert_eq!(s.label, "sparse:l1@uav,particles=200");
+        assert_eq!(s.spec_string(), "sparse:l1,particles=200");
         let s = TrackerSpec::parse("fast=sparse:B,particles=200,lambda=0.01").unwrap();
         assert_eq!(s.label, "fast");
         assert_eq!(s.kind, Kind::Sparse { model: "l1".into() });

@@ -58,7 +58,14 @@ pub struct Curve<'a> {
     pub ys: &'a [f64],
 }
 
-/// Draws `curves` over `xs` into `path`; curves are ranked by score as in OTB.
+/// Width of the legend panel beside the chart: a legend inside the axes covered the curves
+/// once nine trackers were compared.
+const LEGEND_WIDTH: u32 = 210;
+/// The y axis goes a little past 1, so a curve at 1.0 is not hidden by the frame.
+const Y_MAX: f64 = 1.03;
+
+/// Draws `curves` over `xs` into `path`; curves are ranked by score as in OTB, and the legend
+/// (in that order) stands beside the chart.
 pub fn draw(
     path: &Path,
     title: &str,
@@ -66,7 +73,6 @@ pub fn draw(
     y_desc: &str,
     xs: &[f64],
     curves: &[Curve<'_>],
-    legend_top: bool,
 ) -> Result<(), String> {
     let text = font_available();
     let x_max = xs.last().copied().unwrap_or(1.0);
@@ -82,9 +88,10 @@ pub fn draw(
     order.sort_by(|a, b| key(a).total_cmp(&key(b)));
     let err = |e: &dyn std::fmt::Display| format!("{}: plotting failed: {e}", path.display());
 
-    let root = BitMapBackend::new(path, (480, 360)).into_drawing_area();
+    let root = BitMapBackend::new(path, (480 + LEGEND_WIDTH, 360)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| err(&e))?;
-    let mut builder = ChartBuilder::on(&root);
+    let (plot_area, legend_area) = root.split_horizontally(480);
+    let mut builder = ChartBuilder::on(&plot_area);
     builder.margin(12);
     if text {
         builder
@@ -93,7 +100,7 @@ pub fn draw(
             .y_label_area_size(44);
     }
     let mut chart = builder
-        .build_cartesian_2d(0f64..x_max, 0f64..1f64)
+        .build_cartesian_2d(0f64..x_max, 0f64..Y_MAX)
         .map_err(|e| err(&e))?;
     let mut mesh = chart.configure_mesh();
     // no minor grid: keeps the PNGs small
@@ -102,7 +109,14 @@ pub fn draw(
         mesh.x_desc(x_desc)
             .y_desc(y_desc)
             .label_style(("sans-serif", 12))
-            .y_labels(6)
+            .y_labels(7)
+            .y_label_formatter(&|y| {
+                if *y > 1.0 + 1e-9 {
+                    String::new()
+                } else {
+                    format!("{y:.1}")
+                }
+            })
             .x_labels(11);
     } else {
         mesh.x_labels(0).y_labels(0);
@@ -112,7 +126,7 @@ pub fn draw(
         let c = &curves[i];
         let colour = COLOURS[i % COLOURS.len()];
         let style = ShapeStyle::from(&colour).stroke_width(if rank == 0 { 3 } else { 2 });
-        let series = chart
+        chart
             .draw_series(LineSeries::new(
                 xs.iter()
                     .zip(c.ys)
@@ -120,30 +134,34 @@ pub fn draw(
                 style,
             ))
             .map_err(|e| err(&e))?;
-        if text {
+    }
+    if text {
+        // the legend panel: one row per curve, best first
+        for (rank, &i) in order.iter().enumerate() {
+            let c = &curves[i];
+            let colour = COLOURS[i % COLOURS.len()];
+            let y = 40 + 20 * rank as i32;
+            let style = ShapeStyle::from(&colour).stroke_width(if rank == 0 { 3 } else { 2 });
+            legend_area
+                .draw(&PathElement::new(vec![(4, y), (24, y)], style))
+                .map_err(|e| err(&e))?;
             let score = if c.score.is_finite() {
                 format!("{:.3}", c.score)
             } else {
                 "–".into()
             };
-            series
-                .label(format!("{} [{score}]", c.label))
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+            let mut label: String = c.label.chars().take(22).collect();
+            if c.label.chars().count() > 22 {
+                label.push('…');
+            }
+            legend_area
+                .draw(&Text::new(
+                    format!("[{score}] {label}"),
+                    (30, y - 7),
+                    ("sans-serif", 12).into_font().color(&BLACK),
+                ))
+                .map_err(|e| err(&e))?;
         }
-    }
-    if text && !curves.is_empty() {
-        chart
-            .configure_series_labels()
-            .position(if legend_top {
-                SeriesLabelPosition::UpperRight
-            } else {
-                SeriesLabelPosition::LowerRight
-            })
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 12))
-            .draw()
-            .map_err(|e| err(&e))?;
     }
     root.present().map_err(|e| err(&e))?;
     Ok(())
