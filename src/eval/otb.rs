@@ -11,6 +11,7 @@
 //! `NaN,NaN,NaN,NaN` marks a frame without a box (UAV123: target hidden / out of view) and is
 //! kept as `None` so line `i` stays frame `i`. Blank lines at the end are ignored; a blank line
 //! before the last box is an error because it would shift every later frame.
+#![warn(missing_docs)]
 
 use std::fmt;
 use std::fs;
@@ -26,14 +27,27 @@ const FRAME_EXTENSIONS: [&str; 3] = ["jpg", "jpeg", "png"];
 
 /// Axis-aligned box in frame pixels: top-left corner `(x, y)`, width `w`, height `h`.
 #[derive(Debug, Clone, Copy, PartialEq)]
+/// f64, as the OTB toolkit computes its metrics; the tracker's boxes convert with
+/// [`Rect::from`].
 pub struct Rect {
+    /// Left edge.
     pub x: f64,
+    /// Top edge.
     pub y: f64,
+    /// Width.
     pub w: f64,
+    /// Height.
     pub h: f64,
 }
 
+impl From<crate::tracking::BBox> for Rect {
+    fn from(b: crate::tracking::BBox) -> Self {
+        Rect::new(b.x.into(), b.y.into(), b.w.into(), b.h.into())
+    }
+}
+
 impl Rect {
+    /// The box with top-left `(x, y)` and size `w x h`.
     pub const fn new(x: f64, y: f64, w: f64, h: f64) -> Self {
         Rect { x, y, w, h }
     }
@@ -49,6 +63,7 @@ impl Rect {
         self.w.max(0.0) * self.h.max(0.0)
     }
 
+    /// True when all four numbers are finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.w.is_finite() && self.h.is_finite()
     }
@@ -111,10 +126,12 @@ impl Sequence {
     }
 
     /// Number of frames.
+    /// Frames in the sequence.
     pub fn len(&self) -> usize {
         self.frames.len()
     }
 
+    /// True when there is no frame.
     pub fn is_empty(&self) -> bool {
         self.frames.is_empty()
     }
@@ -285,6 +302,7 @@ pub fn write_boxes(path: &Path, boxes: &[Option<Rect>]) -> io::Result<()> {
 
 /// Why a sequence or box file could not be read.
 #[derive(Debug)]
+#[allow(missing_docs)] // each variant's doc names its fields
 pub enum OtbError {
     /// Reading `path` failed.
     Io { path: PathBuf, source: io::Error },

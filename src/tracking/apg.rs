@@ -74,6 +74,7 @@ impl ApgProblem<'_> {
         0.5 * (self.ctc - 2.0 * lin + quad) + self.lambda * l1 + self.gamma * temporal
     }
 
+    #[cfg(test)] // the tests check the objective never increases
     /// The objective of eq. 17 at `a`.
     pub fn objective(&self, a: &[f32]) -> f32 {
         let mut ga = vec![0.0; a.len()];

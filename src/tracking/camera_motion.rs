@@ -12,6 +12,7 @@
 //!
 //! Reference: C. D. Kuglin, D. C. Hines, "The phase correlation image alignment method",
 //! IEEE Conf. on Cybernetics and Society, 1975.
+#![warn(missing_docs)]
 
 use super::fft::{Complex32, Fft2};
 use super::image::{LumaView, Plane};
@@ -29,7 +30,9 @@ pub const MIN_PSR: f32 = 8.0;
 /// `p + (dx, dy)` in this one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GlobalShift {
+    /// Horizontal shift.
     pub dx: f32,
+    /// Vertical shift.
     pub dy: f32,
     /// Peak-to-sidelobe ratio of the correlation peak.
     pub psr: f32,
@@ -51,6 +54,7 @@ pub struct CameraMotion {
 }
 
 impl CameraMotion {
+    /// An estimator with no previous frame (the first estimate returns `None`).
     pub fn new() -> Self {
         Self::default()
     }

@@ -21,6 +21,7 @@
 //! filters", CVPR 2010; M. Danelljan et al., "Accurate scale estimation for robust visual
 //! tracking" (DSST), BMVC 2014; J. F. Henriques et al., "High-speed tracking with kernelized
 //! correlation filters", TPAMI 2015.
+#![warn(missing_docs)]
 
 use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
 use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};
@@ -63,17 +64,23 @@ impl Default for FilterConfig {
 /// A correlation response over the search window.
 #[derive(Debug, Clone, Default)]
 pub struct Response {
-    /// Window centre and side, frame pixels.
+    /// Window centre, frame pixels.
     pub cx: f32,
+    /// Window centre, frame pixels.
     pub cy: f32,
+    /// Window side, frame pixels.
     pub side: f32,
+    /// Cells on a side of the map.
     pub cells: usize,
     /// `cells x cells`, row-major, centred: entry `(cells/2, cells/2)` is zero displacement.
     pub map: Vec<f32>,
     /// The peak, frame pixels (sub-cell).
     pub peak_x: f32,
+    /// The peak, frame pixels (sub-cell).
     pub peak_y: f32,
+    /// The peak's response.
     pub peak: f32,
+    /// Peak-to-sidelobe ratio: how clearly the peak stands out of the map.
     pub psr: f32,
 }
 
@@ -106,6 +113,7 @@ impl Response {
         top + fy * (bot - top)
     }
 
+    /// The smallest response in the map.
     pub fn min(&self) -> f32 {
         self.map
             .iter()
@@ -185,6 +193,7 @@ pub struct CorrelationFilter {
 }
 
 impl CorrelationFilter {
+    /// An untrained filter (at least 4 cells on a side).
     pub fn new(cfg: FilterConfig) -> Self {
         let cells = cfg.cells.max(4);
         let cfg = FilterConfig { cells, ..cfg };
@@ -233,10 +242,12 @@ impl CorrelationFilter {
         }
     }
 
+    /// The configuration in use.
     pub fn config(&self) -> &FilterConfig {
         &self.cfg
     }
 
+    /// True after the first [`CorrelationFilter::train`].
     pub fn is_trained(&self) -> bool {
         self.trained
     }

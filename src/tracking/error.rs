@@ -1,11 +1,14 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
+#![warn(missing_docs)]
 
 use std::fmt;
 
 /// Everything that can go wrong when building or running a [`Tracker`](super::Tracker).
+/// Each variant's doc says what its fields hold.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(missing_docs)] // fields named after what they hold (the box, the frame size, the limit)
 pub enum TrackerError {
-    /// A parameter is outside its documented range.
+    /// Parameter `name` has `value`, which breaks the rule `reason`.
     InvalidParameter {
         name: &'static str,
         value: f64,
@@ -13,7 +16,7 @@ pub enum TrackerError {
     },
     /// No parameter has this name.
     UnknownParameter(String),
-    /// The text is not a valid value for the parameter.
+    /// `value` is not a valid text for parameter `name`.
     BadValue { name: String, value: String },
     /// The pixel buffer does not hold `height` rows of `stride` elements, or stride < width.
     InvalidView {
@@ -22,7 +25,7 @@ pub enum TrackerError {
         stride: usize,
         len: usize,
     },
-    /// The initial box does not overlap the frame, or is not finite.
+    /// The box `x, y, w, h` does not overlap the `frame_w x frame_h` frame, or is not finite.
     BoxOutsideFrame {
         x: f32,
         y: f32,
@@ -31,9 +34,9 @@ pub enum TrackerError {
         frame_w: usize,
         frame_h: usize,
     },
-    /// The initial box is smaller than the minimum target size.
+    /// The box is `w x h`, smaller than `min` pixels on a side.
     BoxTooSmall { w: f32, h: f32, min: f32 },
-    /// The frame is too small to track in.
+    /// The frame is `width x height`, smaller than `min` pixels on a side.
     FrameTooSmall {
         width: usize,
         height: usize,

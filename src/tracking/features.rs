@@ -14,6 +14,7 @@
 //!
 //! Reference: P. F. Felzenszwalb, R. B. Girshick, D. McAllester, D. Ramanan, "Object detection
 //! with discriminatively trained part-based models", IEEE TPAMI 32(9), 2010.
+#![warn(missing_docs)]
 
 use super::image::{LumaView, Plane};
 
@@ -28,15 +29,20 @@ const BINS: usize = 18;
 /// is `data[c * cells_x * cells_y + y * cells_x + x]`.
 #[derive(Debug, Clone, Default)]
 pub struct FeatureMap {
+    /// Cells per row.
     pub cells_x: usize,
+    /// Rows of cells.
     pub cells_y: usize,
+    /// Channels per cell.
     pub channels: usize,
+    /// `channels` planes of `cells_x * cells_y`.
     pub data: Vec<f32>,
     hist: Vec<f32>,
     norm: Vec<f32>,
 }
 
 impl FeatureMap {
+    /// Plane `c`, row-major.
     pub fn channel(&self, c: usize) -> &[f32] {
         let n = self.cells_x * self.cells_y;
         &self.data[c * n..(c + 1) * n]
@@ -204,6 +210,7 @@ impl Pyramid {
         self.levels.truncate(k + 1);
     }
 
+    /// Width and height of the frame the pyramid was built from.
     pub fn frame_size(&self) -> (usize, usize) {
         (self.frame_w, self.frame_h)
     }

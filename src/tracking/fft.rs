@@ -67,14 +67,6 @@ impl Fft2 {
         self.height
     }
 
-    pub fn len(&self) -> usize {
-        self.width * self.height
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
     /// In-place forward transform of `data` (`height` rows of `width`).
     pub fn forward(&mut self, data: &mut [Complex32]) {
         self.run(data, true);

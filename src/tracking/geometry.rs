@@ -1,28 +1,37 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Boxes and the affine target state the particle filter samples over (Section III.C.1).
+#![warn(missing_docs)]
 
 /// Axis-aligned box in frame pixels: top-left corner `(x, y)`, width `w`, height `h`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct BBox {
+    /// Left edge.
     pub x: f32,
+    /// Top edge.
     pub y: f32,
+    /// Width.
     pub w: f32,
+    /// Height.
     pub h: f32,
 }
 
 impl BBox {
+    /// The box with top-left `(x, y)` and size `w x h`.
     pub const fn new(x: f32, y: f32, w: f32, h: f32) -> Self {
         BBox { x, y, w, h }
     }
 
+    /// Centre `(x + w/2, y + h/2)`.
     pub fn centre(&self) -> (f32, f32) {
         (self.x + 0.5 * self.w, self.y + 0.5 * self.h)
     }
 
+    /// Area, 0 when the width or height is not positive.
     pub fn area(&self) -> f32 {
         self.w.max(0.0) * self.h.max(0.0)
     }
 
+    /// True when all four numbers are finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.w.is_finite() && self.h.is_finite()
     }
@@ -70,15 +79,22 @@ impl BBox {
 /// rotated by `rotation` radians and sheared by `skew`, where `w0 x h0` is the initial box size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AffineState {
+    /// Centre, frame pixels.
     pub cx: f32,
+    /// Centre, frame pixels.
     pub cy: f32,
+    /// Size relative to the initial box.
     pub scale: f32,
+    /// Height/width ratio relative to the initial box's.
     pub aspect: f32,
+    /// Rotation, radians.
     pub rotation: f32,
+    /// Shear of the template's rows against its columns.
     pub skew: f32,
 }
 
 impl AffineState {
+    /// The state of an initial box: its centre, scale and aspect 1, no rotation or skew.
     pub fn from_box(b: &BBox) -> Self {
         let (cx, cy) = b.centre();
         AffineState {
@@ -91,10 +107,12 @@ impl AffineState {
         }
     }
 
+    /// Width in pixels for an initial width `w0`.
     pub fn width(&self, w0: f32) -> f32 {
         self.scale * w0
     }
 
+    /// Height in pixels for an initial height `h0`.
     pub fn height(&self, h0: f32) -> f32 {
         self.scale * self.aspect * h0
     }
@@ -122,6 +140,7 @@ impl AffineState {
         BBox::new(self.cx - 0.5 * w, self.cy - 0.5 * h, w, h)
     }
 
+    /// True when every component is finite.
     pub fn is_finite(&self) -> bool {
         self.cx.is_finite()
             && self.cy.is_finite()

@@ -180,11 +180,13 @@ impl Graph {
         self.grid_shape = None;
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Number of nodes (terminals excluded).
     pub fn num_nodes(&self) -> usize {
         self.nodes.len()
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Number of stored edges (each an arc pair; edges with both capacities 0 are not stored).
     pub fn num_edges(&self) -> usize {
         self.arcs.len() / 2
@@ -195,11 +197,13 @@ impl Graph {
         self.arcs.reserve(additional.saturating_mul(2));
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Flow pushed so far (the max-flow value after [`Graph::maxflow`]).
     pub fn flow(&self) -> f64 {
         self.flow
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Adds capacity from the source to `node` and from `node` to the sink (accumulates).
     ///
     /// Only the difference is kept as a t-link; the common part `min(source, sink)` is cut in
@@ -217,6 +221,7 @@ impl Graph {
         n.tr_cap = cs - ct;
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Adds an edge i->j with capacity `cap` and j->i with `rev_cap`.
     ///
     /// Self-loops and edges with both capacities 0 never affect a cut and are dropped.
@@ -235,6 +240,7 @@ impl Graph {
         self.push_arc_pair(i as u32, j as u32, cap, rev_cap);
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Appends sister arcs i->j (even index) and j->i (odd index). Callers have sanitised the
     /// capacities and checked the arc count against `MAX_ITEMS`.
     #[inline]
@@ -294,6 +300,7 @@ impl Graph {
         }
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// Runs BK and returns the max-flow value (f64 accumulation is fine).
     pub fn maxflow(&mut self) -> f64 {
         self.solve(true)
@@ -342,6 +349,7 @@ impl Graph {
         self.flow
     }
 
+    #[cfg(test)] // the general API the brute-force tests drive; the tracker uses the grid one
     /// After maxflow: true when `node` is on the source side of the minimum cut.
     ///
     /// Nodes in neither tree are reported on the source side, so the sink side is the set of

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Grey input views, the anti-aliasing decimation, and the bilinear warp of a state's box to the
 //! template grid (the candidate patch `Y` of Section III.A, unit-L2 normalised).
+#![warn(missing_docs)]
 
 use super::error::TrackerError;
 use super::geometry::AffineState;
@@ -8,7 +9,9 @@ use super::geometry::AffineState;
 /// Pixel storage of a [`LumaView`]: 8-bit (visible cameras) or 16-bit (infrared) samples.
 #[derive(Debug, Clone, Copy)]
 pub enum LumaData<'a> {
+    /// 8-bit samples (GRAY8, the Y plane of YUV formats, RGB converted to Y).
     U8(&'a [u8]),
+    /// 16-bit samples (GRAY16, infrared), native endianness.
     U16(&'a [u16]),
 }
 
@@ -73,18 +76,22 @@ impl<'a> LumaView<'a> {
         }
     }
 
+    /// Samples per row.
     pub fn width(&self) -> usize {
         self.width
     }
 
+    /// Rows.
     pub fn height(&self) -> usize {
         self.height
     }
 
+    /// Samples from one row's start to the next's.
     pub fn stride(&self) -> usize {
         self.stride
     }
 
+    /// The borrowed samples.
     pub fn data(&self) -> LumaData<'a> {
         self.data
     }
@@ -142,9 +149,13 @@ impl<'a> LumaView<'a> {
 /// A float grey plane, possibly decimated by a power-of-two `factor` (block means), in [0, 1].
 #[derive(Debug, Clone, Default)]
 pub struct Plane {
+    /// `width * height` values, rows packed.
     pub data: Vec<f32>,
+    /// Columns after decimation.
     pub width: usize,
+    /// Rows after decimation.
     pub height: usize,
+    /// Frame pixels per plane pixel on a side (1, 2, 4, ...).
     pub factor: usize,
     /// Block sums of the last decimation, kept so no frame allocates.
     sums: Vec<u32>,

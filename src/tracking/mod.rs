@@ -17,27 +17,27 @@
 //! | Algorithm 3 (the whole loop), temporal-term switching | [`tracker`] |
 //! | Table III and the ablation models | [`params`] |
 
-pub mod apg;
+mod apg;
 pub mod camera_motion;
-pub mod coding;
+mod coding;
 pub mod correlation;
-pub mod dictionary;
-pub mod error;
+mod dictionary;
+mod error;
 pub mod features;
-pub mod fft;
-pub mod geometry;
-pub mod graphcut;
+mod fft;
+mod geometry;
+mod graphcut;
 pub mod image;
-pub mod occlusion;
+mod occlusion;
 pub mod params;
-pub mod particles;
-pub mod per_thread;
-pub mod redetect;
+mod particles;
+mod per_thread;
+mod redetect;
 pub mod rng;
-pub mod scale;
+mod scale;
 pub mod targets;
-pub mod tracker;
-pub mod update;
+mod tracker;
+mod update;
 
 pub use error::TrackerError;
 pub use geometry::{AffineState, BBox};

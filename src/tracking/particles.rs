@@ -35,10 +35,6 @@ impl ParticleSet {
         self.states.len()
     }
 
-    pub fn is_empty(&self) -> bool {
-        self.states.is_empty()
-    }
-
     /// Resets every particle to `state` (re-targeting, or recentring after loss).
     pub fn reset(&mut self, state: AffineState) {
         self.states.iter_mut().for_each(|s| *s = state);

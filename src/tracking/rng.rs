@@ -1,15 +1,18 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The one random source of a tracker: a seeded xoshiro256++ stream, drawn sequentially on the
 //! calling thread only, so that the boxes depend on the seed and never on the thread count.
+#![warn(missing_docs)]
 
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+/// The seeded stream; the same seed gives the same draws on every platform.
 #[derive(Debug, Clone)]
 pub struct TrackerRng(Xoshiro256PlusPlus);
 
 impl TrackerRng {
+    /// The stream of `seed`.
     pub fn new(seed: u64) -> Self {
         TrackerRng(Xoshiro256PlusPlus::seed_from_u64(seed))
     }

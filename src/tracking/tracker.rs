@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The tracker of Algorithm 3: one [`Tracker`] per target, fed one frame at a time.
+#![warn(missing_docs)]
 
 use std::time::{Duration, Instant};
 
@@ -44,21 +45,31 @@ pub enum TrackState {
 /// Time spent in each part of a step (wall-clock; the particle parts are summed over threads).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepProfile {
+    /// Decimating the frame and drawing the particles.
     pub prepare: Duration,
+    /// Warping the candidate patches.
     pub warp: Duration,
+    /// The sparse-coding solves.
     pub apg: Duration,
+    /// The occlusion masks (residuals and min-cuts).
     pub graph_cut: Duration,
+    /// Scoring and choosing the result, the parts above excluded.
     pub likelihood: Duration,
+    /// Template update and negative resampling.
     pub update: Duration,
-    /// Extensions: the camera-motion estimate, the correlation filter (pyramid, detection
-    /// and training) and the scale filter.
+    /// Extension: the camera-motion estimate.
     pub camera: Duration,
+    /// Extension: the correlation filter (pyramid, detection and training).
     pub cf: Duration,
+    /// Extension: the scale filter.
     pub scale: Duration,
+    /// The whole step.
     pub total: Duration,
-    /// APG iterations and α/S rounds summed over the candidates coded.
+    /// APG iterations summed over the candidates coded.
     pub apg_iterations: u64,
+    /// α/S rounds summed over the candidates coded.
     pub rounds: u64,
+    /// Candidates coded.
     pub candidates: u64,
 }
 
@@ -107,16 +118,22 @@ pub struct TrackOutput {
     pub occlusion: f32,
     /// A positive template was replaced this frame.
     pub templates_updated: bool,
+    /// Tracking or lost after this frame.
     pub track_state: TrackState,
+    /// The result's reconstruction error over the positive templates, ε_p (eq. 26).
     pub eps_p: f32,
+    /// The result's reconstruction error over the negative templates, ε_n (eq. 26).
     pub eps_n: f32,
     /// Peak-to-sidelobe ratio of the correlation filter this frame (0 without one).
     pub cf_psr: f32,
     /// The global shift applied for camera motion this frame, frame pixels.
     pub camera_shift: (f32, f32),
+    /// Where the step's time went.
     pub profile: StepProfile,
 }
 
+/// One target's tracker (Algorithm 3): built on the first frame and its box by
+/// [`Tracker::new`], then [`Tracker::step`] once per frame.
 pub struct Tracker {
     params: TrackerParams,
     w0: f32,
@@ -330,22 +347,27 @@ impl Tracker {
         Ok(t)
     }
 
+    /// The parameters it was built with.
     pub fn params(&self) -> &TrackerParams {
         &self.params
     }
 
+    /// Frames seen, the initial one included.
     pub fn frame_index(&self) -> u64 {
         self.frame
     }
 
+    /// Width and height of the last frame.
     pub fn frame_size(&self) -> (usize, usize) {
         (self.frame_w, self.frame_h)
     }
 
+    /// The current affine state.
     pub fn state(&self) -> AffineState {
         self.state
     }
 
+    /// Tracking or lost.
     pub fn track_state(&self) -> TrackState {
         self.track_state
     }
