@@ -6,6 +6,7 @@
 //! Table III with every extension off). The text setter, the range checks of
 //! [`TrackerParams::validate`], the element's properties and `tracker-params` fields and the
 //! README table are generated from that declaration.
+#![warn(missing_docs)]
 
 use super::error::TrackerError;
 
@@ -27,6 +28,7 @@ pub enum Model {
 const MODEL_NAMES: [&str; 4] = ["full", "l1", "temporal", "occlusion"];
 
 impl Model {
+    /// Models A-D, in the paper's order.
     pub const ALL: [Model; 4] = [Model::Full, Model::L1, Model::Temporal, Model::Occlusion];
 
     /// `full`, `l1`, `temporal` or `occlusion`.
@@ -34,13 +36,16 @@ impl Model {
         MODEL_NAMES[self as usize]
     }
 
+    /// The model named by [`Model::name`].
     pub fn from_name(s: &str) -> Option<Model> {
         Model::ALL.into_iter().find(|m| m.name() == s)
     }
 
+    /// True for the models with the temporal term (A, C).
     pub fn uses_temporal(self) -> bool {
         matches!(self, Model::Full | Model::Temporal)
     }
+    /// True for the models with the occlusion mask (A, D).
     pub fn uses_occlusion(self) -> bool {
         matches!(self, Model::Full | Model::Occlusion)
     }
@@ -58,8 +63,10 @@ pub enum Preset {
 }
 
 impl Preset {
+    /// Every preset.
     pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Uav];
 
+    /// `paper` or `uav` (the element's enum nicks).
     pub fn name(self) -> &'static str {
         match self {
             Preset::Paper => "paper",
@@ -67,6 +74,7 @@ impl Preset {
         }
     }
 
+    /// The preset named by [`Preset::name`].
     pub fn from_name(s: &str) -> Option<Preset> {
         Preset::ALL.into_iter().find(|p| p.name() == s)
     }
@@ -115,21 +123,37 @@ impl Default for MotionParams {
 /// [`TrackerParams::preset`], adjust fields, and [`TrackerParams::validate`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackerParams {
+    /// Which of the paper's Models A-D.
     pub model: Model,
+    /// Particle count P.
     pub particles: usize,
+    /// Sparsity weight λ of eq. 17.
     pub lambda: f32,
+    /// Temporal-term weight γ (eq. 9).
     pub gamma: f32,
+    /// Angle threshold τ of the template update (eq. 28), degrees.
     pub tau_deg: f32,
+    /// Occluded fraction ξ above which templates are not updated (Table III).
     pub xi: f32,
+    /// Largest weight ω of one template (Table III).
     pub omega: f32,
+    /// Radius r1 within which positive templates are sampled, pixels.
     pub r1: f32,
+    /// Inner radius r2 of the negative-template ring, pixels.
     pub r2: f32,
+    /// Outer radius r3 of the negative-template ring, pixels.
     pub r3: f32,
+    /// Positive templates n_p.
     pub positive_templates: usize,
+    /// Negative templates n_n.
     pub negative_templates: usize,
+    /// Likelihood sharpness β of eq. 26.
     pub beta: f32,
+    /// Weight κ of the negative error in eq. 26.
     pub kappa: f32,
+    /// Template side in pixels (q = side²).
     pub template_size: usize,
+    /// Spreads of the random walk, eq. 24.
     pub motion: MotionParams,
     /// Seed of the tracker's random stream (particles and template sampling).
     pub seed: u64,
@@ -137,6 +161,7 @@ pub struct TrackerParams {
     pub threads: usize,
     /// APG: iteration cap and stopping tolerance on ‖α_{k+1} − α_k‖₂ / max(1, ‖α_k‖₂).
     pub apg_max_iters: usize,
+    /// See `apg_max_iters`.
     pub apg_tol: f32,
     /// Bound on the α/S alternation rounds of Algorithm 3 (lines 8-12).
     pub occlusion_rounds: usize,
@@ -170,6 +195,7 @@ pub struct Extensions {
     /// Fraction of the particles drawn with a `wide_factor` times larger translation spread,
     /// so sudden jumps are still covered without blurring the fine search; 0 = off.
     pub wide_fraction: f32,
+    /// How much larger the wide particles' translation spread is.
     pub wide_factor: f32,
     /// Draw the wide particles only after this many consecutive frames below the loss
     /// threshold (and while lost), so a well-tracked target is searched locally as in the
@@ -264,6 +290,7 @@ impl Default for TrackerParams {
 }
 
 impl TrackerParams {
+    /// The parameters of `preset`.
     pub fn preset(preset: Preset) -> Self {
         match preset {
             Preset::Paper => TrackerParams {
@@ -394,8 +421,11 @@ impl TrackerParams {
 /// A parameter value, as the declaration table moves it around.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ParamValue {
+    /// A real number.
     Float(f64),
+    /// A count or a seed.
     Int(u64),
+    /// A switch.
     Bool(bool),
     /// One of the names of [`ParamRange::Choice`].
     Choice(&'static str),
@@ -426,14 +456,20 @@ impl std::fmt::Display for ParamValue {
 
 /// Type and bounds of a parameter (bounds inclusive; floats must also be finite).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(missing_docs)] // min and max are the inclusive bounds
 pub enum ParamRange {
+    /// A finite real in `[min, max]`.
     Float { min: f64, max: f64 },
+    /// A whole number in `[min, max]`.
     Int { min: u64, max: u64 },
+    /// true or false.
     Bool,
+    /// One of these names.
     Choice(&'static [&'static str]),
 }
 
 impl ParamRange {
+    /// True when `v` has this type and lies within the bounds.
     pub fn contains(&self, v: ParamValue) -> bool {
         match (*self, v) {
             (ParamRange::Float { min, max }, ParamValue::Float(v)) => {
@@ -474,6 +510,7 @@ pub struct ParamDecl {
     /// Kebab-case name: the `tracker-params` field, the element property (for those that have
     /// one) and the name of [`TrackerParams::set`].
     pub name: &'static str,
+    /// Type and bounds.
     pub range: ParamRange,
     /// What it does for the user, one sentence.
     pub doc: &'static str,
@@ -494,10 +531,12 @@ impl std::fmt::Debug for ParamDecl {
 }
 
 impl ParamDecl {
+    /// The declaration named `name`.
     pub fn find(name: &str) -> Option<&'static ParamDecl> {
         PARAMS.iter().find(|d| d.name == name)
     }
 
+    /// The parameter's value in `p`.
     pub fn get(&self, p: &TrackerParams) -> ParamValue {
         (self.get)(p)
     }
@@ -695,11 +734,15 @@ declare_params! {
 /// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the
 /// ranges; `name` is the parameter reported when it fails.
 pub struct ParamRule {
+    /// The parameter named in the refusal.
     pub name: &'static str,
+    /// The rule, as the refusal states it.
     pub text: &'static str,
+    /// True when `p` keeps the rule.
     pub holds: fn(&TrackerParams) -> bool,
 }
 
+/// Every rule, checked in order.
 pub static RULES: &[ParamRule] = &[
     ParamRule {
         name: "r3",
