@@ -9,7 +9,7 @@ use element_support::*;
 use gst::prelude::*;
 use gst_video::VideoFormat;
 
-const HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped";
+const HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id";
 
 #[test]
 fn csv_has_one_row_per_buffer_written_as_it_goes() {
@@ -44,7 +44,7 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
         assert_eq!(
             *l,
             format!(
-                "{},{},NaN,NaN,NaN,NaN,0.0000,0.0000,idle,",
+                "{},{},NaN,NaN,NaN,NaN,0.0000,0.0000,idle,,0",
                 i + 1,
                 i as u64 * 33_000_000
             )
@@ -62,14 +62,14 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
             "24.00".into()
         ]
     );
-    assert_eq!(&f[8..], &["tracking", ""]);
+    assert_eq!(&f[8..], &["tracking", "", "1"]);
     for l in &lines[5..9] {
         let f: Vec<&str> = l.split(',').collect();
-        assert_eq!(f.len(), 10);
+        assert_eq!(f.len(), 11);
         assert!(f[2].parse::<f64>().unwrap().is_finite());
     }
     assert!(
-        lines[9].ends_with(",NaN,NaN,NaN,NaN,0.0000,0.0000,tracking,corrupted"),
+        lines[9].ends_with(",NaN,NaN,NaN,NaN,0.0000,0.0000,tracking,corrupted,1"),
         "{}",
         lines[9]
     );

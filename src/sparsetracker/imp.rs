@@ -4,7 +4,8 @@
 //! `crate::tracking`; per buffer, `transform_ip` takes the requests, tracks (`track_buffer`,
 //! under the state lock) and then outputs (meta, drawing, CSV and messages, locks released).
 
-use std::sync::{LazyLock, Mutex};
+use std::collections::HashMap;
+use std::sync::{Arc, LazyLock, Mutex};
 
 use gst::glib;
 use gst::prelude::*;
@@ -13,13 +14,17 @@ use gst_base::prelude::*;
 use gst_base::subclass::prelude::*;
 use gst_video::subclass::prelude::*;
 
-use super::meta::{self, ResultsRow, ResultsWriter, RoiOutput};
+use super::meta::{self, MotRow, ResultsRow, ResultsWriter, RoiOutput};
 use super::overlay::{self, Rect};
 use super::settings::{self, parse_box, Settings};
 use super::{
-    frame, EnumNick, MessageBox, SkipReason, SparseTrackerState, TargetSource, TrackerEvent,
-    TrackerEventKind, TrackerMessage,
+    frame, EnumNick, MessageBox, SkipReason, SparseTrackerState, TargetEntry, TargetSource,
+    TrackerEvent, TrackerEventKind, TrackerMessage,
 };
+use crate::tracking::targets::{
+    EventKind, FrameTimes, TargetStatus, Targets, TerminateReason, TrackSource,
+};
+use crate::tracking::tracker::build_pool;
 use crate::tracking::{BBox, TrackOutput, TrackState, Tracker, TrackerError, MIN_FRAME_SIDE};
 
 static CAT: LazyLock<gst::DebugCategory> = LazyLock::new(|| {
@@ -90,6 +95,7 @@ struct PendingRequests {
 struct PublishedStatus {
     state: SparseTrackerState,
     track_id: i32,
+    n_targets: u32,
 }
 
 /// Whether upstream is live, from the latency query at the first buffer of a stream.
@@ -100,10 +106,65 @@ enum Upstream {
     Live { latency: gst::ClockTime },
 }
 
+/// With `max-targets` > 1: the manager that holds every track, and what the element needs
+/// beside it to report them.
+struct Multi {
+    targets: Targets,
+    /// What asked for tracks not acquired yet (add-target, set-target, init-box, mouse).
+    sources: HashMap<u64, TargetSource>,
+    /// Where each track was last tracked: a lost one is drawn there, a terminated one reported
+    /// there.
+    seen: HashMap<u64, BBox>,
+}
+
+impl Multi {
+    fn reset(&mut self) {
+        self.targets.reset();
+        self.sources.clear();
+        self.seen.clear();
+    }
+}
+
+/// One reported target of a frame (max-targets > 1; tentative tracks are not reported).
+#[derive(Debug, Clone, Copy)]
+struct TargetOut {
+    id: u64,
+    status: SparseTrackerState,
+    /// Clamped to the frame; while lost, where it was last tracked.
+    bbox: BBox,
+    confidence: f32,
+    occlusion: f32,
+    parent_id: i32,
+}
+
+impl TargetOut {
+    fn entry(&self) -> TargetEntry {
+        TargetEntry {
+            id: self.id,
+            state: self.status,
+            bbox: (self.status == SparseTrackerState::Tracking)
+                .then(|| MessageBox::from(self.bbox)),
+            confidence: self.confidence as f64,
+            occlusion: self.occlusion as f64,
+            parent_id: self.parent_id,
+        }
+    }
+}
+
+/// Message fields hold track ids as int (the single-target type); ids past i32::MAX saturate.
+fn id_i32(id: u64) -> i32 {
+    i32::try_from(id).unwrap_or(i32::MAX)
+}
+
 /// The streaming state, created in `start()` and dropped in `stop()`.
 struct State {
     info: Option<gst_video::VideoInfo>,
     tracker: Option<Tracker>,
+    /// `Some` when the element started with max-targets > 1: then `tracker` stays `None`.
+    multi: Option<Multi>,
+    /// The one worker pool of the element (parameter `threads` > 0), with its size; every
+    /// tracker runs on it, so re-targeting does not start threads.
+    pool: Option<(usize, Arc<rayon::ThreadPool>)>,
     status: SparseTrackerState,
     track_id: i32,
     parent_id: i32,
@@ -128,6 +189,8 @@ impl State {
         State {
             info: None,
             tracker: None,
+            multi: None,
+            pool: None,
             status: SparseTrackerState::Idle,
             track_id: 0,
             parent_id: 0,
@@ -146,12 +209,32 @@ impl State {
 
     fn go_idle(&mut self) {
         self.tracker = None;
+        // ids start again from 1 (reset signal, new stream)
+        if let Some(m) = self.multi.as_mut() {
+            m.reset();
+        }
         self.status = SparseTrackerState::Idle;
         self.track_id = 0;
         self.parent_id = 0;
         self.last_box = None;
         self.reinit = None;
         self.deferred = None;
+    }
+
+    /// The element's pool for `threads` workers (0 = rayon's global pool), built once and
+    /// rebuilt only when the `threads` property changed.
+    fn pool_for(&mut self, threads: usize) -> Option<Arc<rayon::ThreadPool>> {
+        if threads == 0 {
+            return None;
+        }
+        match &self.pool {
+            Some((n, p)) if *n == threads => Some(p.clone()),
+            _ => {
+                let p = Arc::new(build_pool(threads).ok()?);
+                self.pool = Some((threads, p.clone()));
+                Some(p)
+            }
+        }
     }
 
     fn frame_size(&self) -> (u32, u32) {
@@ -179,7 +262,7 @@ impl State {
         self.results_for = location.clone();
         self.results = None;
         let path = location.as_ref()?;
-        match ResultsWriter::create(path) {
+        match ResultsWriter::create(path, self.multi.is_some()) {
             Ok(w) => {
                 self.results = Some(w);
                 None
@@ -211,6 +294,9 @@ struct FrameReport {
     track_id: i32,
     parent_id: i32,
     skipped: Option<SkipReason>,
+    /// max-targets > 1: every reported target (the fields above then describe the first
+    /// tracked one).
+    targets: Option<Vec<TargetOut>>,
 }
 
 impl FrameReport {
@@ -225,6 +311,32 @@ impl FrameReport {
             track_id: state.track_id,
             parent_id: state.parent_id,
             skipped: None,
+            targets: None,
+        }
+    }
+
+    /// The `targets` list of the frame message.
+    fn entries(&self) -> Vec<TargetEntry> {
+        if let Some(ts) = &self.targets {
+            return ts.iter().map(TargetOut::entry).collect();
+        }
+        if self.status == SparseTrackerState::Idle || self.track_id == 0 {
+            return Vec::new();
+        }
+        vec![TargetEntry {
+            id: self.track_id as u64,
+            state: self.status,
+            bbox: self.bbox.map(MessageBox::from),
+            confidence: self.confidence as f64,
+            occlusion: self.occlusion as f64,
+            parent_id: self.parent_id,
+        }]
+    }
+
+    fn n_targets(&self) -> u32 {
+        match &self.targets {
+            Some(ts) => ts.len().min(u32::MAX as usize) as u32,
+            None => u32::from(self.status != SparseTrackerState::Idle),
         }
     }
 }
@@ -288,6 +400,9 @@ impl SparseTracker {
         }
         if old.track_id != p.track_id {
             self.obj().notify("track-id");
+        }
+        if old.n_targets != p.n_targets {
+            self.obj().notify("n-targets");
         }
     }
 
@@ -392,6 +507,7 @@ impl SparseTracker {
         pending: Option<Request>,
         reset: bool,
         late: bool,
+        times: &BufferTimes,
     ) -> Result<FrameOutcome, gst::FlowError> {
         let mut out = FrameOutcome {
             report: FrameReport::of(state),
@@ -426,6 +542,10 @@ impl SparseTracker {
             );
             state.deferred = request;
             out.report = FrameReport::of(state);
+            if let Some(m) = &state.multi {
+                // the tracks stay as they were: reported with their state, nothing tracked
+                out.report.targets = Some(multi_outs_untracked(m));
+            }
             out.report.skipped = Some(reason);
             return Ok(out);
         }
@@ -445,6 +565,13 @@ impl SparseTracker {
             gst::element_imp_error!(self, gst::CoreError::Failed, ("Cannot read a frame: {}", e));
             gst::FlowError::Error
         })?;
+
+        if state.multi.is_some() {
+            self.track_multi(state, settings, buf, &luma, request, times, &mut out);
+            drop(vframe);
+            state.scratch = scratch;
+            return Ok(out);
+        }
 
         let request = request.or_else(|| {
             if state.tracker.is_some() {
@@ -523,9 +650,10 @@ impl SparseTracker {
             }
         };
         let fault = self.fault_injected(settings, state.frame);
+        let pool = state.pool_for(params.threads);
         match guarded(|| {
             fault();
-            Tracker::new(params, luma, bbox)
+            Tracker::with_pool(params, luma, bbox, pool)
         }) {
             Ok(Ok(t)) => {
                 let o = t.initial_output();
@@ -705,6 +833,300 @@ impl SparseTracker {
     }
 }
 
+/// The reported targets of a frame no tracker ran on (skipped buffer, failed update): each
+/// with its state and where it was last tracked.
+fn multi_outs_untracked(m: &Multi) -> Vec<TargetOut> {
+    m.targets
+        .tracks()
+        .iter()
+        .filter(|t| t.status != TargetStatus::Tentative)
+        .map(|t| TargetOut {
+            id: t.id,
+            status: match t.status {
+                TargetStatus::Tracking => SparseTrackerState::Tracking,
+                _ => SparseTrackerState::Lost,
+            },
+            bbox: m.seen.get(&t.id).copied().unwrap_or(t.bbox),
+            confidence: 0.0,
+            occlusion: 0.0,
+            parent_id: t.upstream_id.map_or(0, id_i32),
+        })
+        .collect()
+}
+
+/// An event about target `id` of a multi-target frame, with its box when it has one.
+fn target_event(
+    frame: u64,
+    (fw, fh): (u32, u32),
+    kind: TrackerEventKind,
+    id: u64,
+    target: Option<&TargetOut>,
+) -> TrackerEvent {
+    let mut e = TrackerEvent::new(kind);
+    e.frame = frame;
+    e.track_id = id_i32(id);
+    (e.frame_width, e.frame_height) = (fw, fh);
+    if let Some(t) = target {
+        e.bbox = Some(MessageBox::from(t.bbox));
+        e.confidence = t.confidence as f64;
+        e.parent_id = t.parent_id;
+    }
+    e
+}
+
+// Tracking with max-targets > 1: the manager, fed the frame's upstream ROIs as detections.
+impl SparseTracker {
+    #[allow(clippy::too_many_arguments)]
+    fn track_multi(
+        &self,
+        state: &mut State,
+        settings: &Settings,
+        buf: &gst::BufferRef,
+        luma: &crate::tracking::LumaView<'_>,
+        request: Option<Request>,
+        times: &BufferTimes,
+        out: &mut FrameOutcome,
+    ) {
+        let (frame, size) = (state.frame, state.frame_size());
+        let fault = self.fault_injected(settings, frame);
+        let Some(m) = state.multi.as_mut() else {
+            return;
+        };
+        // set-target, init-box and the mouse add a target (the box is checked as for one)
+        if let Some(req) = request {
+            let min = m.targets.params().min_box_size;
+            let added = check_target(&req, size.0, size.1, min).and_then(|b| {
+                m.targets
+                    .add_target(b)
+                    .map_err(|e| format!("{} {} refused: {e}", req.source.nick(), box_text(&b)))
+            });
+            match added {
+                Ok(id) => {
+                    m.sources.insert(id, req.source);
+                }
+                Err(reason) => {
+                    let mut e = target_event(frame, size, TrackerEventKind::InitRejected, 0, None);
+                    if let Target::Box(b) = &req.target {
+                        e.bbox = Some(MessageBox::from(*b));
+                    }
+                    e.source = Some(req.source);
+                    e.reason = Some(reason.clone());
+                    out.events.push(e);
+                    out.warnings
+                        .push(self.warning(gst::LibraryError::Settings, &reason));
+                }
+            }
+        }
+        let detections = meta::detections(buf, &settings.seed_roi_type);
+        let ft = FrameTimes {
+            stream_time: times.stream_time.map(|t| t.nseconds()),
+            running_time: times.running_time.map(|t| t.nseconds()),
+        };
+        let targets = &mut m.targets;
+        let report = match guarded(|| {
+            fault();
+            targets.update(luma, &detections, ft)
+        }) {
+            Ok(r) => r,
+            Err(panic) => {
+                // a tracker failed inside: every track is rebuilt at its box on the next
+                // frame (same ids); nothing is reported tracked on this one
+                gst::error!(CAT, imp = self, "tracker failed: {}", panic);
+                m.targets.reinitialise(1.0, 1.0);
+                let mut e = target_event(frame, size, TrackerEventKind::Error, 0, None);
+                e.reason = Some(panic.clone());
+                out.events.push(e);
+                out.warnings.push(self.warning(
+                    gst::LibraryError::Failed,
+                    &format!("Tracker failed, every track re-initialised: {panic}"),
+                ));
+                let outs: Vec<TargetOut> = multi_outs_untracked(m)
+                    .into_iter()
+                    .map(|t| TargetOut {
+                        status: SparseTrackerState::Lost,
+                        ..t
+                    })
+                    .collect();
+                self.summarise(state, outs, out);
+                return;
+            }
+        };
+        let c = report.detections;
+        if c.given > 0 {
+            gst::log!(
+                CAT,
+                imp = self,
+                "frame {}: {} detections, {} used, {} ignored, {} capped",
+                frame,
+                c.given,
+                c.used,
+                c.ignored,
+                c.capped
+            );
+        }
+        let outs: Vec<TargetOut> = report
+            .tracks
+            .iter()
+            .filter(|t| t.status != TargetStatus::Tentative)
+            .map(|t| {
+                let tracking = t.status == TargetStatus::Tracking;
+                if tracking {
+                    m.seen.insert(t.id, t.bbox);
+                }
+                let finite_or_0 = |v: f32| if v.is_finite() { v } else { 0.0 };
+                TargetOut {
+                    id: t.id,
+                    status: if tracking {
+                        SparseTrackerState::Tracking
+                    } else {
+                        SparseTrackerState::Lost
+                    },
+                    bbox: if tracking {
+                        t.bbox
+                    } else {
+                        m.seen.get(&t.id).copied().unwrap_or(t.bbox)
+                    },
+                    confidence: finite_or_0(t.confidence),
+                    occlusion: finite_or_0(t.occlusion),
+                    parent_id: t.upstream_id.map_or(0, id_i32),
+                }
+            })
+            .collect();
+        for ev in report.events {
+            let id = ev.id;
+            let target = outs.iter().find(|t| t.id == id).copied().or_else(|| {
+                // a terminated track is gone from the report: where it was last tracked
+                m.seen.get(&id).map(|b| TargetOut {
+                    id,
+                    status: SparseTrackerState::Lost,
+                    bbox: *b,
+                    confidence: 0.0,
+                    occlusion: 0.0,
+                    parent_id: 0,
+                })
+            });
+            let event = |kind| target_event(frame, size, kind, id, target.as_ref());
+            let e = match ev.kind {
+                EventKind::Acquired { source } => {
+                    let mut e = event(TrackerEventKind::Acquired);
+                    e.source = Some(match source {
+                        TrackSource::Added => {
+                            m.sources.remove(&id).unwrap_or(TargetSource::AddTarget)
+                        }
+                        TrackSource::Detection => TargetSource::Roi,
+                    });
+                    e
+                }
+                EventKind::Lost => event(TrackerEventKind::Lost),
+                EventKind::Reacquired { .. } => event(TrackerEventKind::Reacquired),
+                EventKind::Terminated { reason } => {
+                    m.seen.remove(&id);
+                    let mut e = event(TrackerEventKind::Terminated);
+                    e.reason = Some(match reason {
+                        TerminateReason::Timeout => "timeout".to_string(),
+                        TerminateReason::Removed => "removed".to_string(),
+                        TerminateReason::Duplicate { of } => format!("duplicate of {of}"),
+                    });
+                    e
+                }
+                EventKind::Rejected { reason } => {
+                    let source = m.sources.remove(&id).unwrap_or(TargetSource::AddTarget);
+                    let text = format!("{} target {id} refused: {reason}", source.nick());
+                    out.warnings
+                        .push(self.warning(gst::LibraryError::Settings, &text));
+                    let mut e = event(TrackerEventKind::InitRejected);
+                    e.source = Some(source);
+                    e.reason = Some(text);
+                    e
+                }
+            };
+            out.events.push(e);
+        }
+        self.summarise(state, outs, out);
+    }
+
+    /// The single-target fields of a multi-target frame: the first tracked target (by id),
+    /// else the first lost one; idle without targets.
+    fn summarise(&self, state: &mut State, outs: Vec<TargetOut>, out: &mut FrameOutcome) {
+        let first = outs
+            .iter()
+            .find(|t| t.status == SparseTrackerState::Tracking)
+            .or_else(|| outs.first())
+            .copied();
+        state.status = first.map_or(SparseTrackerState::Idle, |t| t.status);
+        state.track_id = first.map_or(0, |t| id_i32(t.id));
+        state.parent_id = first.map_or(0, |t| t.parent_id);
+        let mut r = FrameReport::of(state);
+        if let Some(t) = first {
+            r.confidence = t.confidence;
+            r.occlusion = t.occlusion;
+            if t.status == SparseTrackerState::Tracking {
+                r.bbox = Some(t.bbox);
+            }
+        }
+        r.targets = Some(outs);
+        out.report = r;
+    }
+
+    /// `add-target`: the id of the new track (started on the next frame), 0 when refused.
+    fn add_target(&self, bbox: BBox) -> u64 {
+        let refusal = |why: String| {
+            let text = format!("add-target {} refused: {why}", box_text(&bbox));
+            self.post(self.warning(gst::LibraryError::Settings, &text));
+            0
+        };
+        if !bbox.is_finite() || bbox.w <= 0.0 || bbox.h <= 0.0 {
+            return refusal("not a box of positive size".to_string());
+        }
+        let added = {
+            let mut guard = self.state.lock().unwrap();
+            match guard.as_mut().map(|s| s.multi.as_mut()) {
+                None => Err("the element is not started".to_string()),
+                Some(None) => Err("max-targets is 1: use set-target".to_string()),
+                Some(Some(m)) => m
+                    .targets
+                    .add_target(bbox)
+                    .inspect(|id| {
+                        m.sources.insert(*id, TargetSource::AddTarget);
+                    })
+                    .map_err(|e| e.to_string()),
+            }
+        };
+        match added {
+            Ok(id) => {
+                gst::info!(CAT, imp = self, "add-target {:?} -> track {}", bbox, id);
+                id
+            }
+            Err(why) => refusal(why),
+        }
+    }
+
+    /// `remove-target`: ends track `id` (terminated with the next frame); with max-targets=1,
+    /// removing the current track is a reset. False when there is no such track.
+    fn remove_target(&self, id: u64) -> bool {
+        let mut guard = self.state.lock().unwrap();
+        let Some(state) = guard.as_mut() else {
+            return false;
+        };
+        match state.multi.as_mut() {
+            Some(m) => {
+                m.sources.remove(&id);
+                m.targets.remove_target(id)
+            }
+            None => {
+                let current = state.tracker.is_some() && id != 0 && id == state.track_id as u64;
+                drop(guard);
+                if current {
+                    let mut r = self.requests.lock().unwrap();
+                    r.reset = true;
+                    r.target = None;
+                }
+                current
+            }
+        }
+    }
+}
+
 // Output: what a tracked buffer carries and what is posted, with every lock released.
 impl SparseTracker {
     fn annotate(
@@ -716,6 +1138,10 @@ impl SparseTracker {
         drag: Option<Drag>,
     ) {
         let (fw, fh) = (info.width(), info.height());
+        if let Some(targets) = &report.targets {
+            self.annotate_targets(buf, info, settings, targets, drag);
+            return;
+        }
         if let Some(b) = report.bbox {
             meta::add_roi(
                 buf,
@@ -767,6 +1193,64 @@ impl SparseTracker {
         }
     }
 
+    /// max-targets > 1: one ROI meta per tracked target (id = track id, parent id = the id of
+    /// the upstream ROI that last matched it), and each target drawn in its own colour.
+    fn annotate_targets(
+        &self,
+        buf: &mut gst::BufferRef,
+        info: &gst_video::VideoInfo,
+        settings: &Settings,
+        targets: &[TargetOut],
+        drag: Option<Drag>,
+    ) {
+        let (fw, fh) = (info.width(), info.height());
+        for t in targets
+            .iter()
+            .filter(|t| t.status == SparseTrackerState::Tracking)
+        {
+            meta::add_roi(
+                buf,
+                &RoiOutput {
+                    label: &settings.label,
+                    rect: meta::roi_rect(&t.bbox, fw, fh),
+                    track_id: id_i32(t.id),
+                    parent_id: t.parent_id,
+                    confidence: t.confidence,
+                    occlusion: t.occlusion,
+                    state: t.status,
+                },
+            );
+        }
+        if !settings.draw || (targets.is_empty() && drag.is_none()) {
+            return;
+        }
+        let Ok(mut vf) = gst_video::VideoFrameRef::from_buffer_ref_writable(buf, info) else {
+            gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
+            return;
+        };
+        let t = overlay::thickness(fw, fh);
+        let scale = (t / 2).max(1);
+        for target in targets {
+            let r = Rect::covering(&target.bbox, fw, fh);
+            let colour = overlay::track_colour(target.id);
+            let text = if target.status == SparseTrackerState::Tracking {
+                overlay::outline(&mut vf, r, t, &colour);
+                format!("#{} {:.2}", target.id, target.confidence)
+            } else {
+                overlay::dashed_outline(&mut vf, r, t, 4 * t, &colour);
+                format!("#{} lost", target.id)
+            };
+            if settings.draw_label {
+                let (x, y) = (r.x0, (r.y0 - 10 * scale - t).max(0));
+                overlay::text(&mut vf, x, y, scale, &text, &colour);
+            }
+        }
+        if let Some(d) = drag {
+            let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
+            overlay::outline(&mut vf, r, 1, &overlay::SELECTION);
+        }
+    }
+
     /// Writes the CSV row (switching files when `results-location` changed); the first write
     /// error becomes one warning, and no more rows are written to that file.
     fn write_results(
@@ -784,16 +1268,35 @@ impl SparseTracker {
             return;
         };
         let r = &out.report;
-        let row = ResultsRow {
-            frame: state.frame,
-            pts: times.pts,
-            bbox: r.bbox,
-            confidence: r.confidence,
-            occlusion: r.occlusion,
-            state: r.status,
-            skipped: r.skipped,
+        let written = match &r.targets {
+            // MOT layout: a row per tracked target, none for a frame without one
+            Some(targets) => targets
+                .iter()
+                .filter(|t| t.status == SparseTrackerState::Tracking)
+                .try_for_each(|t| {
+                    w.mot_row(&MotRow {
+                        frame: state.frame,
+                        id: t.id,
+                        bbox: t.bbox,
+                        confidence: t.confidence,
+                    })
+                }),
+            None => w.row(&ResultsRow {
+                frame: state.frame,
+                pts: times.pts,
+                bbox: r.bbox,
+                confidence: r.confidence,
+                occlusion: r.occlusion,
+                state: r.status,
+                skipped: r.skipped,
+                track_id: if r.status == SparseTrackerState::Idle {
+                    0
+                } else {
+                    r.track_id
+                },
+            }),
         };
-        if let Err(e) = w.row(&row) {
+        if let Err(e) = written {
             state.results = None;
             out.warnings.push(self.warning(
                 gst::ResourceError::Write,
@@ -831,6 +1334,7 @@ impl SparseTracker {
                 occlusion: r.occlusion as f64,
                 state: r.status,
                 skipped: r.skipped,
+                targets: r.entries(),
             };
             let s: gst::Structure = m.into();
             self.post(gst::message::Element::builder(s).src(&*self.obj()).build());
@@ -838,6 +1342,7 @@ impl SparseTracker {
         self.publish(PublishedStatus {
             state: r.status,
             track_id: r.track_id,
+            n_targets: r.n_targets(),
         });
     }
 
@@ -894,6 +1399,30 @@ impl ObjectImpl for SparseTracker {
                         elem.imp()
                             .request(Request::new(bbox, TargetSource::SetTarget, 0));
                         None
+                    })
+                    .build(),
+                glib::subclass::Signal::builder("add-target")
+                    .param_types([f64::static_type(); 4])
+                    .return_type::<u64>()
+                    .action()
+                    .class_handler(|args| {
+                        let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
+                        let v: Vec<f32> = args[1..5]
+                            .iter()
+                            .map(|a| a.get::<f64>().expect("signal arg") as f32)
+                            .collect();
+                        let id = elem.imp().add_target(BBox::new(v[0], v[1], v[2], v[3]));
+                        Some(id.to_value())
+                    })
+                    .build(),
+                glib::subclass::Signal::builder("remove-target")
+                    .param_types([u64::static_type()])
+                    .return_type::<bool>()
+                    .action()
+                    .class_handler(|args| {
+                        let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
+                        let id = args[1].get::<u64>().expect("signal arg");
+                        Some(elem.imp().remove_target(id).to_value())
                     })
                     .build(),
                 glib::subclass::Signal::builder("reset")
@@ -957,6 +1486,7 @@ impl ObjectImpl for SparseTracker {
         match pspec.name() {
             "state" => self.published.lock().unwrap().state.to_value(),
             "track-id" => self.published.lock().unwrap().track_id.to_value(),
+            "n-targets" => self.published.lock().unwrap().n_targets.to_value(),
             "init-box" => settings::format_box(&self.settings.lock().unwrap().init_box).to_value(),
             name => self.settings.lock().unwrap().get(name),
         }
@@ -1020,6 +1550,23 @@ impl BaseTransformImpl for SparseTracker {
             )
         })?;
         let mut state = State::new();
+        // the one pool of the element (issue 10): built here, shared by every tracker
+        let params = settings.params();
+        let pool = state.pool_for(params.threads);
+        if settings.max_targets > 1 {
+            let targets =
+                Targets::with_pool(params, settings.targets_config(), pool).map_err(|why| {
+                    gst::error_msg!(
+                        gst::LibraryError::Settings,
+                        ("Invalid tracker settings: {}", why)
+                    )
+                })?;
+            state.multi = Some(Multi {
+                targets,
+                sources: HashMap::new(),
+                seen: HashMap::new(),
+            });
+        }
         let results_error = state.switch_results(&settings.results_location);
         *self.state.lock().unwrap() = Some(state);
         if let Some(text) = results_error {
@@ -1058,7 +1605,15 @@ impl BaseTransformImpl for SparseTracker {
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
                     // policy: re-initialise from the last reported box (same track id), or from
                     // init-box when there is none; no motion prior crosses the flush
+                    let multi_tracks = state.multi.as_ref().map(|m| !m.targets.is_empty());
+                    if multi_tracks == Some(true) {
+                        // every track is rebuilt at its box (a lost one where last tracked)
+                        if let Some(m) = state.multi.as_mut() {
+                            m.targets.reinitialise(1.0, 1.0);
+                        }
+                    }
                     state.reinit = match (state.last_box, init_box) {
+                        _ if multi_tracks == Some(true) => None,
                         (Some(bbox), _) if state.tracker.is_some() => {
                             Some(Request::new(bbox, TargetSource::Flush, state.parent_id))
                         }
@@ -1142,7 +1697,8 @@ impl BaseTransformImpl for SparseTracker {
         let (outcome, info, frame) = {
             let mut guard = self.state.lock().unwrap();
             let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
-            let mut outcome = self.track_buffer(state, &settings, buf, pending, reset, late)?;
+            let mut outcome =
+                self.track_buffer(state, &settings, buf, pending, reset, late, &times)?;
             self.write_results(state, &settings, &times, &mut outcome);
             let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
             (outcome, info, state.frame)
@@ -1170,7 +1726,26 @@ impl VideoFilterImpl for SparseTracker {
                 .as_mut()
                 .ok_or_else(|| gst::loggable_error!(CAT, "set_info before start"))?;
             let old = state.frame_size();
-            if state.info.is_some() && old != (nw, nh) && state.status != SparseTrackerState::Idle {
+            let multi_tracks = state.multi.as_ref().is_some_and(|m| !m.targets.is_empty());
+            if state.info.is_some() && old != (nw, nh) && multi_tracks {
+                let (ow, oh) = old;
+                if let Some(m) = state.multi.as_mut() {
+                    m.targets
+                        .reinitialise(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32);
+                    for b in m.seen.values_mut() {
+                        *b = b
+                            .scaled(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32)
+                            .clamp_to(nw as f32, nh as f32);
+                    }
+                }
+                state.info = Some(in_info.clone());
+                let mut e = state.event(TrackerEventKind::Resized);
+                e.old_frame_size = Some((ow, oh));
+                event = Some(e);
+            } else if state.info.is_some()
+                && old != (nw, nh)
+                && state.status != SparseTrackerState::Idle
+            {
                 let (ow, oh) = old;
                 // the tracker is re-initialised at the scaled box on the next frame
                 if let Some(b) = state.last_box {

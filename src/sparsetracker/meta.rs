@@ -7,6 +7,9 @@ use std::io::{BufWriter, Write};
 use gst_video::VideoRegionOfInterestMeta;
 
 use super::{EnumNick, SkipReason, SparseTrackerState, MESSAGE_NAME};
+use gst::glib::translate::IntoGlib;
+
+use crate::tracking::targets::Detection;
 use crate::tracking::BBox;
 
 /// Rounds a (clamped) box to the integer ROI rectangle, kept inside the frame (also for
@@ -59,7 +62,47 @@ pub fn find_seed_roi(buffer: &gst::BufferRef, seed_type: &str) -> Option<(BBox, 
         })
 }
 
-pub const CSV_HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped";
+/// At most this many upstream ROIs are read per buffer as detections (the manager keeps the
+/// most confident 256 of them): a buffer with millions of metas costs a bounded time.
+pub const MAX_ROIS_READ: usize = 16_384;
+
+/// The upstream ROIs of type `roi_type` (any when empty) that are not ours, as detections:
+/// the box as given (the manager ignores or clamps bad ones), the confidence from the first
+/// params structure that has a numeric `confidence` field (1 when none has; NaN stays NaN, and
+/// the manager ignores it), the class from the ROI type, the ROI id as the upstream id.
+pub fn detections(buffer: &gst::BufferRef, roi_type: &str) -> Vec<Detection> {
+    buffer
+        .iter_meta::<VideoRegionOfInterestMeta>()
+        .filter(|m| {
+            (roi_type.is_empty() || m.roi_type() == roi_type) && m.param(MESSAGE_NAME).is_none()
+        })
+        .take(MAX_ROIS_READ)
+        .map(|m| {
+            let (x, y, w, h) = m.rect();
+            let confidence = m
+                .params()
+                .find_map(|p| {
+                    p.get::<f64>("confidence")
+                        .ok()
+                        .or_else(|| p.get::<f32>("confidence").ok().map(f64::from))
+                })
+                .unwrap_or(1.0);
+            let class = gst::glib::Quark::from_str(m.roi_type()).into_glib();
+            let mut d = Detection::new(
+                BBox::new(x as f32, y as f32, w as f32, h as f32),
+                confidence as f32,
+            )
+            .with_class(class);
+            // ids are i32 in the meta; the parent id we report back is that same i32
+            if let Ok(id) = u64::try_from(m.id()) {
+                d = d.with_upstream_id(id);
+            }
+            d
+        })
+        .collect()
+}
+
+pub const CSV_HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id";
 
 /// One CSV row: what the element reported for a buffer.
 #[derive(Debug, Clone, Copy)]
@@ -71,6 +114,17 @@ pub struct ResultsRow {
     pub occlusion: f32,
     pub state: SparseTrackerState,
     pub skipped: Option<SkipReason>,
+    /// 0 while idle.
+    pub track_id: i32,
+}
+
+/// One MOT Challenge row (`max-targets` > 1): a tracked target on a frame.
+#[derive(Debug, Clone, Copy)]
+pub struct MotRow {
+    pub frame: u64,
+    pub id: u64,
+    pub bbox: BBox,
+    pub confidence: f32,
 }
 
 /// The `results-location` CSV: a header, then one row per buffer, flushed as it is written
@@ -84,16 +138,29 @@ pub struct ResultsWriter {
 }
 
 impl ResultsWriter {
-    /// Creates (truncates) `path` and writes the header; the error says what failed.
-    pub fn create(path: &str) -> Result<Self, String> {
+    /// Creates (truncates) `path` and writes the header (none in the MOT layout, whose
+    /// readers expect numbers from the first line); the error says what failed.
+    pub fn create(path: &str, mot: bool) -> Result<Self, String> {
         let file = File::create(path)
             .map_err(|e| format!("results-location {path}: cannot create the file: {e}"))?;
         let mut w = ResultsWriter {
             path: path.to_string(),
             out: BufWriter::new(file),
         };
-        w.line(format_args!("{CSV_HEADER}"))?;
+        if !mot {
+            w.line(format_args!("{CSV_HEADER}"))?;
+        }
         Ok(w)
+    }
+
+    /// `frame,id,x,y,w,h,conf,-1,-1,-1`: MOT Challenge 2D ground-truth/result layout (the last
+    /// three are the unused 3-D world coordinates).
+    pub fn mot_row(&mut self, r: &MotRow) -> Result<(), String> {
+        let b = r.bbox;
+        self.line(format_args!(
+            "{},{},{:.2},{:.2},{:.2},{:.2},{:.4},-1,-1,-1",
+            r.frame, r.id, b.x, b.y, b.w, b.h, r.confidence
+        ))
     }
 
     fn line(&mut self, args: std::fmt::Arguments<'_>) -> Result<(), String> {
@@ -109,13 +176,14 @@ impl ResultsWriter {
         let (frame, conf, occ) = (r.frame, r.confidence, r.occlusion);
         let state = r.state.nick();
         let skipped = r.skipped.map(|s| s.nick()).unwrap_or_default();
+        let id = r.track_id;
         match r.bbox {
             Some(b) => self.line(format_args!(
-                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{conf:.4},{occ:.4},{state},{skipped}",
+                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{conf:.4},{occ:.4},{state},{skipped},{id}",
                 b.x, b.y, b.w, b.h
             )),
             None => self.line(format_args!(
-                "{frame},{pts},NaN,NaN,NaN,NaN,{conf:.4},{occ:.4},{state},{skipped}"
+                "{frame},{pts},NaN,NaN,NaN,NaN,{conf:.4},{occ:.4},{state},{skipped},{id}"
             )),
         }
     }

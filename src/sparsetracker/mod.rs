@@ -292,6 +292,60 @@ pub struct TrackerMessage {
     pub state: SparseTrackerState,
     /// Why this buffer was passed on untracked, `None` when it was tracked (or idle).
     pub skipped: Option<SkipReason>,
+    /// Every reported target (tracking or lost), by id: with max-targets=1 the one target
+    /// while not idle.
+    pub targets: Vec<TargetEntry>,
+}
+
+/// Name of the structures in a frame message's `targets` list.
+pub const TARGET_ENTRY_NAME: &str = "target";
+
+/// One target of a frame message's `targets` list.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TargetEntry {
+    pub id: u64,
+    pub state: SparseTrackerState,
+    /// `None` (NaN fields) while lost.
+    pub bbox: Option<MessageBox>,
+    pub confidence: f64,
+    pub occlusion: f64,
+    /// The id of the upstream ROI that last matched it (0 = none).
+    pub parent_id: i32,
+}
+
+impl From<&TargetEntry> for gst::Structure {
+    fn from(t: &TargetEntry) -> gst::Structure {
+        let [x, y, w, h] = box_fields(t.bbox);
+        gst::Structure::builder(TARGET_ENTRY_NAME)
+            .field("id", t.id)
+            .field("state", t.state.nick())
+            .field("x", x)
+            .field("y", y)
+            .field("width", w)
+            .field("height", h)
+            .field("confidence", t.confidence)
+            .field("occlusion", t.occlusion)
+            .field("parent-id", t.parent_id)
+            .build()
+    }
+}
+
+impl TryFrom<&gst::StructureRef> for TargetEntry {
+    type Error = glib::BoolError;
+
+    fn try_from(s: &gst::StructureRef) -> Result<Self, Self::Error> {
+        let req = |f: &str| glib::bool_error!("target field {f} missing or mistyped");
+        let state = s.get::<&str>("state").map_err(|_| req("state"))?;
+        Ok(TargetEntry {
+            id: s.get("id").map_err(|_| req("id"))?,
+            state: SparseTrackerState::from_nick(state)
+                .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
+            bbox: box_from_structure(s)?,
+            confidence: s.get("confidence").map_err(|_| req("confidence"))?,
+            occlusion: s.get("occlusion").map_err(|_| req("occlusion"))?,
+            parent_id: s.get("parent-id").map_err(|_| req("parent-id"))?,
+        })
+    }
 }
 
 impl From<TrackerMessage> for gst::Structure {
@@ -314,6 +368,10 @@ impl From<TrackerMessage> for gst::Structure {
             .field(
                 "skipped",
                 m.skipped.map_or("none".to_string(), |r| r.nick()),
+            )
+            .field(
+                "targets",
+                gst::List::new(m.targets.iter().map(gst::Structure::from)),
             )
             .build()
     }
@@ -360,6 +418,18 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
                 ),
                 Err(e) => return Err(glib::bool_error!("field skipped: {e}")),
             },
+            targets: match s.get_optional::<gst::List>("targets") {
+                Ok(None) => Vec::new(),
+                Ok(Some(list)) => list
+                    .iter()
+                    .map(|v| {
+                        v.get::<gst::Structure>()
+                            .map_err(|e| glib::bool_error!("field targets: {e}"))
+                            .and_then(|st| TargetEntry::try_from(st.as_ref()))
+                    })
+                    .collect::<Result<_, _>>()?,
+                Err(e) => return Err(glib::bool_error!("field targets: {e}")),
+            },
         })
     }
 }
@@ -396,10 +466,17 @@ pub enum TrackerEventKind {
         nick = "error"
     )]
     Error,
+    /// A track ended (max-targets > 1): lost longer than lost-timeout, removed, or a
+    /// duplicate of an older track.
+    #[enum_value(
+        name = "A track ended (timeout, removal or duplicate)",
+        nick = "terminated"
+    )]
+    Terminated,
 }
 
 impl TrackerEventKind {
-    pub const ALL: [TrackerEventKind; 7] = [
+    pub const ALL: [TrackerEventKind; 8] = [
         TrackerEventKind::Acquired,
         TrackerEventKind::Lost,
         TrackerEventKind::Reacquired,
@@ -407,6 +484,7 @@ impl TrackerEventKind {
         TrackerEventKind::Resized,
         TrackerEventKind::Reset,
         TrackerEventKind::Error,
+        TrackerEventKind::Terminated,
     ];
 
     /// The full structure name, e.g. `sparsetracker-lost`.
@@ -452,6 +530,8 @@ pub enum TargetSource {
         nick = "recovery"
     )]
     Recovery,
+    #[enum_value(name = "The add-target action signal", nick = "add-target")]
+    AddTarget,
 }
 
 /// Why a buffer was passed on untracked (the `skipped` field of the per-frame message and
@@ -621,6 +701,19 @@ mod tests {
             occlusion: 0.1,
             state: SparseTrackerState::Tracking,
             skipped: None,
+            targets: vec![TargetEntry {
+                id: 1,
+                state: SparseTrackerState::Tracking,
+                bbox: Some(MessageBox {
+                    x: 1.5,
+                    y: 2.0,
+                    width: 30.0,
+                    height: 20.0,
+                }),
+                confidence: 0.8,
+                occlusion: 0.1,
+                parent_id: 0,
+            }],
         };
         let s: gst::Structure = m.clone().into();
         assert_eq!(s.name(), "sparsetracker");
@@ -645,6 +738,7 @@ mod tests {
             occlusion: 0.0,
             state: SparseTrackerState::Idle,
             skipped: Some(SkipReason::Corrupted),
+            targets: Vec::new(),
         };
         let s: gst::Structure = m.clone().into();
         assert!(s.get::<f64>("x").unwrap().is_nan());

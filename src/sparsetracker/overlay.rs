@@ -40,6 +40,52 @@ pub const LOST: Colour = Colour {
     grey: 128,
 };
 
+/// Colours of tracks by id (with max-targets > 1): track 1 has the single target's green,
+/// the others cycle through colours far from it and from each other.
+const TRACK_COLOURS: [Colour; 8] = [
+    BOX,
+    Colour {
+        rgb: [0, 160, 255],
+        yuv: [122, 202, 40],
+        grey: 122,
+    },
+    Colour {
+        rgb: [255, 0, 255],
+        yuv: [105, 212, 234],
+        grey: 105,
+    },
+    Colour {
+        rgb: [255, 255, 0],
+        yuv: [225, 0, 148],
+        grey: 225,
+    },
+    Colour {
+        rgb: [0, 255, 255],
+        yuv: [178, 171, 0],
+        grey: 178,
+    },
+    Colour {
+        rgb: [255, 96, 96],
+        yuv: [143, 101, 207],
+        grey: 143,
+    },
+    Colour {
+        rgb: [160, 96, 255],
+        yuv: [133, 196, 147],
+        grey: 133,
+    },
+    Colour {
+        rgb: [255, 255, 255],
+        yuv: [255, 128, 127],
+        grey: 255,
+    },
+];
+
+/// The colour of track `id` (ids from 1; 0 gets track 1's).
+pub fn track_colour(id: u64) -> Colour {
+    TRACK_COLOURS[(id.saturating_sub(1) % TRACK_COLOURS.len() as u64) as usize]
+}
+
 /// Pixel-space rectangle, `x0..x1` × `y0..y1` (exclusive ends).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rect {

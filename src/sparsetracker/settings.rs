@@ -12,6 +12,7 @@ use gst::prelude::*;
 
 use super::{EnumNick, SparseTrackerModel, SparseTrackerPreset, SparseTrackerState};
 use crate::tracking::params::{ParamDecl, ParamRange, ParamValue, PARAMS};
+use crate::tracking::targets::{TargetsConfig, MAX_TARGETS};
 use crate::tracking::{BBox, Preset, TrackerError, TrackerParams};
 
 /// Defaults of the tracker parameters: the default preset's values.
@@ -25,6 +26,13 @@ const DEFAULT_LABEL: &str = "object";
 const DEFAULT_SEED_ROI_TYPE: &str = "";
 /// On a live source, a buffer more than this late is passed on untracked.
 const DEFAULT_MAX_LATENESS_NS: i64 = 100_000_000;
+/// Multi-target defaults: the manager's (`TargetsConfig::default`), with one target = the
+/// single-target element of before.
+const DEFAULT_MAX_TARGETS: u32 = 1;
+const DEFAULT_PROBATION_FRAMES: u32 = 5;
+const DEFAULT_LOST_TIMEOUT_NS: i64 = 5_000_000_000;
+const DEFAULT_MAX_MISSED_DETECTIONS: u32 = 0;
+const DEFAULT_MIN_DETECTION_CONFIDENCE: f64 = 0.0;
 
 /// Name of the `tracker-params` structure.
 pub(super) const TRACKER_PARAMS_NAME: &str = "params";
@@ -68,6 +76,14 @@ pub(super) struct Settings {
     pub(super) seed_roi_type: String,
     /// `max-lateness`; `None` = track every buffer however late.
     pub(super) max_lateness: Option<gst::ClockTime>,
+    /// Multi-target settings, read when the element starts.
+    pub(super) max_targets: u32,
+    pub(super) probation_frames: u32,
+    /// `None` = a lost track is kept until removed.
+    pub(super) lost_timeout: Option<u64>,
+    /// 0 = off.
+    pub(super) max_missed_detections: u32,
+    pub(super) min_detection_confidence: f64,
     /// Test-only: frames at which the tracker is made to panic (`fault-frames`).
     #[cfg(feature = "fault-injection")]
     pub(super) fault_frames: Vec<u64>,
@@ -91,6 +107,11 @@ impl Default for Settings {
             max_lateness: Some(gst::ClockTime::from_nseconds(
                 DEFAULT_MAX_LATENESS_NS as u64,
             )),
+            max_targets: DEFAULT_MAX_TARGETS,
+            probation_frames: DEFAULT_PROBATION_FRAMES,
+            lost_timeout: Some(DEFAULT_LOST_TIMEOUT_NS as u64),
+            max_missed_detections: DEFAULT_MAX_MISSED_DETECTIONS,
+            min_detection_confidence: DEFAULT_MIN_DETECTION_CONFIDENCE,
             #[cfg(feature = "fault-injection")]
             fault_frames: Vec::new(),
         }
@@ -110,6 +131,21 @@ impl Settings {
             let _ = decl.set(&mut p, *v);
         }
         p
+    }
+
+    /// The multi-target manager's configuration (used when `max-targets` > 1). A lost track is
+    /// restarted where it was last tracked after a flush, as the single target always was.
+    pub(super) fn targets_config(&self) -> TargetsConfig {
+        TargetsConfig {
+            max_targets: self.max_targets as usize,
+            probation_frames: self.probation_frames,
+            lost_timeout: self.lost_timeout,
+            min_confidence: self.min_detection_confidence as f32,
+            max_missed_detections: (self.max_missed_detections > 0)
+                .then_some(self.max_missed_detections),
+            restart_lost_on_reinit: true,
+            ..TargetsConfig::default()
+        }
     }
 
     /// Checks the parameters these settings give, naming the setting and the rule broken.
@@ -166,6 +202,18 @@ impl Settings {
                 let ns = value.get::<i64>().expect("type checked upstream");
                 s.max_lateness = u64::try_from(ns).ok().map(gst::ClockTime::from_nseconds);
             }
+            "max-targets" => s.max_targets = value.get().expect("type checked upstream"),
+            "probation-frames" => s.probation_frames = value.get().expect("type checked upstream"),
+            "lost-timeout" => {
+                let ns = value.get::<i64>().expect("type checked upstream");
+                s.lost_timeout = u64::try_from(ns).ok();
+            }
+            "max-missed-detections" => {
+                s.max_missed_detections = value.get().expect("type checked upstream")
+            }
+            "min-detection-confidence" => {
+                s.min_detection_confidence = value.get().expect("type checked upstream")
+            }
             #[cfg(feature = "fault-injection")]
             "fault-frames" => {
                 s.fault_frames = string()
@@ -200,6 +248,14 @@ impl Settings {
                 .max_lateness
                 .map_or(-1, |t| t.nseconds().min(i64::MAX as u64) as i64)
                 .to_value(),
+            "max-targets" => s.max_targets.to_value(),
+            "probation-frames" => s.probation_frames.to_value(),
+            "lost-timeout" => s
+                .lost_timeout
+                .map_or(-1, |t| t.min(i64::MAX as u64) as i64)
+                .to_value(),
+            "max-missed-detections" => s.max_missed_detections.to_value(),
+            "min-detection-confidence" => s.min_detection_confidence.to_value(),
             #[cfg(feature = "fault-injection")]
             "fault-frames" => s
                 .fault_frames
@@ -458,6 +514,38 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .default_value(DEFAULT_MAX_LATENESS_NS)
             .mutable_playing()
             .build(),
+        glib::ParamSpecUInt::builder("max-targets")
+            .nick("Maximum targets")
+            .blurb("Most targets tracked at once (tentative, tracking and lost), each by its own tracker; above 1, upstream region-of-interest metas are detections that start and correct tracks on every frame, and add-target/remove-target manage targets (applies when the element starts); 1 = one target, seeded from an ROI only while idle")
+            .minimum(1)
+            .maximum(MAX_TARGETS as u32)
+            .default_value(DEFAULT_MAX_TARGETS)
+            .build(),
+        glib::ParamSpecUInt::builder("probation-frames")
+            .nick("Probation frames")
+            .blurb("With max-targets > 1: frames a track started by a detection must be held by its tracker (or a second detection must match it) before it is reported; 0 = at once (applies when the element starts)")
+            .maximum(1000)
+            .default_value(DEFAULT_PROBATION_FRAMES)
+            .build(),
+        glib::ParamSpecInt64::builder("lost-timeout")
+            .nick("Lost timeout")
+            .blurb("With max-targets > 1: stream time in nanoseconds a lost track keeps searching (and its id waits for a detection) before it is terminated; -1 = until removed (applies when the element starts)")
+            .minimum(-1)
+            .default_value(DEFAULT_LOST_TIMEOUT_NS)
+            .build(),
+        glib::ParamSpecUInt::builder("max-missed-detections")
+            .nick("Maximum missed detections")
+            .blurb("With max-targets > 1: a track that this many consecutive frames with detections did not match is taken for a drifted one: it is lost and waits for a detection near it; 0 = the trackers alone decide (applies when the element starts)")
+            .maximum(1_000_000)
+            .default_value(DEFAULT_MAX_MISSED_DETECTIONS)
+            .build(),
+        glib::ParamSpecDouble::builder("min-detection-confidence")
+            .nick("Minimum detection confidence")
+            .blurb("With max-targets > 1: detections (region-of-interest metas) whose confidence param is below this are ignored; an ROI without one counts as confidence 1 (applies when the element starts)")
+            .minimum(0.0)
+            .maximum(1.0)
+            .default_value(DEFAULT_MIN_DETECTION_CONFIDENCE)
+            .build(),
         glib::ParamSpecEnum::builder_with_default("state", SparseTrackerState::Idle)
             .nick("State")
             .blurb("What the tracker is doing (notified on change)")
@@ -469,6 +557,11 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .minimum(0)
             .maximum(i32::MAX)
             .default_value(0)
+            .read_only()
+            .build(),
+        glib::ParamSpecUInt::builder("n-targets")
+            .nick("Targets")
+            .blurb("Targets reported now (tracking or lost, not tentative); with max-targets=1, 1 while a target is tracked or lost (notified on change)")
             .read_only()
             .build(),
     ]);

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The tracker of Algorithm 3: one [`Tracker`] per target, fed one frame at a time.
 
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -132,7 +133,9 @@ pub struct Tracker {
     temporal_next: bool,
     frame: u64,
     plane: Plane,
-    pool: Option<rayon::ThreadPool>,
+    /// Shared: the element builds one pool per element and hands it to every tracker it
+    /// starts (a pool per re-initialisation cost thread start-ups on every re-target).
+    pool: Option<Arc<rayon::ThreadPool>>,
     track_state: TrackState,
     low_frames: u32,
     /// Consecutive frames the sparse model doubted (confidence below the loss threshold),
@@ -225,16 +228,24 @@ impl Tracker {
         init: BBox,
     ) -> Result<Self, TrackerError> {
         params.validate()?;
-        let init = Self::validate_box(&params, frame.width(), frame.height(), init)?;
         let pool = if params.threads > 0 {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(params.threads)
-                .thread_name(|i| format!("sparsetrack-{i}"))
-                .build()
-                .ok()
+            build_pool(params.threads).ok().map(Arc::new)
         } else {
             None
         };
+        Self::with_pool(params, frame, init, pool)
+    }
+
+    /// [`new`](Self::new) on a given pool (`None` = rayon's current pool) instead of one built
+    /// for this tracker from `params.threads`: the boxes are the same on any pool.
+    pub fn with_pool(
+        params: TrackerParams,
+        frame: &LumaView<'_>,
+        init: BBox,
+        pool: Option<Arc<rayon::ThreadPool>>,
+    ) -> Result<Self, TrackerError> {
+        params.validate()?;
+        let init = Self::validate_box(&params, frame.width(), frame.height(), init)?;
         let mut rng = TrackerRng::new(params.seed);
         let state = AffineState::from_box(&init);
         let rs = if params.extensions.relative_radii {
@@ -278,7 +289,7 @@ impl Tracker {
             let (cx, cy) = init.centre();
             let side = cf.window_side((init.w * init.h).sqrt());
             build_pyramid(&mut pyramid, frame, &cf, side);
-            install(pool.as_ref(), || {
+            install(pool.as_deref(), || {
                 cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0)
             });
             cf
@@ -698,7 +709,7 @@ impl Tracker {
             let t_cf = Instant::now();
             if let Some(cf) = self.cf.as_mut() {
                 let pyr = &self.pyramid;
-                install(self.pool.as_ref(), || {
+                install(self.pool.as_deref(), || {
                     cf.train(pyr, cx, cy, side, (bbox.w, bbox.h), ext.cf_learning_rate)
                 });
             }
@@ -760,14 +771,14 @@ impl Tracker {
         let threshold = self.loss_threshold();
         let mut best: Option<(f32, AffineState)> = None;
         let pyr = &self.pyramid;
-        let wide = install(self.pool.as_ref(), || {
+        let wide = install(self.pool.as_deref(), || {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
         });
         if let Some(wide) = wide {
             let mut y = vec![0.0; self.dict.q];
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
                 let pyr = &self.pyramid;
-                let near = install(self.pool.as_ref(), || cf.detect(pyr, x, yy, side));
+                let near = install(self.pool.as_deref(), || cf.detect(pyr, x, yy, side));
                 let Some(r) = near else {
                     continue;
                 };
@@ -825,7 +836,7 @@ impl Tracker {
             self.state.cy + self.velocity.1,
         );
         let pyr = &self.pyramid;
-        install(self.pool.as_ref(), || cf.detect(pyr, px, py, side))
+        install(self.pool.as_deref(), || cf.detect(pyr, px, py, side))
     }
 
     /// The log-priors that the extensions `scale_prior` (on the log-scale change) and
@@ -1026,6 +1037,14 @@ impl Tracker {
             None => work(),
         }
     }
+}
+
+/// A worker pool of `threads` threads named like the tracker's.
+pub fn build_pool(threads: usize) -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .thread_name(|i| format!("sparsetrack-{i}"))
+        .build()
 }
 
 /// Runs `f` on the tracker's own pool when it has one (the `threads` parameter), else on

@@ -70,6 +70,8 @@
 pub mod assign;
 mod detection;
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 pub use detection::{Detection, DetectionCounts};
@@ -78,7 +80,7 @@ use super::error::TrackerError;
 use super::geometry::BBox;
 use super::image::LumaView;
 use super::params::TrackerParams;
-use super::tracker::{TrackOutput, TrackState, Tracker};
+use super::tracker::{build_pool, TrackOutput, TrackState, Tracker};
 use detection::{sanitise, Kept};
 
 /// How the manager associates, starts and ends tracks. Build from [`Default`] and adjust.
@@ -425,7 +427,7 @@ enum Request {
 pub struct Targets {
     config: TargetsConfig,
     params: TrackerParams,
-    pool: Option<rayon::ThreadPool>,
+    pool: Option<Arc<rayon::ThreadPool>>,
     /// Live tracks, by id (ids grow and tracks are only appended).
     tracks: Vec<Track>,
     requests: Vec<Request>,
@@ -450,19 +452,25 @@ impl Targets {
     /// A manager with no targets. Every track's tracker uses `params` with its own seed
     /// ([`stream_seed`]); both are validated here.
     pub fn new(params: TrackerParams, config: TargetsConfig) -> Result<Self, TargetsError> {
-        params.validate().map_err(TargetsError::Params)?;
-        config.validate()?;
         let pool = if config.threads > 0 {
-            Some(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(config.threads)
-                    .thread_name(|i| format!("sparsetrack-{i}"))
-                    .build()
-                    .map_err(|e| TargetsError::ThreadPool(e.to_string()))?,
-            )
+            Some(Arc::new(
+                build_pool(config.threads).map_err(|e| TargetsError::ThreadPool(e.to_string()))?,
+            ))
         } else {
             None
         };
+        Self::with_pool(params, config, pool)
+    }
+
+    /// [`new`](Self::new) on a given pool (`None` = rayon's current pool), ignoring
+    /// [`TargetsConfig::threads`]: the element builds its pool once and shares it.
+    pub fn with_pool(
+        params: TrackerParams,
+        config: TargetsConfig,
+        pool: Option<Arc<rayon::ThreadPool>>,
+    ) -> Result<Self, TargetsError> {
+        params.validate().map_err(TargetsError::Params)?;
+        config.validate()?;
         Ok(Targets {
             config,
             params,
