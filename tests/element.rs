@@ -42,6 +42,12 @@ fn property_surface_defaults_and_blurbs() {
         SparseTrackerState::Idle
     );
     assert_eq!(e.property::<i32>("track-id"), 0);
+    assert_eq!(e.property::<u32>("max-targets"), 1);
+    assert_eq!(e.property::<u32>("probation-frames"), 5);
+    assert_eq!(e.property::<i64>("lost-timeout"), 5_000_000_000);
+    assert_eq!(e.property::<u32>("max-missed-detections"), 0);
+    assert_eq!(e.property::<f64>("min-detection-confidence"), 0.0);
+    assert_eq!(e.property::<u32>("n-targets"), 0);
     assert_eq!(
         e.property_value("model")
             .get::<gstsparsetrack::sparsetracker::SparseTrackerModel>()
@@ -75,8 +81,10 @@ fn property_surface_defaults_and_blurbs() {
         .iter()
         .filter(|p| p.owner_type() == e.type_() && p.flags().contains(glib::ParamFlags::WRITABLE))
         .count();
+    // issue 11 added five multi-target settings (max-targets, probation-frames, lost-timeout,
+    // max-missed-detections, min-detection-confidence)
     assert!(
-        (12..=20).contains(&writable),
+        (12..=25).contains(&writable),
         "{writable} writable properties: {ours:?}"
     );
     for p in e
@@ -106,7 +114,7 @@ fn property_surface_defaults_and_blurbs() {
     let p = e.find_property("particles").unwrap();
     let p = p.downcast_ref::<glib::ParamSpecUInt>().unwrap();
     assert_eq!((p.minimum(), p.maximum()), (1, 100_000));
-    for name in ["state", "track-id"] {
+    for name in ["state", "track-id", "n-targets"] {
         assert!(!e
             .find_property(name)
             .unwrap()

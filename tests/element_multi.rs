@@ -502,3 +502,48 @@ fn min_detection_confidence_filters_rois() {
     assert_eq!(rs.len(), 1, "{rs:?}");
     assert_eq!(rs[0].5, 101);
 }
+
+/// The safety net with many targets: a tracker panic costs one frame, never the stream; every
+/// track is rebuilt at its box on the next frame with its id.
+#[cfg(feature = "fault-injection")]
+#[test]
+fn a_tracker_failure_reinitialises_every_track_with_its_id() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[
+            ("max-targets", 2u32.to_value()),
+            ("fault-frames", "3".to_value()),
+        ],
+    );
+    r.push_scene(0);
+    let (x, y) = target_at(1);
+    for (bx, by) in [(x as f64, y as f64), (90.0, 60.0)] {
+        r.elem
+            .emit_by_name::<u64>("add-target", &[&bx, &by, &24.0f64, &24.0f64]);
+    }
+    r.push_scene(1);
+    drain(&r.bus);
+    assert!(rois(&r.push_scene(2), W, H).is_empty(), "frame 3 failed");
+    let d = drain(&r.bus);
+    assert!(d.errors.is_empty());
+    assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
+    assert!(d.warnings[0].contains("fault injected at frame 3"));
+    assert!(d.events.iter().any(|e| e.kind == TrackerEventKind::Error));
+    let m = d.frames.last().unwrap();
+    assert_eq!(m.targets.len(), 2);
+    assert!(m
+        .targets
+        .iter()
+        .all(|t| t.state == SparseTrackerState::Lost));
+    let out = r.push_scene(3);
+    let ids: Vec<i32> = rois(&out, W, H).iter().map(|r| r.4).collect();
+    assert_eq!(ids, [1, 2]);
+    let d = drain(&r.bus);
+    assert!(d.warnings.is_empty() && d.errors.is_empty(), "{d:?}");
+    assert!(d
+        .events
+        .iter()
+        .all(|e| e.kind != TrackerEventKind::Acquired && e.kind != TrackerEventKind::Terminated));
+}

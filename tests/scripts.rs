@@ -246,3 +246,56 @@ fn file_to_mp4_and_infrared_take_relative_paths() {
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(csv_rows(&s.path().join("seq4-gray16.csv")), 5);
 }
+
+#[test]
+fn detector_replay_tracks_between_replayed_detections_and_writes_mot_rows() {
+    let s = sandbox();
+    // the replay program is an example: `cargo test` builds examples next to deps/
+    let bin = std::env::current_exe()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .parent()
+        .unwrap()
+        .join("examples/detector_replay");
+    assert!(
+        bin.exists(),
+        "no {} (run the tests with plain `cargo test --release`, or `cargo build --release --examples` first)",
+        bin.display()
+    );
+    otb_copy(s.path(), 30, 4, true);
+    let o = s.run(
+        "detector-replay.sh",
+        &["seq4", "10", "out/replay.txt"],
+        &[("DETECTOR_REPLAY", bin.to_str().unwrap())],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("30 frames, 3 detections (every 10), ids {1}"),
+        "{}",
+        text(&o)
+    );
+    let mot = std::fs::read_to_string(s.path().join("out/replay.txt")).unwrap();
+    let rows: Vec<Vec<&str>> = mot.lines().map(|l| l.split(',').collect()).collect();
+    // one object, tracked from its first detection on every frame (probation included)
+    assert!(rows.len() >= 25, "{mot}");
+    for r in &rows {
+        assert_eq!(r.len(), 10, "{r:?}");
+        assert_eq!(r[1], "1", "{r:?}");
+        assert_eq!(&r[7..], &["-1", "-1", "-1"]);
+    }
+    // no truth file: says so
+    otb_copy(s.path(), 3, 5, false);
+    let o = s.run(
+        "detector-replay.sh",
+        &["seq5"],
+        &[("DETECTOR_REPLAY", bin.to_str().unwrap())],
+    );
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("groundtruth_rect.txt is missing"),
+        "{}",
+        text(&o)
+    );
+}

@@ -452,7 +452,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecString::builder("seed-roi-type")
             .nick("Seed ROI type")
-            .blurb("While idle, start tracking at an upstream region-of-interest meta of this type; empty = any type")
+            .blurb("While idle, start tracking at an upstream region-of-interest meta of this type (with max-targets > 1: every such ROI is a detection that starts or corrects a track); empty = any type")
             .default_value(Some(DEFAULT_SEED_ROI_TYPE))
             .mutable_playing()
             .build(),
@@ -498,7 +498,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecString::builder("results-location")
             .nick("Results location")
-            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped), written as it goes; changing it while PLAYING starts the new file at the next buffer; empty = none")
+            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id), written as it goes; with max-targets > 1 the MOT Challenge layout instead (frame,id,x,y,w,h,conf,-1,-1,-1, a row per tracked target); changing it while PLAYING starts the new file at the next buffer; empty = none")
             .mutable_playing()
             .build(),
         glib::ParamSpecBoolean::builder("post-messages")
@@ -520,24 +520,28 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .minimum(1)
             .maximum(MAX_TARGETS as u32)
             .default_value(DEFAULT_MAX_TARGETS)
+            .mutable_ready()
             .build(),
         glib::ParamSpecUInt::builder("probation-frames")
             .nick("Probation frames")
             .blurb("With max-targets > 1: frames a track started by a detection must be held by its tracker (or a second detection must match it) before it is reported; 0 = at once (applies when the element starts)")
             .maximum(1000)
             .default_value(DEFAULT_PROBATION_FRAMES)
+            .mutable_ready()
             .build(),
         glib::ParamSpecInt64::builder("lost-timeout")
             .nick("Lost timeout")
             .blurb("With max-targets > 1: stream time in nanoseconds a lost track keeps searching (and its id waits for a detection) before it is terminated; -1 = until removed (applies when the element starts)")
             .minimum(-1)
             .default_value(DEFAULT_LOST_TIMEOUT_NS)
+            .mutable_ready()
             .build(),
         glib::ParamSpecUInt::builder("max-missed-detections")
             .nick("Maximum missed detections")
             .blurb("With max-targets > 1: a track that this many consecutive frames with detections did not match is taken for a drifted one: it is lost and waits for a detection near it; 0 = the trackers alone decide (applies when the element starts)")
             .maximum(1_000_000)
             .default_value(DEFAULT_MAX_MISSED_DETECTIONS)
+            .mutable_ready()
             .build(),
         glib::ParamSpecDouble::builder("min-detection-confidence")
             .nick("Minimum detection confidence")
@@ -545,6 +549,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .minimum(0.0)
             .maximum(1.0)
             .default_value(DEFAULT_MIN_DETECTION_CONFIDENCE)
+            .mutable_ready()
             .build(),
         glib::ParamSpecEnum::builder_with_default("state", SparseTrackerState::Idle)
             .nick("State")
