@@ -23,6 +23,14 @@
  * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
  * `start()`.
  *
+ * With `max-targets` > 1 the element tracks many targets, each with its own tracker: every
+ * upstream ROI of type `seed-roi-type` is a detection that starts (after `probation-frames`),
+ * corrects or reacquires a track; `add-target` (x, y, w, h → guint64 id, 0 when refused) and
+ * `remove-target` (id → gboolean) manage targets; `set-target`, `init-box` and the mouse add one.
+ * Tracks are lost, kept `lost-timeout` ns, then terminated (`sparsetracker-terminated`); ids
+ * count from 1 and are never reused until `reset` or a new stream. One ROI per tracked target,
+ * a `targets` list in the per-frame message, the MOT Challenge layout in the CSV.
+ *
  * ## Example launch lines
  * |[
  * gst-launch-1.0 multifilesrc location=img/%05d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec ! sparsetracker init-box=539,253,355,255 results-location=track.csv ! fakesink
@@ -46,7 +54,8 @@
  * sparsetracker, timestamp=(guint64), stream-time=(guint64), running-time=(guint64),
  *   duration=(guint64), frame=(guint64), track-id=(int), x=(double), y=(double),
  *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string),
- *   skipped=(string)
+ *   skipped=(string), targets=(GstValueList){ target, id=(guint64), state=(string), x, y,
+ *   width, height, confidence, occlusion=(double), parent-id=(int) }
  * ]|
  * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
  * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer) or `late` (see below);
@@ -60,6 +69,7 @@
  * sparsetracker-init-rejected (field reason; the box fields hold the refused box)
  * sparsetracker-resized       (caps changed size; old-frame-width/old-frame-height; box rescaled)
  * sparsetracker-reset         (reset signal or a new stream)
+ * sparsetracker-terminated    (max-targets > 1: a track ended; field reason = timeout|removed|duplicate of N)
  * sparsetracker-error         (the tracker failed inside; field reason; the track is dropped and
  *                              re-initialised from the last good box, source=recovery)
  * ]|
