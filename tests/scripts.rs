@@ -263,7 +263,11 @@ fn detector_replay_tracks_between_replayed_detections_and_writes_mot_rows() {
         "no {} (run the tests with plain `cargo test --release`, or `cargo build --release --examples` first)",
         bin.display()
     );
-    otb_copy(s.path(), 30, 4, true);
+    let seq = otb_copy(s.path(), 30, 4, true);
+    // one truth line per frame copied
+    let gt = std::fs::read_to_string(seq.join("groundtruth_rect.txt")).unwrap();
+    let gt: Vec<&str> = gt.lines().take(30).collect();
+    std::fs::write(seq.join("groundtruth_rect.txt"), gt.join("\n") + "\n").unwrap();
     let o = s.run(
         "detector-replay.sh",
         &["seq4", "10", "out/replay.txt"],
