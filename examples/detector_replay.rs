@@ -19,7 +19,6 @@ use gstsparsetrack::eval::Sequence;
 use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerEventKind};
 
 #[path = "../tests/common/frames.rs"]
-#[allow(dead_code)]
 mod frames;
 
 fn main() {

@@ -120,7 +120,10 @@ fn multi_rig(props: &[(&str, glib::Value)]) -> Rig {
 
 /// The run: detections of the visible objects on every 10th frame (ROI ids 100, 101, 102).
 /// Returns the collected messages and, per frame, our ROI metas (x, y, w, h, id, parent).
-fn run_three(props: &[(&str, glib::Value)]) -> (Collected, Vec<Vec<(BBox, i32, i32)>>) {
+/// Our ROIs of one frame: box, id, parent id.
+type FrameRois = Vec<(BBox, i32, i32)>;
+
+fn run_three(props: &[(&str, glib::Value)]) -> (Collected, Vec<FrameRois>) {
     let mut r = multi_rig(props);
     let mut rois_per_frame = Vec::new();
     let mut c = Collected::default();
@@ -224,7 +227,7 @@ fn three_objects_keep_their_ids_and_a_detection_after_a_loss_restores_the_id() {
         .find(|e| e.kind == TrackerEventKind::Reacquired && e.track_id == hidden_id)
         .expect("reacquired event for the hidden object");
     assert!(
-        back.frame as u32 - 1 >= HIDDEN.end,
+        back.frame as u32 > HIDDEN.end,
         "reacquired at {}",
         back.frame
     );

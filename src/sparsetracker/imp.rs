@@ -499,6 +499,8 @@ fn check_target(req: &Request, w: u32, h: u32, min_size: f32) -> Result<BBox, St
 
 // Tracking: one buffer through the tracker, under the state lock.
 impl SparseTracker {
+    // everything one buffer needs, taken apart from the locks by transform_ip
+    #[allow(clippy::too_many_arguments)]
     fn track_buffer(
         &self,
         state: &mut State,
@@ -876,6 +878,7 @@ fn target_event(
 
 // Tracking with max-targets > 1: the manager, fed the frame's upstream ROIs as detections.
 impl SparseTracker {
+    // track_buffer's arguments, with the frame it mapped
     #[allow(clippy::too_many_arguments)]
     fn track_multi(
         &self,
