@@ -43,4 +43,4 @@ pub use error::TrackerError;
 pub use geometry::{AffineState, BBox};
 pub use image::{LumaData, LumaView};
 pub use params::{Extensions, Model, MotionParams, Preset, TrackerParams};
-pub use tracker::{StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};
+pub use tracker::{build_pool, StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};
