@@ -21,10 +21,10 @@ use super::{
     frame, EnumNick, MessageBox, SkipReason, SparseTrackerState, TargetEntry, TargetSource,
     TrackerEvent, TrackerEventKind, TrackerMessage,
 };
+use crate::tracking::build_pool;
 use crate::tracking::targets::{
     EventKind, FrameTimes, TargetStatus, Targets, TerminateReason, TrackSource,
 };
-use crate::tracking::build_pool;
 use crate::tracking::{BBox, TrackOutput, TrackState, Tracker, TrackerError, MIN_FRAME_SIDE};
 
 static CAT: LazyLock<gst::DebugCategory> = LazyLock::new(|| {
