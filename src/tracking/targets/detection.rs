@@ -19,6 +19,7 @@ pub struct Detection {
 }
 
 impl Detection {
+    /// A detection of `bbox` with `confidence`, no class, no upstream id.
     pub fn new(bbox: BBox, confidence: f32) -> Self {
         Detection {
             bbox,
@@ -28,6 +29,7 @@ impl Detection {
         }
     }
 
+    /// The same with class `class`.
     pub fn with_class(self, class: u32) -> Self {
         Detection {
             class: Some(class),
@@ -35,6 +37,7 @@ impl Detection {
         }
     }
 
+    /// The same with the upstream object's id `id`.
     pub fn with_upstream_id(self, id: u64) -> Self {
         Detection {
             upstream_id: Some(id),

@@ -66,6 +66,7 @@
 //!
 //! Linear in the number of targets: each tracker costs what a single [`Tracker`] costs; the
 //! association works on the pairs that overlap at all and is negligible next to the particles.
+#![warn(missing_docs)]
 
 pub mod assign;
 mod detection;
@@ -160,6 +161,7 @@ pub const MAX_TARGETS: usize = 1024;
 pub const MAX_DETECTIONS: usize = 4096;
 
 impl TargetsConfig {
+    /// Checks every field against its range.
     pub fn validate(&self) -> Result<(), TargetsError> {
         let bad =
             |name: &'static str, reason: &'static str| Err(TargetsError::Config { name, reason });
@@ -195,12 +197,14 @@ impl TargetsConfig {
 pub enum TargetsError {
     /// The tracker parameters are invalid.
     Params(TrackerError),
-    /// A [`TargetsConfig`] field is out of range.
+    /// The [`TargetsConfig`] field `name` is out of range: `reason`.
+    #[allow(missing_docs)]
     Config {
         name: &'static str,
         reason: &'static str,
     },
     /// `add_target` with `max_targets` live or pending tracks.
+    #[allow(missing_docs)]
     Full { max_targets: usize },
     /// The worker pool could not be built.
     ThreadPool(String),
@@ -233,6 +237,7 @@ pub enum TargetStatus {
 }
 
 impl TargetStatus {
+    /// `tentative`, `tracking` or `lost`, as in messages and the CSV.
     pub fn nick(self) -> &'static str {
         match self {
             TargetStatus::Tentative => "tentative",
@@ -259,26 +264,33 @@ pub enum TerminateReason {
     /// [`Targets::remove_target`].
     Removed,
     /// It overlapped the older track `of` by more than [`TargetsConfig::duplicate_iou`].
+    #[allow(missing_docs)]
     Duplicate { of: u64 },
 }
 
+/// What happened to a track.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(missing_docs)] // each variant's doc says what its field holds
 pub enum EventKind {
-    /// The track was confirmed (at once for [`TrackSource::Added`]).
+    /// The track was confirmed (at once for [`TrackSource::Added`]), started by `source`.
     Acquired { source: TrackSource },
     /// tracking → lost.
     Lost,
-    /// lost → tracking, by its own tracker or by a matched detection.
+    /// lost → tracking, by its own tracker or, when `by_detection`, by a matched detection.
     Reacquired { by_detection: bool },
-    /// The track ended; its id is never used again.
+    /// The track ended for `reason`; its id is never used again.
     Terminated { reason: TerminateReason },
-    /// The box of an `add_target` could not start a tracker on this frame; the id is spent.
+    /// The box of an `add_target` could not start a tracker on this frame (`reason`); the id
+    /// is spent.
     Rejected { reason: TrackerError },
 }
 
+/// One event of a track.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackEvent {
+    /// The track's id.
     pub id: u64,
+    /// What happened.
     pub kind: EventKind,
 }
 
@@ -294,13 +306,16 @@ pub struct FrameTimes {
 /// One live track in a frame's [`FrameReport`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackReport {
+    /// The track's id, from 1, never reused until a reset.
     pub id: u64,
+    /// Tentative, tracking or lost.
     pub status: TargetStatus,
     /// Clamped to the frame. While lost: where the tracker searches.
     pub bbox: BBox,
     /// The tracker's confidence in [0, 1]; on a frame where a detection started or re-centred
     /// the track, the detection's.
     pub confidence: f32,
+    /// Occluded fraction of the tracker's template, 0 without a tracker output.
     pub occlusion: f32,
     /// From the detection that started or last matched it.
     pub class: Option<u32>,
@@ -314,6 +329,7 @@ pub struct TrackReport {
     pub last_seen: Option<u64>,
     /// A detection started or re-centred the tracker on this frame.
     pub corrected: bool,
+    /// What started the track.
     pub source: TrackSource,
     /// The tracker's own output this frame; `None` while it has no tracker (a lost track after
     /// [`Targets::reinitialise`], waiting for a detection).
@@ -330,6 +346,7 @@ pub struct FrameReport {
     /// In the order they happened, including those of `remove_target` calls since the last
     /// frame.
     pub events: Vec<TrackEvent>,
+    /// What became of this frame's detections.
     pub detections: DetectionCounts,
 }
 
@@ -484,10 +501,12 @@ impl Targets {
         })
     }
 
+    /// The configuration it was made with.
     pub fn config(&self) -> &TargetsConfig {
         &self.config
     }
 
+    /// The tracker parameters every track starts from (each with its own seed).
     pub fn params(&self) -> &TrackerParams {
         &self.params
     }
@@ -497,6 +516,7 @@ impl Targets {
         self.tracks.len()
     }
 
+    /// True when there is no live track.
     pub fn is_empty(&self) -> bool {
         self.tracks.is_empty()
     }
