@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The `sparsetracker` element: public wrapper, enums and typed bus messages.
+#![warn(missing_docs)]
 
 /**
  * SECTION:element-sparsetracker
@@ -120,6 +121,7 @@ glib::wrapper! {
 #[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerPreset")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 #[non_exhaustive]
 pub enum SparseTrackerPreset {
     #[enum_value(name = "Paper: Table III of Wan et al.", nick = "paper")]
@@ -147,6 +149,7 @@ impl From<Preset> for SparseTrackerPreset {
 #[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerModel")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerModel {
     #[enum_value(name = "Model A: L1 + temporal consistency + occlusion", nick = "full")]
     Full = 0,
@@ -174,6 +177,7 @@ impl From<Model> for SparseTrackerModel {
 #[derive(Debug, Eq, PartialEq, Ord, PartialOrd, Hash, Clone, Copy, Default, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerState")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerState {
     #[default]
     #[enum_value(name = "Idle: no target", nick = "idle")]
@@ -213,6 +217,7 @@ impl EnumNick for TargetSource {}
 impl EnumNick for TrackerEventKind {}
 impl EnumNick for SkipReason {}
 
+/// Registers the element and its enum types with `plugin`.
 pub fn register(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
     SparseTrackerPreset::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
     SparseTrackerModel::static_type().mark_as_plugin_api(gst::PluginAPIFlags::empty());
@@ -231,9 +236,13 @@ pub fn register(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
 /// A box in frame pixels as carried by messages: top-left corner and size.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MessageBox {
+    /// Left edge.
     pub x: f64,
+    /// Top edge.
     pub y: f64,
+    /// Width.
     pub width: f64,
+    /// Height.
     pub height: f64,
 }
 
@@ -286,9 +295,13 @@ fn time_field(s: &gst::StructureRef, f: &str) -> Result<Option<gst::ClockTime>, 
 /// The per-frame element message `sparsetracker` (posted when `post-messages=true`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackerMessage {
+    /// The buffer's PTS.
     pub timestamp: Option<gst::ClockTime>,
+    /// The PTS in stream time.
     pub stream_time: Option<gst::ClockTime>,
+    /// The PTS in running time.
     pub running_time: Option<gst::ClockTime>,
+    /// The buffer's duration.
     pub duration: Option<gst::ClockTime>,
     /// Buffer number since the element started, from 1.
     pub frame: u64,
@@ -296,7 +309,9 @@ pub struct TrackerMessage {
     pub track_id: i32,
     /// `None` (NaN fields) while not tracking.
     pub bbox: Option<MessageBox>,
+    /// The tracker's confidence in [0, 1].
     pub confidence: f64,
+    /// Occluded fraction of the template.
     pub occlusion: f64,
     /// The track's state; on a skipped buffer the state the track stays in.
     pub state: SparseTrackerState,
@@ -313,11 +328,15 @@ pub const TARGET_ENTRY_NAME: &str = "target";
 /// One target of a frame message's `targets` list.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TargetEntry {
+    /// The track id.
     pub id: u64,
+    /// Tracking or lost.
     pub state: SparseTrackerState,
     /// `None` (NaN fields) while lost.
     pub bbox: Option<MessageBox>,
+    /// The tracker's confidence in [0, 1].
     pub confidence: f64,
+    /// Occluded fraction of the template.
     pub occlusion: f64,
     /// The id of the upstream ROI that last matched it (0 = none).
     pub parent_id: i32,
@@ -457,6 +476,7 @@ impl TryFrom<gst::Structure> for TrackerMessage {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerEventKind")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum TrackerEventKind {
     #[enum_value(name = "A target was accepted", nick = "acquired")]
     Acquired,
@@ -486,6 +506,7 @@ pub enum TrackerEventKind {
 }
 
 impl TrackerEventKind {
+    /// Every kind.
     pub const ALL: [TrackerEventKind; 8] = [
         TrackerEventKind::Acquired,
         TrackerEventKind::Lost,
@@ -510,6 +531,7 @@ impl TrackerEventKind {
         &NAMES[i]
     }
 
+    /// The kind of a `sparsetracker-<nick>` structure name.
     pub fn from_structure_name(name: &str) -> Option<Self> {
         name.strip_prefix(MESSAGE_NAME)
             .and_then(|n| n.strip_prefix('-'))
@@ -522,6 +544,7 @@ impl TrackerEventKind {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerTargetSource")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum TargetSource {
     #[enum_value(name = "The init-box property", nick = "init-box")]
     InitBox,
@@ -549,6 +572,7 @@ pub enum TargetSource {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, glib::Enum)]
 #[repr(u32)]
 #[enum_type(name = "GstSparseTrackerSkipReason")]
+#[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SkipReason {
     #[enum_value(
         name = "The buffer is flagged CORRUPTED (a decoder's concealed frame)",
@@ -565,15 +589,23 @@ pub enum SkipReason {
 /// A state-change message (always posted, whatever `post-messages` says).
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackerEvent {
+    /// What changed.
     pub kind: TrackerEventKind,
+    /// The PTS of the buffer it happened on.
     pub timestamp: Option<gst::ClockTime>,
+    /// The same in running time.
     pub running_time: Option<gst::ClockTime>,
+    /// Buffer number since the element started, from 1.
     pub frame: u64,
+    /// The track's id (saturating at 2^31 - 1; the targets list carries the full id).
     pub track_id: i32,
     /// The new or last box; for init-rejected the refused box (as given, unclamped).
     pub bbox: Option<MessageBox>,
+    /// The tracker's confidence, NaN where there is none.
     pub confidence: f64,
+    /// Frame width, pixels.
     pub frame_width: u32,
+    /// Frame height, pixels.
     pub frame_height: u32,
     /// The seeding ROI's id, 0 otherwise.
     pub parent_id: i32,
@@ -586,6 +618,7 @@ pub struct TrackerEvent {
 }
 
 impl TrackerEvent {
+    /// An event of `kind` with nothing else set.
     pub fn new(kind: TrackerEventKind) -> Self {
         TrackerEvent {
             kind,
