@@ -54,7 +54,7 @@ fn bench_core(c: &mut Criterion) {
 /// each warped to a 32x32 template (the per-particle cost that the fast path exists for).
 fn bench_warp(c: &mut Criterion) {
     use gstsparsetrack::tracking::image::{warp_patch, Plane};
-    use gstsparsetrack::tracking::AffineState;
+    use gstsparsetrack::tracking::Pose;
     let Some(dir) = frames::sequences_dir() else {
         eprintln!("SKIPPED warp bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
         return;
@@ -65,11 +65,11 @@ fn bench_warp(c: &mut Criterion) {
     let mut plane = Plane::default();
     Plane::decimate(&view, 8, &mut plane);
     let r = seq.init_box().unwrap();
-    let base = AffineState::from_box(&BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32));
-    let states: Vec<AffineState> = (0..600)
+    let base = Pose::from_box(&BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32));
+    let states: Vec<Pose> = (0..600)
         .map(|i| {
             let t = i as f32;
-            AffineState {
+            Pose {
                 cx: base.cx + 30.0 * (t * 0.37).sin(),
                 cy: base.cy + 30.0 * (t * 0.73).cos(),
                 scale: 1.0 + 0.05 * (t * 0.11).sin(),

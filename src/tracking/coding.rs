@@ -235,11 +235,11 @@ fn block_error(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tracking::geometry::{AffineState, BBox};
+    use crate::tracking::geometry::{BBox, Pose};
     use crate::tracking::image::{warp_patch, LumaView, Plane};
     use crate::tracking::rng::TrackerRng;
 
-    fn setup(nn: usize) -> (Plane, Dictionary, AffineState) {
+    fn setup(nn: usize) -> (Plane, Dictionary, Pose) {
         let w = 160;
         let h = 120;
         let data: Vec<u8> = (0..w * h)
@@ -256,7 +256,7 @@ mod tests {
         let v = LumaView::from_u8(&data, w, h, w).unwrap();
         let mut p = Plane::default();
         Plane::decimate(&v, 1, &mut p);
-        let st = AffineState::from_box(&BBox::new(60.0, 40.0, 40.0, 40.0));
+        let st = Pose::from_box(&BBox::new(60.0, 40.0, 40.0, 40.0));
         let d = Dictionary::new(
             &p,
             &st,
@@ -289,7 +289,7 @@ mod tests {
     fn errors_match_direct_reconstruction() {
         let (p, d, st) = setup(15);
         let mut s = CodingScratch::new(d.q, d.n());
-        let off = AffineState {
+        let off = Pose {
             cx: st.cx + 15.0,
             ..st
         };

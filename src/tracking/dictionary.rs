@@ -4,7 +4,7 @@
 //! unit-L2 normalised, and the Gram matrix `DᵀD` shared by all particles of a frame.
 
 use super::apg::{dot, spectral_norm};
-use super::geometry::AffineState;
+use super::geometry::Pose;
 use super::image::{warp_patch, Plane};
 use super::rng::TrackerRng;
 
@@ -43,7 +43,7 @@ impl Dictionary {
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         plane: &Plane,
-        state: &AffineState,
+        state: &Pose,
         w0: f32,
         h0: f32,
         side: usize,
@@ -72,7 +72,7 @@ impl Dictionary {
             } else {
                 rng.in_annulus(0.0, r1)
             };
-            let s = AffineState {
+            let s = Pose {
                 cx: state.cx + dx,
                 cy: state.cy + dy,
                 ..*state
@@ -89,7 +89,7 @@ impl Dictionary {
     pub fn resample_negatives(
         &mut self,
         plane: &Plane,
-        state: &AffineState,
+        state: &Pose,
         w0: f32,
         h0: f32,
         r2: f32,
@@ -99,7 +99,7 @@ impl Dictionary {
         let q = self.q;
         for k in self.np..self.n() {
             let (dx, dy) = rng.in_annulus(r2, r3);
-            let s = AffineState {
+            let s = Pose {
                 cx: state.cx + dx,
                 cy: state.cy + dy,
                 ..*state
@@ -172,7 +172,7 @@ mod tests {
         let v = LumaView::from_u8(&data, w, h, w).unwrap();
         let mut p = Plane::default();
         Plane::decimate(&v, 1, &mut p);
-        let s = AffineState::from_box(&BBox::new(40.0, 30.0, 30.0, 20.0));
+        let s = Pose::from_box(&BBox::new(40.0, 30.0, 30.0, 20.0));
         let mut rng = TrackerRng::new(1);
         let d = Dictionary::new(&p, &s, 30.0, 20.0, 16, 10, 15, 4.0, 8.0, 30.0, &mut rng);
         assert_eq!(d.n(), 25);

@@ -73,12 +73,13 @@ impl BBox {
     }
 }
 
-/// Six-parameter affine state in the IVT convention: centre, scale, aspect, rotation, skew.
+/// The pose of a target (a particle): the six-parameter affine state of the paper in the IVT
+/// convention: centre, scale, aspect, rotation, skew.
 ///
 /// The target's box is `width = scale * w0`, `height = scale * aspect * h0` around `(cx, cy)`,
 /// rotated by `rotation` radians and sheared by `skew`, where `w0 x h0` is the initial box size.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct AffineState {
+pub struct Pose {
     /// Centre, frame pixels.
     pub cx: f32,
     /// Centre, frame pixels.
@@ -93,11 +94,11 @@ pub struct AffineState {
     pub skew: f32,
 }
 
-impl AffineState {
+impl Pose {
     /// The state of an initial box: its centre, scale and aspect 1, no rotation or skew.
     pub fn from_box(b: &BBox) -> Self {
         let (cx, cy) = b.centre();
-        AffineState {
+        Pose {
             cx,
             cy,
             scale: 1.0,
@@ -168,7 +169,7 @@ mod tests {
     #[test]
     fn state_round_trips_its_box() {
         let b = BBox::new(10.0, 20.0, 30.0, 40.0);
-        let s = AffineState::from_box(&b);
+        let s = Pose::from_box(&b);
         assert_eq!(s.to_box(30.0, 40.0), b);
         let m = s.matrix(30.0, 40.0);
         assert_eq!(m, [30.0, 0.0, 0.0, 40.0]);

@@ -4,7 +4,7 @@
 #![warn(missing_docs)]
 
 use super::error::TrackerError;
-use super::geometry::AffineState;
+use super::geometry::Pose;
 
 /// Pixel storage of a [`LumaView`]: 8-bit (visible cameras) or 16-bit (infrared) samples.
 #[derive(Debug, Clone, Copy)]
@@ -280,7 +280,7 @@ struct WarpGrid {
 }
 
 impl WarpGrid {
-    fn new(plane: &Plane, state: &AffineState, w0: f32, h0: f32, side: usize) -> Self {
+    fn new(plane: &Plane, state: &Pose, w0: f32, h0: f32, side: usize) -> Self {
         let [a11, a12, a21, a22] = state.matrix(w0, h0);
         // frame pixel i covers [i, i+1); plane sample b sits at the centre (b + 0.5) f of its
         // block
@@ -343,14 +343,7 @@ impl WarpGrid {
 /// Warps the box of `state` (initial size `w0 x h0`) onto a `side x side` grid, row-major, and
 /// normalises it to unit L2 norm. No mean subtraction: the angle test of Algorithm 2 (τ = 35°)
 /// is calibrated for plain unit-norm patches (see README, "silent choices").
-pub fn warp_patch(
-    plane: &Plane,
-    state: &AffineState,
-    w0: f32,
-    h0: f32,
-    side: usize,
-    out: &mut [f32],
-) {
+pub fn warp_patch(plane: &Plane, state: &Pose, w0: f32, h0: f32, side: usize, out: &mut [f32]) {
     debug_assert_eq!(out.len(), side * side);
     let grid = WarpGrid::new(plane, state, w0, h0, side);
     if grid.inside(plane, side) {
@@ -421,7 +414,7 @@ mod tests {
             Plane::decimate(&v16, factor, &mut p16);
             assert_eq!((p8.width, p8.height), (p16.width, p16.height));
             assert_eq!(p8.data, p16.data, "factor {factor}");
-            let s = AffineState::from_box(&BBox::new(5.0, 5.0, 20.0, 10.0));
+            let s = Pose::from_box(&BBox::new(5.0, 5.0, 20.0, 10.0));
             let (mut a, mut b) = (vec![0.0; 64], vec![0.0; 64]);
             warp_patch(&p8, &s, 20.0, 10.0, 8, &mut a);
             warp_patch(&p16, &s, 20.0, 10.0, 8, &mut b);
@@ -437,7 +430,7 @@ mod tests {
         let v = LumaView::from_u8(&d, w, w, w).unwrap();
         let mut p = Plane::default();
         Plane::decimate(&v, 1, &mut p);
-        let s = AffineState::from_box(&BBox::new(4.0, 4.0, 8.0, 8.0));
+        let s = Pose::from_box(&BBox::new(4.0, 4.0, 8.0, 8.0));
         let mut out = vec![0.0; 64];
         let [a11, a12, a21, a22] = s.matrix(8.0, 8.0);
         assert_eq!([a11, a12, a21, a22], [8.0, 0.0, 0.0, 8.0]);
@@ -447,10 +440,10 @@ mod tests {
             let x = s.cx + a11 * u;
             assert!((p.sample(x - 0.5, 6.0) * 255.0 - (4 + i) as f32).abs() < 1e-3);
         }
-        let far = AffineState::from_box(&BBox::new(-1e6, 1e9, 8.0, 8.0));
+        let far = Pose::from_box(&BBox::new(-1e6, 1e9, 8.0, 8.0));
         warp_patch(&p, &far, 8.0, 8.0, 8, &mut out);
         assert!(out.iter().all(|x| x.is_finite()));
-        let nan = AffineState { cx: f32::NAN, ..s };
+        let nan = Pose { cx: f32::NAN, ..s };
         warp_patch(&p, &nan, 8.0, 8.0, 8, &mut out);
         assert!(out.iter().all(|x| x.is_finite()));
     }
@@ -465,7 +458,7 @@ mod tests {
             let mut p = Plane::default();
             Plane::decimate(&v, factor, &mut p);
             for _ in 0..50 {
-                let s = AffineState {
+                let s = Pose {
                     cx: rng.uniform() * 120.0 - 15.0,
                     cy: rng.uniform() * 100.0 - 15.0,
                     scale: 0.5 + rng.uniform(),
@@ -505,7 +498,7 @@ mod tests {
     }
 
     /// The clamped path: the border-replicating sampler at every pixel of the same grid.
-    fn clamped_warp(p: &Plane, s: &AffineState, w0: f32, h0: f32, side: usize) -> Vec<f32> {
+    fn clamped_warp(p: &Plane, s: &Pose, w0: f32, h0: f32, side: usize) -> Vec<f32> {
         let mut out = vec![0.0; side * side];
         WarpGrid::new(p, s, w0, h0, side).walk(side, &mut out, |x, y| p.sample(x, y));
         out
@@ -532,7 +525,7 @@ mod tests {
         let mut out = vec![0.0; side * side];
         for k in 0..2000 {
             let t = k as f32 / 2000.0;
-            let s = AffineState {
+            let s = Pose {
                 cx: 200.0 + 800.0 * t,
                 cy: 700.0 + 19.9 * t,
                 scale: 0.4 + 0.3 * t,
@@ -578,14 +571,14 @@ mod tests {
             ]
         }
 
-        fn shape() -> impl Strategy<Value = AffineState> {
+        fn shape() -> impl Strategy<Value = Pose> {
             (
                 prop_oneof![1e-4f32..1e-2, 0.05f32..4.0, 10.0f32..1e4],
                 prop_oneof![0.2f32..5.0, Just(1.0)],
                 prop_oneof![-4.0f32..4.0, -0.05f32..0.05, Just(0.0)],
                 prop_oneof![-3.0f32..3.0, -0.01f32..0.01, Just(0.0)],
             )
-                .prop_map(|(scale, aspect, rotation, skew)| AffineState {
+                .prop_map(|(scale, aspect, rotation, skew)| Pose {
                     cx: 0.0,
                     cy: 0.0,
                     scale,
@@ -596,14 +589,7 @@ mod tests {
         }
 
         /// Moves `s` so that its grid's corners sit as the anchors say.
-        fn place(
-            p: &Plane,
-            s: &mut AffineState,
-            w0: f32,
-            h0: f32,
-            side: usize,
-            a: (Anchor, Anchor),
-        ) {
+        fn place(p: &Plane, s: &mut Pose, w0: f32, h0: f32, side: usize, a: (Anchor, Anchor)) {
             let grid = WarpGrid::new(p, s, w0, h0, side);
             let last = side - 1;
             let corners = [(0, 0), (last, 0), (0, last), (last, last)].map(|(i, j)| grid.at(i, j));
@@ -626,16 +612,7 @@ mod tests {
             s.cy += axis(a.1, y_lo, y_hi, p.height) * f;
         }
 
-        type Case = (
-            usize,
-            usize,
-            usize,
-            usize,
-            AffineState,
-            f32,
-            f32,
-            (Anchor, Anchor),
-        );
+        type Case = (usize, usize, usize, usize, Pose, f32, f32, (Anchor, Anchor));
 
         fn warp_case() -> impl Strategy<Value = Case> {
             (

@@ -3,7 +3,7 @@
 //! transition over the affine state (eq. 24), the observation likelihood (eq. 26) and the MAP
 //! choice (eq. 27).
 
-use super::geometry::AffineState;
+use super::geometry::Pose;
 use super::params::MotionParams;
 use super::rng::TrackerRng;
 
@@ -16,14 +16,14 @@ pub fn log_likelihood(eps_p: f32, eps_n: f32, beta: f32, kappa: f32) -> f32 {
 /// Particles with their (normalised) weights.
 #[derive(Debug, Clone)]
 pub struct ParticleSet {
-    pub states: Vec<AffineState>,
+    pub states: Vec<Pose>,
     pub weights: Vec<f32>,
-    scratch: Vec<AffineState>,
+    scratch: Vec<Pose>,
 }
 
 impl ParticleSet {
     /// `count` copies of `state` with equal weights (frame 1).
-    pub fn new(state: AffineState, count: usize) -> Self {
+    pub fn new(state: Pose, count: usize) -> Self {
         ParticleSet {
             states: vec![state; count],
             weights: vec![1.0 / count as f32; count],
@@ -36,7 +36,7 @@ impl ParticleSet {
     }
 
     /// Resets every particle to `state` (re-targeting, or recentring after loss).
-    pub fn reset(&mut self, state: AffineState) {
+    pub fn reset(&mut self, state: Pose) {
         self.states.iter_mut().for_each(|s| *s = state);
         let w = 1.0 / self.len() as f32;
         self.weights.iter_mut().for_each(|x| *x = w);
@@ -131,7 +131,7 @@ mod tests {
     #[test]
     fn systematic_resampling_copies_in_proportion_to_weight() {
         let mut rng = TrackerRng::new(2);
-        let base = AffineState::from_box(&BBox::new(0.0, 0.0, 1.0, 1.0));
+        let base = Pose::from_box(&BBox::new(0.0, 0.0, 1.0, 1.0));
         let mut p = ParticleSet::new(base, 100);
         for (i, s) in p.states.iter_mut().enumerate() {
             s.cx = i as f32;
@@ -147,7 +147,7 @@ mod tests {
 
     #[test]
     fn weights_follow_the_likelihood_and_map_is_the_best() {
-        let base = AffineState::from_box(&BBox::new(0.0, 0.0, 1.0, 1.0));
+        let base = Pose::from_box(&BBox::new(0.0, 0.0, 1.0, 1.0));
         let mut p = ParticleSet::new(base, 3);
         let lw: Vec<f32> = [(0.1, 0.2), (0.05, 0.3), (0.2, 0.1)]
             .iter()
@@ -167,7 +167,7 @@ mod tests {
     #[test]
     fn propagation_spread_matches_the_parameters() {
         let mut rng = TrackerRng::new(9);
-        let base = AffineState::from_box(&BBox::new(0.0, 0.0, 10.0, 10.0));
+        let base = Pose::from_box(&BBox::new(0.0, 0.0, 10.0, 10.0));
         let mut p = ParticleSet::new(base, 20000);
         let m = MotionParams::default();
         p.propagate(&m, 10.0, 1.0, (3.0, 0.0), (0.0, 1.0), &mut rng);

@@ -13,7 +13,7 @@ use super::correlation::{CorrelationFilter, FilterConfig, Response};
 use super::dictionary::Dictionary;
 use super::error::TrackerError;
 use super::features::Pyramid;
-use super::geometry::{AffineState, BBox};
+use super::geometry::{BBox, Pose};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
@@ -112,7 +112,7 @@ pub struct TrackOutput {
     /// Axis-aligned box in frame pixels, clamped to the frame.
     pub bbox: BBox,
     /// The MAP particle's affine state.
-    pub state: AffineState,
+    pub state: Pose,
     /// In [0, 1], see [`Tracker::confidence`].
     pub confidence: f32,
     /// Occluded fraction of the result's template, ones(S) / q.
@@ -141,7 +141,7 @@ pub struct Tracker {
     h0: f32,
     frame_w: usize,
     frame_h: usize,
-    state: AffineState,
+    state: Pose,
     particles: ParticleSet,
     dict: Dictionary,
     rng: TrackerRng,
@@ -273,7 +273,7 @@ impl Tracker {
         params.validate()?;
         let init = Self::validate_box(&params, frame.width(), frame.height(), init)?;
         let mut rng = TrackerRng::new(params.seed);
-        let state = AffineState::from_box(&init);
+        let state = Pose::from_box(&init);
         let rs = if params.extensions.relative_radii {
             (init.w * init.h).sqrt() / 32.0
         } else {
@@ -377,7 +377,7 @@ impl Tracker {
     }
 
     /// The current affine state.
-    pub fn state(&self) -> AffineState {
+    pub fn state(&self) -> Pose {
         self.state
     }
 
@@ -620,8 +620,7 @@ impl Tracker {
                     .then(a.cmp(&b))
             });
             order.truncate(p.occlusion_candidates);
-            let states: Vec<AffineState> =
-                order.iter().map(|&i| self.particles.states[i]).collect();
+            let states: Vec<Pose> = order.iter().map(|&i| self.particles.states[i]).collect();
             let again = self.score(&states, self.coding_options(true));
             for (k, &i) in order.iter().enumerate() {
                 results[i] = again[k];
@@ -823,7 +822,7 @@ impl Tracker {
         );
         let min_psr = self.cf_reacquire_psr();
         let threshold = self.loss_threshold();
-        let mut best: Option<(f32, AffineState)> = None;
+        let mut best: Option<(f32, Pose)> = None;
         let pyr = &self.pyramid;
         let wide = install(self.pool.as_deref(), || {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
@@ -839,7 +838,7 @@ impl Tracker {
                 if r.psr.is_nan() || r.psr < min_psr {
                     continue;
                 }
-                let cand = AffineState {
+                let cand = Pose {
                     cx: r.peak_x,
                     cy: r.peak_y,
                     ..self.state
@@ -948,13 +947,13 @@ impl Tracker {
     }
 
     /// Weighted mean state of the `k` heaviest particles (scale and aspect averaged in log).
-    fn mean_of_top(&self, k: usize) -> AffineState {
+    fn mean_of_top(&self, k: usize) -> Pose {
         let w = &self.particles.weights;
         let mut order: Vec<usize> = (0..w.len()).collect();
         order.sort_by(|&a, &b| w[b].total_cmp(&w[a]).then(a.cmp(&b)));
         order.truncate(k.max(1));
         let total: f32 = order.iter().map(|&i| w[i]).sum();
-        let mut m = AffineState {
+        let mut m = Pose {
             cx: 0.0,
             cy: 0.0,
             scale: 0.0,
@@ -1050,7 +1049,7 @@ impl Tracker {
     /// Scores candidate states in parallel. Each is independent and written to its own slot,
     /// so the result does not depend on the thread count.
     /// [`Tracker::fit_scratch`] must have run in this step.
-    fn score(&self, states: &[AffineState], opts: CodingOptions) -> Vec<Candidate> {
+    fn score(&self, states: &[Pose], opts: CodingOptions) -> Vec<Candidate> {
         let slots = &self.scratch;
         let dict = &self.dict;
         let plane = &self.plane;
@@ -1134,7 +1133,7 @@ fn install<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Se
 
 /// The correlation term of a particle: the filter's response at its centre relative to the
 /// peak, floored at 0 (so a particle outside the window costs at most `cf_weight`).
-fn cf_term(r: &Response, s: &AffineState) -> f32 {
+fn cf_term(r: &Response, s: &Pose) -> f32 {
     if r.peak > 0.0 {
         (r.at(s.cx, s.cy) / r.peak).clamp(0.0, 1.0)
     } else {
@@ -1163,7 +1162,7 @@ struct LogPrior {
 }
 
 impl LogPrior {
-    fn at(&self, s: &AffineState) -> f32 {
+    fn at(&self, s: &Pose) -> f32 {
         let mut lp = 0.0;
         if self.scale_sigma > 0.0 {
             let ds = (s.scale / self.scale).ln();

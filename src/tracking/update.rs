@@ -143,14 +143,14 @@ mod tests {
     }
 
     fn dictionary() -> Dictionary {
-        use crate::tracking::geometry::{AffineState, BBox};
+        use crate::tracking::geometry::{BBox, Pose};
         use crate::tracking::image::{LumaView, Plane};
         let (w, h) = (100, 80);
         let data: Vec<u8> = (0..w * h).map(|i| ((i % w) * 2 + (i / w)) as u8).collect();
         let v = LumaView::from_u8(&data, w, h, w).unwrap();
         let mut p = Plane::default();
         Plane::decimate(&v, 1, &mut p);
-        let s = AffineState::from_box(&BBox::new(30.0, 30.0, 20.0, 20.0));
+        let s = Pose::from_box(&BBox::new(30.0, 30.0, 20.0, 20.0));
         let mut rng = crate::tracking::rng::TrackerRng::new(1);
         Dictionary::new(&p, &s, 20.0, 20.0, 8, 5, 3, 2.0, 8.0, 20.0, &mut rng)
     }
