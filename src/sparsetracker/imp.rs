@@ -372,6 +372,19 @@ pub struct SparseTracker {
 
 // Requests: what application threads ask for, and the messages that answer them.
 impl SparseTracker {
+    /// A refused target request: the `init-rejected` event `e` (completed with the request's
+    /// box, source and `reason`) and one warning, for every way a box can be refused.
+    fn reject(&self, out: &mut FrameOutcome, mut e: TrackerEvent, req: &Request, reason: &str) {
+        if let Target::Box(b) = &req.target {
+            e.bbox = Some(MessageBox::from(*b));
+        }
+        e.source = Some(req.source);
+        e.reason = Some(reason.to_string());
+        out.events.push(e);
+        out.warnings
+            .push(self.warning(gst::LibraryError::Settings, reason));
+    }
+
     fn request(&self, req: Request) {
         gst::info!(
             CAT,
@@ -641,15 +654,8 @@ impl SparseTracker {
         let (w, h) = state.frame_size();
         let params = settings.params();
         let refused = |state: &mut State, out: &mut FrameOutcome, reason: String| {
-            let mut e = state.event(TrackerEventKind::InitRejected);
-            if let Target::Box(b) = &req.target {
-                e.bbox = Some(MessageBox::from(*b));
-            }
-            e.source = Some(req.source);
-            e.reason = Some(reason.clone());
-            out.events.push(e);
-            out.warnings
-                .push(self.warning(gst::LibraryError::Settings, &reason));
+            let e = state.event(TrackerEventKind::InitRejected);
+            self.reject(out, e, &req, &reason);
             if req.continues_track() {
                 // the old tracker cannot go on in the new geometry
                 state.go_idle();
@@ -919,15 +925,8 @@ impl SparseTracker {
                     m.sources.insert(id, req.source);
                 }
                 Err(reason) => {
-                    let mut e = target_event(frame, size, TrackerEventKind::InitRejected, 0, None);
-                    if let Target::Box(b) = &req.target {
-                        e.bbox = Some(MessageBox::from(*b));
-                    }
-                    e.source = Some(req.source);
-                    e.reason = Some(reason.clone());
-                    out.events.push(e);
-                    out.warnings
-                        .push(self.warning(gst::LibraryError::Settings, &reason));
+                    let e = target_event(frame, size, TrackerEventKind::InitRejected, 0, None);
+                    self.reject(out, e, &req, &reason);
                 }
             }
         }
