@@ -1383,6 +1383,14 @@ fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     })
 }
 
+/// The element and the box `(x, y, w, h)` of a `set-target` or `add-target` emission (GLib
+/// has checked the four doubles against the signal's declared types before the handler).
+fn signal_box(args: &[glib::Value]) -> (super::SparseTracker, BBox) {
+    let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
+    let v = |i: usize| args[i].get::<f64>().expect("signal arg") as f32;
+    (elem, BBox::new(v(1), v(2), v(3), v(4)))
+}
+
 #[glib::object_subclass]
 impl ObjectSubclass for SparseTracker {
     const NAME: &'static str = "GstSparseTracker";
@@ -1403,12 +1411,7 @@ impl ObjectImpl for SparseTracker {
                     .param_types([f64::static_type(); 4])
                     .action()
                     .class_handler(|args| {
-                        let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
-                        let v: Vec<f32> = args[1..5]
-                            .iter()
-                            .map(|a| a.get::<f64>().expect("signal arg") as f32)
-                            .collect();
-                        let bbox = BBox::new(v[0], v[1], v[2], v[3]);
+                        let (elem, bbox) = signal_box(args);
                         elem.imp()
                             .request(Request::new(bbox, TargetSource::SetTarget, 0));
                         None
@@ -1419,12 +1422,8 @@ impl ObjectImpl for SparseTracker {
                     .return_type::<u64>()
                     .action()
                     .class_handler(|args| {
-                        let elem = args[0].get::<super::SparseTracker>().expect("signal arg");
-                        let v: Vec<f32> = args[1..5]
-                            .iter()
-                            .map(|a| a.get::<f64>().expect("signal arg") as f32)
-                            .collect();
-                        let id = elem.imp().add_target(BBox::new(v[0], v[1], v[2], v[3]));
+                        let (elem, bbox) = signal_box(args);
+                        let id = elem.imp().add_target(bbox);
                         Some(id.to_value())
                     })
                     .build(),
