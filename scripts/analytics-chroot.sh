@@ -6,6 +6,8 @@
 #   scripts/analytics-chroot.sh                 # clippy + every test, with --features analytics
 #   scripts/analytics-chroot.sh -- CMD ARGS...  # any command inside the chroot, in the repository
 #   scripts/analytics-chroot.sh --create-only   # only make sure the chroot exists
+#   scripts/analytics-chroot.sh --ci            # what .ci/run runs: clippy, the unit tests and
+#                                               # the analytics and element tests
 #
 # What it does, as root:
 # 1. Creates the chroot once with debootstrap (about 5 minutes and 2.2 GB here), in
@@ -125,8 +127,20 @@ case "${1:-}" in
     cargo test --release --features analytics,fault-injection'
   log "done in $((SECONDS - start)) s"
   ;;
+--ci)
+  # the tests the feature changes (the analytics harness tests, the library's unit tests and
+  # the element's) rather than the whole suite again: CI runs that on the host
+  create_chroot
+  start=$SECONDS
+  run_inside sh -c 'pkg-config --modversion gstreamer-analytics-1.0 |
+      sed "s/^/GStreamer analytics /" &&
+    cargo clippy --release --all-targets --features analytics,fault-injection -- -D warnings &&
+    cargo test --release --features analytics,fault-injection --lib --test analytics \
+      --test element --test element_multi --test safety_net'
+  log "done in $((SECONDS - start)) s"
+  ;;
 *)
-  echo "usage: $0 [--create-only | -- COMMAND ARGS...]" >&2
+  echo "usage: $0 [--create-only | --ci | -- COMMAND ARGS...]" >&2
   exit 2
   ;;
 esac

@@ -2,16 +2,25 @@
 //! GstAnalytics output and input (feature `analytics`, GStreamer >= 1.24; run in the Debian 13
 //! chroot by scripts/analytics-chroot.sh): tracking Mtds related to the right object-detection
 //! Mtds, read back from the buffer; upstream detections read with a class filter and fed to the
-//! manager; and a buffer with our Mtds drawn by `objectdetectionoverlay`.
-//!
-//! Phase 1: the element does not write these yet, so the tests call
-//! `gstsparsetrack::sparsetracker::analytics` directly.
+//! manager; and a buffer with our Mtds drawn by `objectdetectionoverlay`: first through the
+//! library's helpers (`gstsparsetrack::sparsetracker::analytics`), then through the element
+//! (single target and max-targets > 1, seeded and corrected by upstream object detections,
+//! with `analytics-classes`), then the element followed by `objectdetectionoverlay`.
 
+mod element_support;
+
+use element_support::{buffer, drain, rig, scene, target_at, Collected, TS};
 use gst::glib;
-use gst_analytics::{AnalyticsRelationMeta, AnalyticsRelationMetaODExt, RelTypes};
+use gst::prelude::*;
+use gst_analytics::{
+    AnalyticsMetaRefExt, AnalyticsODMtd, AnalyticsRelationMeta, AnalyticsRelationMetaODExt,
+    RelTypes,
+};
+use gst_video::VideoFormat;
 use gstsparsetrack::sparsetracker::analytics::{
     attach_tracks, quark_to_u32, read_detections, read_tracks, AnalyticsTrack,
 };
+use gstsparsetrack::sparsetracker::{TargetSource, TrackerEventKind};
 use gstsparsetrack::tracking::targets::{FrameTimes, TargetStatus, Targets, TargetsConfig};
 use gstsparsetrack::tracking::{BBox, LumaView, TrackerParams};
 
@@ -260,4 +269,220 @@ fn objectdetectionoverlay_draws_our_tracks() {
     assert!(column_drawn(20, 60, 30) > 30, "top edge of the tracked box");
     assert_eq!(column_drawn(100, 140, 30), 0, "lost track drawn");
     assert!(!px(40, 45), "inside the box");
+}
+
+// ---- through the element ----
+
+const EW: u32 = 128;
+const EH: u32 = 96;
+
+/// The scene of frame `i` with upstream ODMtds on it when `detect`: the car where it is and
+/// a "tree" in a corner (which `analytics-classes=car` must leave alone). Returns the
+/// buffer and the car's ODMtd id.
+fn scene_buffer(info: &gst_video::VideoInfo, i: u32, detect: bool) -> (gst::Buffer, Option<u32>) {
+    let (tx, ty) = target_at(i);
+    let mut buf = buffer(info, &scene(EW, EH, tx, ty, TS), i as u64);
+    let car = detect.then(|| {
+        let mut meta = AnalyticsRelationMeta::add(buf.get_mut().unwrap());
+        meta.add_od_mtd(q("tree"), 100, 70, 20, 20, 0.99).unwrap();
+        meta.add_od_mtd(q("car"), tx as i32, ty as i32, TS as i32, TS as i32, 0.8)
+            .unwrap()
+            .id()
+    });
+    (buf, car)
+}
+
+fn running_time(i: u32) -> gst::ClockTime {
+    gst::ClockTime::from_mseconds(i as u64 * 33)
+}
+
+fn centre_err(b: [i32; 4], i: u32) -> f32 {
+    let (tx, ty) = target_at(i);
+    let (cx, cy) = (
+        b[0] as f32 + b[2] as f32 / 2.0,
+        b[1] as f32 + b[3] as f32 / 2.0,
+    );
+    let (ex, ey) = (tx as f32 + TS as f32 / 2.0, ty as f32 + TS as f32 / 2.0);
+    ((cx - ex).powi(2) + (cy - ey).powi(2)).sqrt()
+}
+
+fn collect_into(c: &mut Collected, d: Collected) {
+    c.frames.extend(d.frames);
+    c.events.extend(d.events);
+    c.warnings.extend(d.warnings);
+    c.errors.extend(d.errors);
+}
+
+#[test]
+fn the_element_with_an_init_box_writes_one_tracking_mtd_per_buffer() {
+    let (tx, ty) = target_at(0);
+    let mut r = rig(
+        VideoFormat::Gray8,
+        EW,
+        EH,
+        &[
+            ("init-box", format!("{tx},{ty},{TS},{TS}").to_value()),
+            ("label", "boat".to_value()),
+        ],
+    );
+    for i in 0..20 {
+        let (buf, _) = scene_buffer(&r.info, i, false);
+        r.h.push(buf).unwrap();
+        let out = r.h.pull().unwrap();
+        let tracks = read_tracks(&out);
+        assert_eq!(tracks.len(), 1, "frame {i}");
+        let t = tracks[0];
+        assert_eq!(t.id, 1);
+        assert!(!t.lost);
+        assert_eq!(t.first_seen, gst::ClockTime::ZERO);
+        assert_eq!(t.last_seen, running_time(i), "frame {i}");
+        // our own ODMtd, with the label as class, where the ROI meta is
+        let (_, class, b, conf) = t.od.expect("an ODMtd related to the track");
+        assert_eq!(class, Some(q("boat")));
+        assert!((0.0..=1.0).contains(&conf));
+        assert!(centre_err(b, i) < 3.0, "frame {i}: {b:?}");
+        let rois = element_support::rois(&out, EW, EH);
+        assert_eq!(rois.len(), 1);
+        let (x, y, w, h, ..) = rois[0];
+        assert_eq!(b, [x as i32, y as i32, w as i32, h as i32], "frame {i}");
+    }
+    let c = drain(&r.bus);
+    assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
+}
+
+#[test]
+fn an_idle_element_is_seeded_by_the_most_confident_object_of_the_classes() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        EW,
+        EH,
+        &[("analytics-classes", "bicycle, car".to_value())],
+    );
+    let mut c = Collected::default();
+    for i in 0..12 {
+        let (buf, car) = scene_buffer(&r.info, i, i == 2);
+        r.h.push(buf).unwrap();
+        let out = r.h.pull().unwrap();
+        let tracks = read_tracks(&out);
+        collect_into(&mut c, drain(&r.bus));
+        if i < 2 {
+            assert!(tracks.is_empty(), "frame {i}: nothing to track yet");
+            continue;
+        }
+        assert_eq!(tracks.len(), 1, "frame {i}");
+        let (od, class, b, _) = tracks[0].od.unwrap();
+        assert!(centre_err(b, i) < 3.0, "frame {i}: {b:?}");
+        if let Some(car) = car {
+            // the seed frame's track is related to the detector's ODMtd itself
+            assert_eq!(od, car);
+            assert_eq!(class, Some(q("car")));
+        } else {
+            assert_eq!(
+                class,
+                Some(q("object")),
+                "frame {i}: our own, the label's class"
+            );
+        }
+        assert_eq!(tracks[0].first_seen, running_time(2));
+    }
+    let acquired: Vec<_> = c
+        .events
+        .iter()
+        .filter(|e| e.kind == TrackerEventKind::Acquired)
+        .collect();
+    assert_eq!(acquired.len(), 1, "{:?}", c.events);
+    assert_eq!(acquired[0].source, Some(TargetSource::ObjectDetection));
+    assert_eq!(acquired[0].frame, 3);
+    assert_eq!(
+        r.elem.property::<String>("analytics-classes"),
+        "bicycle,car"
+    );
+}
+
+#[test]
+fn many_targets_are_started_and_corrected_by_objects_and_related_to_them() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        EW,
+        EH,
+        &[
+            ("max-targets", 4u32.to_value()),
+            ("probation-frames", 0u32.to_value()),
+            ("analytics-classes", "car".to_value()),
+        ],
+    );
+    let mut c = Collected::default();
+    for i in 0..31 {
+        let detect = i % 10 == 0;
+        let (buf, car) = scene_buffer(&r.info, i, detect);
+        r.h.push(buf).unwrap();
+        let out = r.h.pull().unwrap();
+        collect_into(&mut c, drain(&r.bus));
+        let tracks = read_tracks(&out);
+        assert_eq!(tracks.len(), 1, "frame {i}: one car, the tree filtered out");
+        let t = tracks[0];
+        assert_eq!(t.id, 1, "frame {i}: the id stays");
+        assert!(!t.lost, "frame {i}");
+        assert_eq!(t.first_seen, gst::ClockTime::ZERO);
+        assert_eq!(t.last_seen, running_time(i));
+        let (od, class, b, _) = t.od.unwrap();
+        // the class comes from the detection that started the track
+        assert_eq!(class, Some(q("car")));
+        match car {
+            Some(car) => assert_eq!(od, car, "frame {i}: related to the detector's ODMtd"),
+            None => assert!(centre_err(b, i) < 3.0, "frame {i}: {b:?}"),
+        }
+        // the tree is related to nothing
+        let meta = out.meta::<AnalyticsRelationMeta>().unwrap();
+        let n_od = meta
+            .iter::<AnalyticsODMtd>()
+            .filter(|m| m.obj_type() == Some(q("tree")))
+            .count();
+        assert_eq!(n_od, usize::from(detect));
+    }
+    assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
+    let acquired: Vec<_> = c
+        .events
+        .iter()
+        .filter(|e| e.kind == TrackerEventKind::Acquired)
+        .collect();
+    assert_eq!(acquired.len(), 1, "{:?}", c.events);
+    assert_eq!(acquired[0].source, Some(TargetSource::ObjectDetection));
+}
+
+#[test]
+fn objectdetectionoverlay_draws_the_elements_tracks() {
+    element_support::init();
+    let (w, h) = (EW, EH);
+    let (tx, ty) = target_at(0);
+    let mut hr = gst_check::Harness::new_parse(&format!(
+        "sparsetracker init-box={tx},{ty},{TS},{TS} particles=120 seed=7 ! objectdetectionoverlay"
+    ));
+    let info = element_support::info(VideoFormat::Bgra, w, h);
+    hr.set_src_caps(info.to_caps().unwrap());
+    hr.play();
+    for i in 0..6 {
+        let input = buffer(
+            &info,
+            &scene(w, h, target_at(i).0, target_at(i).1, TS),
+            i as u64,
+        );
+        let before = input.map_readable().unwrap().to_vec();
+        let out = hr.push_and_pull(input).unwrap();
+        let tracks = read_tracks(&out);
+        assert_eq!(tracks.len(), 1, "frame {i}: the meta passes the overlay");
+        let [bx, by, bw, _] = tracks[0].od.unwrap().2;
+        let map = out.map_readable().unwrap();
+        let changed = |x: i32, y: i32| {
+            let k = ((y as u32 * w + x as u32) * 4) as usize;
+            map[k..k + 3] != before[k..k + 3]
+        };
+        // the overlay drew the top edge of our box; a far corner is untouched
+        let drawn = (bx..bx + bw).filter(|&x| changed(x, by)).count();
+        assert!(
+            drawn as i32 > bw / 2,
+            "frame {i}: {drawn} of {bw} top-edge pixels drawn"
+        );
+        assert!(!changed(w as i32 - 2, h as i32 - 2));
+    }
 }

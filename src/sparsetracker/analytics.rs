@@ -30,6 +30,7 @@ use crate::tracking::BBox;
 /// One track of a frame, as written into the relation meta.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnalyticsTrack {
+    /// The track id (the TrackingMtd's tracking id).
     pub id: u64,
     /// Frame pixels; rounded and clamped to the frame for our own ODMtd.
     pub bbox: BBox,
@@ -37,8 +38,11 @@ pub struct AnalyticsTrack {
     pub confidence: f32,
     /// Class of our own ODMtd (e.g. the element's `label`, or the detection's class).
     pub class: glib::Quark,
+    /// Running time of the track's first frame.
     pub first_seen: gst::ClockTime,
+    /// Running time of the last frame it was tracked.
     pub last_seen: gst::ClockTime,
+    /// The tracker searches for it (the TrackingMtd's lost flag; no ODMtd).
     pub lost: bool,
     /// The upstream ODMtd (id in this buffer's relation meta) the track was matched to.
     pub upstream_od: Option<u32>,
@@ -98,8 +102,11 @@ pub fn quark_from_u32(v: u32) -> Option<glib::Quark> {
 /// to (upstream or ours; `None` when lost).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct AttachedTrack {
+    /// The track id.
     pub id: u64,
+    /// Id of its TrackingMtd in the buffer's relation meta.
     pub tracking_mtd: u32,
+    /// Id of the ODMtd related to it.
     pub od_mtd: Option<u32>,
     /// The ODMtd is ours (no upstream one matched).
     pub own_od: bool,
@@ -178,7 +185,9 @@ fn pixel_box(b: &BBox, w: u32, h: u32) -> [i32; 4] {
 /// behind each (same order).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct UpstreamObjects {
+    /// The objects as detections for the manager.
     pub detections: Vec<Detection>,
+    /// The ODMtd id behind each detection.
     pub od_ids: Vec<u32>,
 }
 
@@ -219,12 +228,102 @@ pub fn read_detections(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Upst
     out
 }
 
+/// At most this many upstream ODMtds are read per buffer (as for ROI metas, see
+/// [`MAX_ROIS_READ`](super::meta::MAX_ROIS_READ)): a buffer with huge metas costs a bounded time.
+pub const MAX_OBJECTS_READ: usize = 16_384;
+
+/// Two boxes this close are one object given twice (an ROI meta and an ODMtd from the same
+/// detector): the ODMtd is then kept as the ROI detection's, not read a second time.
+const SAME_OBJECT_IOU: f32 = 0.9;
+
+/// The frame's detections for the manager: the ROI detections `rois` first, then the
+/// buffer's ODMtds of `classes` (all when empty) that are not an ROI given again, with the
+/// ODMtd behind each detection (same order; `None` for an ROI without one).
+pub fn with_upstream_objects(
+    buffer: &gst::BufferRef,
+    mut rois: Vec<Detection>,
+    classes: &[glib::Quark],
+) -> (Vec<Detection>, Vec<Option<u32>>) {
+    let n_rois = rois.len();
+    let mut od_of = vec![None; n_rois];
+    let objects = read_detections(buffer, classes);
+    for (d, od) in objects
+        .detections
+        .into_iter()
+        .zip(objects.od_ids)
+        .take(MAX_OBJECTS_READ)
+    {
+        let twin = (0..n_rois)
+            .find(|&i| od_of[i].is_none() && rois[i].bbox.iou(&d.bbox) >= SAME_OBJECT_IOU);
+        match twin {
+            Some(i) => od_of[i] = Some(od),
+            None => {
+                rois.push(d);
+                od_of.push(Some(od));
+            }
+        }
+    }
+    (rois, od_of)
+}
+
+/// The upstream object that seeds an idle single-target element: the most confident ODMtd
+/// of `classes` (all when empty) with a usable box, and its id.
+pub fn find_seed(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Option<(BBox, u32)> {
+    let objects = read_detections(buffer, classes);
+    objects
+        .detections
+        .iter()
+        .zip(&objects.od_ids)
+        .take(MAX_OBJECTS_READ)
+        .filter(|(d, _)| d.bbox.is_finite() && d.bbox.w > 0.0 && d.bbox.h > 0.0)
+        .max_by(|(a, _), (b, _)| a.confidence.total_cmp(&b.confidence))
+        .map(|(d, &od)| (d.bbox, od))
+}
+
+/// The first-seen and last-seen running times of the single-target element's track.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct TrackTimes {
+    id: u64,
+    first_seen: gst::ClockTime,
+    last_seen: gst::ClockTime,
+}
+
+impl TrackTimes {
+    /// Notes a frame of track `id` at `running_time`: a new id starts its times there (0 for
+    /// a buffer without one), and a tracked frame with a running time moves `last_seen` to it.
+    /// A time before `first_seen` (running time starts again after a flushing seek) moves
+    /// `first_seen` back with it, so that first ≤ last always. Returns both.
+    pub fn update(
+        &mut self,
+        id: u64,
+        running_time: Option<gst::ClockTime>,
+        tracked: bool,
+    ) -> (gst::ClockTime, gst::ClockTime) {
+        if self.id != id {
+            let now = running_time.unwrap_or(gst::ClockTime::ZERO);
+            *self = TrackTimes {
+                id,
+                first_seen: now,
+                last_seen: now,
+            };
+        } else if let (true, Some(now)) = (tracked, running_time) {
+            self.first_seen = self.first_seen.min(now);
+            self.last_seen = now;
+        }
+        (self.first_seen, self.last_seen)
+    }
+}
+
 /// One TrackingMtd read back from a buffer, with the ODMtd related to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReadTrack {
+    /// The tracking id.
     pub id: u64,
+    /// Running time of the track's first frame.
     pub first_seen: gst::ClockTime,
+    /// Running time of the last frame it was seen.
     pub last_seen: gst::ClockTime,
+    /// The lost flag.
     pub lost: bool,
     /// The ODMtd with a `RELATE_TO` relation to the tracking Mtd: id, class, box, confidence.
     pub od: Option<(u32, Option<glib::Quark>, [i32; 4], f32)>,
@@ -285,6 +384,23 @@ mod tests {
             pixel_box(&BBox::new(f32::NAN, 0.0, 1.0, 1.0), 100, 100)[2],
             0
         );
+    }
+
+    #[test]
+    fn track_times_start_with_a_new_id_and_move_while_tracked() {
+        let t = |ms| Some(gst::ClockTime::from_mseconds(ms));
+        let ms = gst::ClockTime::from_mseconds;
+        let mut times = TrackTimes::default();
+        assert_eq!(times.update(1, t(100), true), (ms(100), ms(100)));
+        assert_eq!(times.update(1, t(200), true), (ms(100), ms(200)));
+        // lost frames keep the last time it was seen
+        assert_eq!(times.update(1, t(300), false), (ms(100), ms(200)));
+        // a buffer without running time leaves them
+        assert_eq!(times.update(1, None, true), (ms(100), ms(200)));
+        // running time starting again (after a flushing seek) keeps first <= last
+        assert_eq!(times.update(1, t(50), true), (ms(50), ms(50)));
+        assert_eq!(times.update(2, t(400), true), (ms(400), ms(400)));
+        assert_eq!(times.update(3, None, false), (ms(0), ms(0)));
     }
 
     #[test]

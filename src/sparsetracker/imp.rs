@@ -14,6 +14,8 @@ use gst_base::prelude::*;
 use gst_base::subclass::prelude::*;
 use gst_video::subclass::prelude::*;
 
+#[cfg(feature = "analytics")]
+use super::analytics::{self, AnalyticsTrack};
 use super::meta::{self, MotRow, ResultsRow, ResultsWriter, RoiOutput};
 use super::overlay::{self, Rect};
 use super::settings::{self, parse_box, Settings};
@@ -115,6 +117,9 @@ struct Multi {
     /// Where each track was last tracked: a lost one is drawn there, a terminated one reported
     /// there.
     seen: HashMap<u64, BBox>,
+    /// What kind of upstream detection started each live track a detection started (an ROI
+    /// meta or an object-detection Mtd), for its `acquired` message.
+    started_by: HashMap<u64, TargetSource>,
 }
 
 impl Multi {
@@ -122,6 +127,7 @@ impl Multi {
         self.targets.reset();
         self.sources.clear();
         self.seen.clear();
+        self.started_by.clear();
     }
 }
 
@@ -182,6 +188,12 @@ struct State {
     /// The `results-location` the CSV was opened for; another value switches files.
     results_for: Option<String>,
     upstream: Upstream,
+    /// The single target's first/last seen running times, for its tracking Mtd.
+    #[cfg(feature = "analytics")]
+    track_times: analytics::TrackTimes,
+    /// The upstream object-detection Mtd that seeded the single target on this buffer.
+    #[cfg(feature = "analytics")]
+    seed_od: Option<u32>,
 }
 
 impl State {
@@ -204,6 +216,10 @@ impl State {
             results: None,
             results_for: None,
             upstream: Upstream::Unknown,
+            #[cfg(feature = "analytics")]
+            track_times: analytics::TrackTimes::default(),
+            #[cfg(feature = "analytics")]
+            seed_od: None,
         }
     }
 
@@ -308,6 +324,9 @@ struct FrameReport {
     /// max-targets > 1: every reported target (the fields above then describe the first
     /// tracked one).
     targets: Option<Vec<TargetOut>>,
+    /// The tracks as GstAnalytics tracking Mtds (empty on skipped buffers).
+    #[cfg(feature = "analytics")]
+    analytics: Vec<AnalyticsTrack>,
 }
 
 impl FrameReport {
@@ -323,6 +342,8 @@ impl FrameReport {
             parent_id: state.parent_id,
             skipped: None,
             targets: None,
+            #[cfg(feature = "analytics")]
+            analytics: Vec::new(),
         }
     }
 
@@ -606,6 +627,16 @@ impl SparseTracker {
             meta::find_seed_roi(buf, &settings.seed_roi_type)
                 .map(|(bbox, id)| Request::new(bbox, TargetSource::Roi, id))
         });
+        // then, with GstAnalytics, the most confident upstream object of the classes asked for
+        #[cfg(feature = "analytics")]
+        let request = request.or_else(|| {
+            if state.tracker.is_some() {
+                return None;
+            }
+            let (bbox, od) = analytics::find_seed(buf, &settings.analytics_classes)?;
+            state.seed_od = Some(od);
+            Some(Request::new(bbox, TargetSource::ObjectDetection, 0))
+        });
         let mut output = None;
         if let Some(req) = request {
             output = self.start_track(state, settings, &luma, req, &mut out);
@@ -626,6 +657,10 @@ impl SparseTracker {
         drop(vframe);
         state.scratch = scratch;
         out.report = self.report(state, settings, output, &info, &mut out.events);
+        #[cfg(feature = "analytics")]
+        {
+            out.report.analytics = single_track_analytics(state, &out.report, times, settings);
+        }
         Ok(out)
     }
 
@@ -931,6 +966,11 @@ impl SparseTracker {
             }
         }
         let detections = meta::detections(buf, &settings.seed_roi_type);
+        // detections at or past n_rois are upstream object-detection Mtds
+        let n_rois = detections.len();
+        #[cfg(feature = "analytics")]
+        let (detections, od_of) =
+            analytics::with_upstream_objects(buf, detections, &settings.analytics_classes);
         let ft = FrameTimes {
             stream_time: times.stream_time.map(|t| t.nseconds()),
             running_time: times.running_time.map(|t| t.nseconds()),
@@ -976,6 +1016,16 @@ impl SparseTracker {
                 c.ignored,
                 c.capped
             );
+        }
+        for t in &report.tracks {
+            if let (TrackSource::Detection, Some(i)) = (t.source, t.matched) {
+                // a track is matched to the detection that starts it, on its first frame
+                m.started_by.entry(t.id).or_insert(if i < n_rois {
+                    TargetSource::Roi
+                } else {
+                    TargetSource::ObjectDetection
+                });
+            }
         }
         let outs: Vec<TargetOut> = report
             .tracks
@@ -1026,7 +1076,9 @@ impl SparseTracker {
                         TrackSource::Added => {
                             m.sources.remove(&id).unwrap_or(TargetSource::AddTarget)
                         }
-                        TrackSource::Detection => TargetSource::Roi,
+                        TrackSource::Detection => {
+                            m.started_by.get(&id).copied().unwrap_or(TargetSource::Roi)
+                        }
                     });
                     e
                 }
@@ -1034,6 +1086,7 @@ impl SparseTracker {
                 EventKind::Reacquired { .. } => event(TrackerEventKind::Reacquired),
                 EventKind::Terminated { reason } => {
                     m.seen.remove(&id);
+                    m.started_by.remove(&id);
                     let mut e = event(TrackerEventKind::Terminated);
                     e.reason = Some(match reason {
                         TerminateReason::Timeout => "timeout".to_string(),
@@ -1056,6 +1109,18 @@ impl SparseTracker {
             out.events.push(e);
         }
         self.summarise(state, outs, out);
+        #[cfg(feature = "analytics")]
+        {
+            let class = class_quark(&settings.label);
+            out.report.analytics = report
+                .tracks
+                .iter()
+                .filter_map(|t| {
+                    let od = t.matched.and_then(|i| od_of.get(i).copied().flatten());
+                    AnalyticsTrack::from_report(t, od, class)
+                })
+                .collect();
+        }
     }
 
     /// The single-target fields of a multi-target frame: the first tracked target (by id),
@@ -1151,6 +1216,12 @@ impl SparseTracker {
         drag: Option<Drag>,
     ) {
         let (fw, fh) = (info.width(), info.height());
+        #[cfg(feature = "analytics")]
+        if !report.analytics.is_empty() {
+            if let Err(e) = analytics::attach_tracks(buf, &report.analytics, fw, fh) {
+                gst::warning!(CAT, imp = self, "cannot add the analytics meta: {}", e);
+            }
+        }
         if let Some(targets) = &report.targets {
             self.annotate_targets(buf, info, settings, targets, drag);
             return;
@@ -1372,6 +1443,41 @@ impl SparseTracker {
     }
 }
 
+/// The class of our own object-detection Mtds: the `label` (`object` when empty).
+#[cfg(feature = "analytics")]
+fn class_quark(label: &str) -> glib::Quark {
+    glib::Quark::from_str(if label.is_empty() { "object" } else { label })
+}
+
+/// The single target of a buffer as a tracking Mtd: tracked (related to the upstream
+/// object that seeded it on this buffer, or to an object-detection Mtd of our own) or lost.
+#[cfg(feature = "analytics")]
+fn single_track_analytics(
+    state: &mut State,
+    r: &FrameReport,
+    times: &BufferTimes,
+    settings: &Settings,
+) -> Vec<AnalyticsTrack> {
+    let od = state.seed_od.take();
+    let tracked = r.status == SparseTrackerState::Tracking && r.bbox.is_some();
+    let bbox = match (r.track_id, r.bbox.or(r.lost_box)) {
+        (1.., Some(b)) if r.status != SparseTrackerState::Idle => b,
+        _ => return Vec::new(),
+    };
+    let id = r.track_id as u64;
+    let (first_seen, last_seen) = state.track_times.update(id, times.running_time, tracked);
+    vec![AnalyticsTrack {
+        id,
+        bbox,
+        confidence: r.confidence.clamp(0.0, 1.0),
+        class: class_quark(&settings.label),
+        first_seen,
+        last_seen,
+        lost: !tracked,
+        upstream_od: od.filter(|_| tracked),
+    }]
+}
+
 /// Runs tracker code with panics caught: the element is a library inside someone's pipeline,
 /// so a defect in the tracker must cost the track, never the stream.
 fn guarded<T>(f: impl FnOnce() -> T) -> Result<T, String> {
@@ -1577,6 +1683,7 @@ impl BaseTransformImpl for SparseTracker {
                 targets,
                 sources: HashMap::new(),
                 seen: HashMap::new(),
+                started_by: HashMap::new(),
             });
         }
         let results_error = state.switch_results(&settings.results_location);

@@ -565,6 +565,11 @@ pub enum TargetSource {
     Recovery,
     #[enum_value(name = "The add-target action signal", nick = "add-target")]
     AddTarget,
+    #[enum_value(
+        name = "An upstream object-detection analytics meta (GStreamer 1.24+ builds)",
+        nick = "object-detection"
+    )]
+    ObjectDetection,
 }
 
 /// Why a buffer was passed on untracked (the `skipped` field of the per-frame message and

@@ -84,6 +84,9 @@ pub(super) struct Settings {
     /// 0 = off.
     pub(super) max_missed_detections: u32,
     pub(super) min_detection_confidence: f64,
+    /// `analytics-classes`: object-detection classes read as detections (all when empty).
+    #[cfg(feature = "analytics")]
+    pub(super) analytics_classes: Vec<glib::Quark>,
     /// Test-only: frames at which the tracker is made to panic (`fault-frames`).
     #[cfg(feature = "fault-injection")]
     pub(super) fault_frames: Vec<u64>,
@@ -112,6 +115,8 @@ impl Default for Settings {
             lost_timeout: Some(DEFAULT_LOST_TIMEOUT_NS as u64),
             max_missed_detections: DEFAULT_MAX_MISSED_DETECTIONS,
             min_detection_confidence: DEFAULT_MIN_DETECTION_CONFIDENCE,
+            #[cfg(feature = "analytics")]
+            analytics_classes: Vec::new(),
             #[cfg(feature = "fault-injection")]
             fault_frames: Vec::new(),
         }
@@ -214,6 +219,16 @@ impl Settings {
             "min-detection-confidence" => {
                 s.min_detection_confidence = value.get().expect("type checked upstream")
             }
+            #[cfg(feature = "analytics")]
+            "analytics-classes" => {
+                s.analytics_classes = string()
+                    .unwrap_or_default()
+                    .split(',')
+                    .map(str::trim)
+                    .filter(|c| !c.is_empty())
+                    .map(glib::Quark::from_str)
+                    .collect()
+            }
             #[cfg(feature = "fault-injection")]
             "fault-frames" => {
                 s.fault_frames = string()
@@ -256,6 +271,14 @@ impl Settings {
                 .to_value(),
             "max-missed-detections" => s.max_missed_detections.to_value(),
             "min-detection-confidence" => s.min_detection_confidence.to_value(),
+            #[cfg(feature = "analytics")]
+            "analytics-classes" => s
+                .analytics_classes
+                .iter()
+                .map(|q| q.as_str().as_str())
+                .collect::<Vec<_>>()
+                .join(",")
+                .to_value(),
             #[cfg(feature = "fault-injection")]
             "fault-frames" => s
                 .fault_frames
@@ -570,6 +593,14 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .read_only()
             .build(),
     ]);
+    #[cfg(feature = "analytics")]
+    v.push(
+        glib::ParamSpecString::builder("analytics-classes")
+            .nick("Analytics classes")
+            .blurb("GStreamer 1.24+ builds only: classes (comma-separated, e.g. \"car,truck\") of the upstream object-detection analytics metas read as detections, like region-of-interest metas; empty = every class")
+            .mutable_playing()
+            .build(),
+    );
     #[cfg(feature = "fault-injection")]
     v.push(
         glib::ParamSpecString::builder("fault-frames")
