@@ -23,7 +23,7 @@ fn bench_core(c: &mut Criterion) {
     let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
     let frames = frames::load_grey(&seq.frames[..FRAMES + 1]);
     let r = seq.init_box().unwrap();
-    let init = BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32);
+    let init = BBox::new(r.x, r.y, r.w, r.h);
     let mut group = c.benchmark_group("core-CarChase2-P600");
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(20));
@@ -65,7 +65,7 @@ fn bench_warp(c: &mut Criterion) {
     let mut plane = Plane::default();
     Plane::decimate(&view, 8, &mut plane);
     let r = seq.init_box().unwrap();
-    let base = Pose::from_box(&BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32));
+    let base = Pose::from_box(&BBox::new(r.x, r.y, r.w, r.h));
     let states: Vec<Pose> = (0..600)
         .map(|i| {
             let t = i as f32;
@@ -83,7 +83,7 @@ fn bench_warp(c: &mut Criterion) {
     group.bench_function("P600-32x32", |b| {
         b.iter(|| {
             for s in &states {
-                warp_patch(&plane, s, r.w as f32, r.h as f32, 32, &mut out);
+                warp_patch(&plane, s, r.w, r.h, 32, &mut out);
                 std::hint::black_box(&out);
             }
         })
@@ -111,8 +111,8 @@ fn bench_parts(c: &mut Criterion) {
     let f = frames::load_grey(&seq.frames[..2]);
     let (v0, v1) = (f[0].view(), f[1].view());
     let r = seq.init_box().unwrap();
-    let (cx, cy) = ((r.x + r.w / 2.0) as f32, (r.y + r.h / 2.0) as f32);
-    let size = ((r.w * r.h) as f32).sqrt();
+    let (cx, cy) = (r.x + r.w / 2.0, r.y + r.h / 2.0);
+    let size = (r.w * r.h).sqrt();
     let mut group = c.benchmark_group("parts-CarChase2");
     group.bench_function("camera-motion", |b| {
         let mut cm = CameraMotion::new();
@@ -136,12 +136,12 @@ fn bench_parts(c: &mut Criterion) {
     let mut pyr = Pyramid::default();
     group.bench_function("pyramid", |b| b.iter(|| pyr.build(&v1, base)));
     pyr.build(&v1, base);
-    cf.train(&pyr, cx, cy, side, (r.w as f32, r.h as f32), 1.0);
+    cf.train(&pyr, cx, cy, side, (r.w, r.h), 1.0);
     group.bench_function("cf-detect", |b| {
         b.iter(|| std::hint::black_box(cf.detect(&pyr, cx + 3.0, cy, side)))
     });
     group.bench_function("cf-train", |b| {
-        b.iter(|| cf.train(&pyr, cx, cy, side, (r.w as f32, r.h as f32), 0.02))
+        b.iter(|| cf.train(&pyr, cx, cy, side, (r.w, r.h), 0.02))
     });
     group.bench_function("cf-wide-search", |b| {
         b.iter(|| std::hint::black_box(cf.detect_wide(&pyr, cx, cy, side, 3)))

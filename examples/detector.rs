@@ -15,7 +15,7 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use gstsparsetrack::eval::{summarize, Rect, Sequence};
+use gstsparsetrack::eval::{summarize, Sequence};
 use gstsparsetrack::tracking::targets::{
     Detection, FrameTimes, TargetStatus, Targets, TargetsConfig,
 };
@@ -27,13 +27,12 @@ mod frames;
 const FRAME_NS: u64 = 33_333_333;
 
 struct Run {
-    boxes: Vec<Option<Rect>>,
+    boxes: Vec<Option<BBox>>,
     ids: BTreeSet<u64>,
     corrections: usize,
 }
 
 fn run(seq: &Sequence, every: usize, seed: u64) -> Run {
-    let to_bbox = |r: &Rect| BBox::new(r.x as f32, r.y as f32, r.w as f32, r.h as f32);
     let params = TrackerParams {
         seed,
         ..TrackerParams::default()
@@ -51,14 +50,14 @@ fn run(seq: &Sequence, every: usize, seed: u64) -> Run {
         corrections: 0,
     };
     if let Some(first) = seq.init_box() {
-        targets.add_target(to_bbox(&first)).expect("room");
+        targets.add_target(first).expect("room");
     }
     for (k, path) in seq.frames.iter().enumerate() {
         let f = &frames::load_grey(std::slice::from_ref(path))[0];
         let view = LumaView::from_u8(&f.data, f.width, f.height, f.width).expect("packed frame");
         let dets: Vec<Detection> = match seq.groundtruth.get(k).copied().flatten() {
             Some(r) if every > 0 && k > 0 && k.is_multiple_of(every) => {
-                vec![Detection::new(to_bbox(&r), 1.0)]
+                vec![Detection::new(r, 1.0)]
             }
             _ => Vec::new(),
         };
@@ -88,14 +87,7 @@ fn run(seq: &Sequence, every: usize, seed: u64) -> Run {
             .iter()
             .filter(|t| t.corrected && k > 0)
             .count();
-        out.boxes.push(tracked.map(|t| {
-            Rect::new(
-                t.bbox.x as f64,
-                t.bbox.y as f64,
-                t.bbox.w as f64,
-                t.bbox.h as f64,
-            )
-        }));
+        out.boxes.push(tracked.map(|t| t.bbox));
     }
     out
 }

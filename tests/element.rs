@@ -563,7 +563,7 @@ fn tracker_params_reach_the_tracker() {
             .frames
             .iter()
             .map(|m| m.bbox.unwrap())
-            .map(|b| (b.x, b.y, b.width, b.height))
+            .map(|b| (b.x, b.y, b.w, b.h))
             .collect::<Vec<_>>()
     };
     let base = run(None);
@@ -637,11 +637,7 @@ fn a_lost_target_is_drawn_dashed_and_the_label_shows_id_and_confidence() {
                 .find(|e| e.kind == TrackerEventKind::Lost)
                 .and_then(|e| e.bbox)
                 .expect("lost event with the last box");
-            let (bx, by, bw) = (
-                b.x.round() as u32,
-                b.y.round() as u32,
-                b.width.round() as u32,
-            );
+            let (bx, by, bw) = (b.x.round() as u32, b.y.round() as u32, b.w.round() as u32);
             let edge = row(&img, by);
             let seg = &edge[bx as usize..(bx + bw).min(W) as usize];
             let dashes = seg.iter().filter(|&&v| v == 128).count();

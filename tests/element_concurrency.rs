@@ -15,14 +15,15 @@ use gstsparsetrack::sparsetracker::SparseTrackerState;
 
 /// The output invariant of every reported box.
 fn assert_sane(c: &Collected, w: f64, h: f64) {
+    let (w, h) = (w as f32, h as f32);
     assert!(c.errors.is_empty(), "{:?}", c.errors);
     for m in &c.frames {
         if let Some(b) = m.bbox {
             assert!(
-                b.x >= 0.0 && b.y >= 0.0 && b.x + b.width <= w && b.y + b.height <= h,
+                b.x >= 0.0 && b.y >= 0.0 && b.x + b.w <= w && b.y + b.h <= h,
                 "{m:?}"
             );
-            assert!(b.width >= 4.0 && b.height >= 4.0, "{m:?}");
+            assert!(b.w >= 4.0 && b.h >= 4.0, "{m:?}");
             assert_eq!(m.state, SparseTrackerState::Tracking, "{m:?}");
         }
     }

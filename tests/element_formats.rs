@@ -38,7 +38,7 @@ fn run_format(format: VideoFormat, padded: bool, frames: u32) -> Vec<(f64, f64, 
         .iter()
         .map(|m| {
             let b = m.bbox.unwrap();
-            (b.x, b.y, b.width, b.height)
+            (b.x as f64, b.y as f64, b.w as f64, b.h as f64)
         })
         .collect()
 }
@@ -98,7 +98,7 @@ fn videoconvert_boxes(format: &str, w: u32, h: u32, frames: u32) -> Vec<(f64, f6
         .iter()
         .map(|m| {
             let b = m.bbox.unwrap_or_else(|| panic!("{format} {w}x{h}: {m:?}"));
-            (b.x, b.y, b.width, b.height)
+            (b.x as f64, b.y as f64, b.w as f64, b.h as f64)
         })
         .collect()
 }

@@ -172,7 +172,7 @@ fn three_objects_keep_their_ids_and_a_detection_after_a_loss_restores_the_id() {
     assert_eq!(acquired.len(), 3, "{acquired:?}");
     let mut id_of = HashMap::new();
     for e in &acquired {
-        let b = BBox::from(e.bbox.unwrap());
+        let b = e.bbox.unwrap();
         let o = (0..3)
             .max_by(|&a, &bb| {
                 b.iou(&truth(a, e.frame as u32 - 1))
@@ -260,7 +260,7 @@ fn boxes_do_not_depend_on_the_thread_count() {
             .map(|m| {
                 m.targets
                     .iter()
-                    .map(|t| (t.id, t.state, t.bbox.map(|b| (b.x, b.y, b.width, b.height))))
+                    .map(|t| (t.id, t.state, t.bbox.map(|b| (b.x, b.y, b.w, b.h))))
                     .collect::<Vec<_>>()
             })
             .collect::<Vec<_>>()
@@ -467,7 +467,7 @@ fn bad_detections_are_ignored_clamped_or_capped_never_a_crash() {
     let t = &d.frames[0].targets[0];
     let b = t.bbox.unwrap();
     assert!(
-        b.x + b.width <= MW as f64 + 1e-3 && b.x >= MW as f64 - 26.0,
+        b.x + b.w <= MW as f32 + 1e-3 && b.x >= MW as f32 - 26.0,
         "{t:?}"
     );
     assert_eq!(t.parent_id, 7);

@@ -56,7 +56,7 @@ fn caps_change_rescales_and_continues() {
     assert_eq!(resized[0].old_frame_size, Some((2 * W, 2 * H)));
     assert_eq!((resized[0].frame_width, resized[0].frame_height), (w2, h2));
     let b = resized[0].bbox.unwrap();
-    assert!(b.width < 28.0 && b.width > 20.0, "box rescaled: {b:?}");
+    assert!(b.w < 28.0 && b.w > 20.0, "box rescaled: {b:?}");
     assert!(c
         .events
         .iter()
@@ -366,7 +366,7 @@ fn flushing_seeks_in_a_loop_while_playing() {
         .any(|e| e.source == Some(TargetSource::Flush)));
     for m in &c.frames {
         if let Some(b) = m.bbox {
-            assert!(b.x >= 0.0 && b.y >= 0.0 && b.x + b.width <= 96.0 && b.y + b.height <= 72.0);
+            assert!(b.x >= 0.0 && b.y >= 0.0 && b.x + b.w <= 96.0 && b.y + b.h <= 72.0);
         }
     }
 }
@@ -494,10 +494,10 @@ fn assert_decoder_errors_only(c: &Collected, what: &str) {
     for m in &c.frames {
         if let Some(b) = m.bbox {
             assert!(
-                b.x >= 0.0 && b.y >= 0.0 && b.x + b.width <= 160.0 && b.y + b.height <= 120.0,
+                b.x >= 0.0 && b.y >= 0.0 && b.x + b.w <= 160.0 && b.y + b.h <= 120.0,
                 "{what}: {m:?}"
             );
-            assert!(b.width >= 4.0 && b.height >= 4.0, "{what}: {m:?}");
+            assert!(b.w >= 4.0 && b.h >= 4.0, "{what}: {m:?}");
         }
     }
 }

@@ -118,7 +118,7 @@ fn synthetic_sequence_cvtracker_end_to_end() {
     assert_eq!(boxes.len(), 40);
     assert_eq!(
         boxes[0],
-        Some(gstsparsetrack::eval::Rect::new(30.0, 40.0, 28.0, 28.0))
+        Some(gstsparsetrack::eval::BBox::new(30.0, 40.0, 28.0, 28.0))
     );
     assert!(out.join("mosse/synth.txt").is_file());
     // tables, JSON and plots

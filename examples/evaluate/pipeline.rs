@@ -7,7 +7,7 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use gst::prelude::*;
-use gstsparsetrack::eval::{Rect, Sequence};
+use gstsparsetrack::eval::{BBox, Sequence};
 use indicatif::ProgressBar;
 
 use super::cli::{Kind, TrackerSpec};
@@ -19,7 +19,7 @@ pub const FPS_N: i32 = 30;
 #[derive(Debug, Clone)]
 pub struct RunResult {
     /// One box per frame (the previous box where the tracker reported none).
-    pub boxes: Vec<Option<Rect>>,
+    pub boxes: Vec<Option<BBox>>,
     /// Frames (after the first) where the tracker reported no box.
     pub failures: usize,
     /// Wall time from PLAYING to EOS.
@@ -157,7 +157,7 @@ fn tracker_elements(
 }
 
 /// The initial box, rounded to whole pixels (width/height at least 1).
-pub fn rounded_init(r: &Rect) -> (u32, u32, u32, u32) {
+pub fn rounded_init(r: &BBox) -> (u32, u32, u32, u32) {
     let x = r.x.round().max(0.0);
     let y = r.y.round().max(0.0);
     let w = r.w.round().max(1.0);
@@ -200,7 +200,7 @@ pub fn check_frames(frames: &[PathBuf]) -> Result<(), String> {
 #[derive(Debug, Default)]
 struct Collected {
     /// Per frame: `None` = no buffer arrived; `Some(None)` = buffer without ROI.
-    frames: Vec<Option<Option<Rect>>>,
+    frames: Vec<Option<Option<BBox>>>,
 }
 
 fn frame_duration() -> gst::ClockTime {
@@ -275,7 +275,7 @@ pub fn run(
                     .find(|m| m.roi_type() == roi_type_owned)
                     .map(|m| {
                         let (x, y, w, h) = m.rect();
-                        Rect::new(x as f64, y as f64, w as f64, h as f64)
+                        BBox::new(x as f32, y as f32, w as f32, h as f32)
                     });
                 if let Some(i) = idx {
                     let mut c = coll.lock().unwrap();
@@ -351,17 +351,17 @@ pub fn run(
     })
 }
 
-fn init_rect_rounded(init: (u32, u32, u32, u32)) -> Rect {
-    Rect::new(init.0 as f64, init.1 as f64, init.2 as f64, init.3 as f64)
+fn init_rect_rounded(init: (u32, u32, u32, u32)) -> BBox {
+    BBox::new(init.0 as f32, init.1 as f32, init.2 as f32, init.3 as f32)
 }
 
 /// Turns the appsink output into one box per frame; a frame without output buffer is an
 /// error naming its file, a buffer without box keeps the previous box and is a failure.
 fn assemble(
     frames: &[PathBuf],
-    collected: &[Option<Option<Rect>>],
-    init: &Rect,
-) -> Result<(Vec<Option<Rect>>, usize), String> {
+    collected: &[Option<Option<BBox>>],
+    init: &BBox,
+) -> Result<(Vec<Option<BBox>>, usize), String> {
     let mut boxes = Vec::with_capacity(collected.len());
     let mut failures = 0;
     let mut last = *init;

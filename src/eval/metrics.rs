@@ -23,33 +23,44 @@
 //!   ground truth; a tracker that reports its initial box there gets the same score).
 #![warn(missing_docs)]
 
-use super::otb::Rect;
+use crate::tracking::BBox;
 
 /// Centre-error threshold for the headline precision score, in pixels.
 pub const PRECISION_THRESHOLD_PX: f64 = 20.0;
 /// IoU threshold for the headline success score (counted when IoU is strictly greater).
 pub const SUCCESS_THRESHOLD: f64 = 0.5;
 
-/// Intersection over union of two boxes; 0 when either is empty or not finite.
-pub fn iou(a: &Rect, b: &Rect) -> f64 {
-    if !(a.is_finite() && b.is_finite()) || a.area() <= 0.0 || b.area() <= 0.0 {
+/// The box's edges and size in f64, as the OTB toolkit computes its metrics.
+fn wide(b: &BBox) -> [f64; 4] {
+    [b.x, b.y, b.w, b.h].map(f64::from)
+}
+
+/// Intersection over union of two boxes (computed in f64); 0 when either is empty or not
+/// finite.
+pub fn iou(a: &BBox, b: &BBox) -> f64 {
+    if !(a.is_finite() && b.is_finite()) {
         return 0.0;
     }
-    let iw = (a.x + a.w).min(b.x + b.w) - a.x.max(b.x);
-    let ih = (a.y + a.h).min(b.y + b.h) - a.y.max(b.y);
+    let ([ax, ay, aw, ah], [bx, by, bw, bh]) = (wide(a), wide(b));
+    let (area_a, area_b) = (aw.max(0.0) * ah.max(0.0), bw.max(0.0) * bh.max(0.0));
+    if area_a <= 0.0 || area_b <= 0.0 {
+        return 0.0;
+    }
+    let iw = (ax + aw).min(bx + bw) - ax.max(bx);
+    let ih = (ay + ah).min(by + bh) - ay.max(by);
     if iw <= 0.0 || ih <= 0.0 {
         return 0.0;
     }
     let inter = iw * ih;
     // Rounding in x + w - x can push identical boxes a hair above 1.
-    (inter / (a.area() + b.area() - inter)).clamp(0.0, 1.0)
+    (inter / (area_a + area_b - inter)).clamp(0.0, 1.0)
 }
 
-/// Euclidean distance between the box centres, in pixels.
-pub fn centre_error(a: &Rect, b: &Rect) -> f64 {
-    let (ax, ay) = a.centre();
-    let (bx, by) = b.centre();
-    (ax - bx).hypot(ay - by)
+/// Euclidean distance between the box centres `(x + w/2, y + h/2)`, in pixels. OTB uses
+/// `x + (w-1)/2`; the shift is the same for both boxes, so centre distances agree.
+pub fn centre_error(a: &BBox, b: &BBox) -> f64 {
+    let ([ax, ay, aw, ah], [bx, by, bw, bh]) = (wide(a), wide(b));
+    (ax + 0.5 * aw - bx - 0.5 * bw).hypot(ay + 0.5 * ah - by - 0.5 * bh)
 }
 
 /// Per-frame scores over the scored frames only (those with a ground-truth box), in order.
@@ -66,13 +77,13 @@ pub struct FrameScores {
 /// Frames whose truth is `None` are skipped. A result that is `None` or not finite counts as
 /// a failure: IoU 0 and centre error +∞, so it fails every threshold. The truth decides which
 /// frames exist: missing trailing results count as failures, extra results are ignored.
-pub fn score_frames(results: &[Option<Rect>], truth: &[Option<Rect>]) -> FrameScores {
+pub fn score_frames(results: &[Option<BBox>], truth: &[Option<BBox>]) -> FrameScores {
     let mut scores = FrameScores::default();
     for (i, t) in truth.iter().enumerate() {
-        let Some(t) = t.filter(Rect::is_finite) else {
+        let Some(t) = t.filter(BBox::is_finite) else {
             continue;
         };
-        match results.get(i).copied().flatten().filter(Rect::is_finite) {
+        match results.get(i).copied().flatten().filter(BBox::is_finite) {
             Some(r) => {
                 scores.centre_error.push(centre_error(&r, &t));
                 scores.iou.push(iou(&r, &t));
@@ -150,7 +161,7 @@ pub struct Summary {
 }
 
 /// All headline scores at once; rates are NaN when no frame has ground truth.
-pub fn summarize(results: &[Option<Rect>], truth: &[Option<Rect>]) -> Summary {
+pub fn summarize(results: &[Option<BBox>], truth: &[Option<BBox>]) -> Summary {
     let scores = score_frames(results, truth);
     Summary {
         frames: scores.iou.len(),
@@ -205,8 +216,8 @@ mod tests {
 
     const EPS: f64 = 1e-12;
 
-    fn rect(x: f64, y: f64, w: f64, h: f64) -> Rect {
-        Rect::new(x, y, w, h)
+    fn rect(x: f64, y: f64, w: f64, h: f64) -> BBox {
+        BBox::new(x as f32, y as f32, w as f32, h as f32)
     }
 
     fn close(a: f64, b: f64) -> bool {

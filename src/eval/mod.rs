@@ -8,7 +8,7 @@
 //! ```ignore
 //! // `ignore`: the crate path depends on where the module is mounted.
 //! let seq = Sequence::open("sequences/Car4".as_ref())?;
-//! let results: Vec<Option<Rect>> = run_tracker(&seq); // one entry per frame, None = lost
+//! let results: Vec<Option<BBox>> = run_tracker(&seq); // one entry per frame, None = lost
 //! let s = summarize(&results, &seq.groundtruth);
 //! println!("{}: precision@20 {:.3}, AUC {:.3}", seq.name, s.precision_20, s.auc);
 //! ```
@@ -17,10 +17,10 @@
 pub mod metrics;
 pub mod otb;
 
+/// Boxes are the tracker's own type, here as everywhere.
+pub use crate::tracking::BBox;
 pub use metrics::{
     auc, centre_error, iou, precision_curve, precision_thresholds, score_frames, success_curve,
     success_thresholds, summarize, FrameScores, Summary, PRECISION_THRESHOLD_PX, SUCCESS_THRESHOLD,
 };
-pub use otb::{
-    parse_groundtruth, read_boxes, read_results_csv, write_boxes, OtbError, Rect, Sequence,
-};
+pub use otb::{parse_groundtruth, read_boxes, read_results_csv, write_boxes, OtbError, Sequence};

@@ -18,56 +18,14 @@ use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
+use crate::tracking::BBox;
+
 /// Ground-truth file name inside a sequence folder.
 pub const GROUNDTRUTH_FILE: &str = "groundtruth_rect.txt";
 /// Frame folder name inside a sequence folder.
 pub const FRAMES_DIR: &str = "img";
 /// Frame file extensions, compared case-insensitively.
 const FRAME_EXTENSIONS: [&str; 3] = ["jpg", "jpeg", "png"];
-
-/// Axis-aligned box in frame pixels: top-left corner `(x, y)`, width `w`, height `h`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-/// f64, as the OTB toolkit computes its metrics; the tracker's boxes convert with
-/// [`Rect::from`].
-pub struct Rect {
-    /// Left edge.
-    pub x: f64,
-    /// Top edge.
-    pub y: f64,
-    /// Width.
-    pub w: f64,
-    /// Height.
-    pub h: f64,
-}
-
-impl From<crate::tracking::BBox> for Rect {
-    fn from(b: crate::tracking::BBox) -> Self {
-        Rect::new(b.x.into(), b.y.into(), b.w.into(), b.h.into())
-    }
-}
-
-impl Rect {
-    /// The box with top-left `(x, y)` and size `w x h`.
-    pub const fn new(x: f64, y: f64, w: f64, h: f64) -> Self {
-        Rect { x, y, w, h }
-    }
-
-    /// Centre `(x + w/2, y + h/2)`. OTB uses `x + (w-1)/2`; the shift is the same for both
-    /// boxes, so centre distances agree.
-    pub fn centre(&self) -> (f64, f64) {
-        (self.x + 0.5 * self.w, self.y + 0.5 * self.h)
-    }
-
-    /// Area, 0 when the width or height is not positive.
-    pub fn area(&self) -> f64 {
-        self.w.max(0.0) * self.h.max(0.0)
-    }
-
-    /// True when all four numbers are finite.
-    pub fn is_finite(&self) -> bool {
-        self.x.is_finite() && self.y.is_finite() && self.w.is_finite() && self.h.is_finite()
-    }
-}
 
 /// One sequence: its frames in order and one ground-truth entry per frame.
 #[derive(Debug, Clone)]
@@ -79,7 +37,7 @@ pub struct Sequence {
     /// Frame files, sorted by file name.
     pub frames: Vec<PathBuf>,
     /// `groundtruth[i]` is the box in `frames[i]`; `None` where the target is absent.
-    pub groundtruth: Vec<Option<Rect>>,
+    pub groundtruth: Vec<Option<BBox>>,
 }
 
 impl Sequence {
@@ -137,7 +95,7 @@ impl Sequence {
     }
 
     /// The box that initialises the tracker (the first ground-truth box).
-    pub fn init_box(&self) -> Option<Rect> {
+    pub fn init_box(&self) -> Option<BBox> {
         self.groundtruth.first().copied().flatten()
     }
 }
@@ -197,7 +155,7 @@ fn list_frames(img: &Path) -> Result<Vec<PathBuf>, OtbError> {
 /// Parses a box file: one `x,y,w,h` per line, `NaN,NaN,NaN,NaN` = no box.
 ///
 /// On error returns the 1-based line number and what is wrong with that line.
-pub fn parse_groundtruth(text: &str) -> Result<Vec<Option<Rect>>, (usize, String)> {
+pub fn parse_groundtruth(text: &str) -> Result<Vec<Option<BBox>>, (usize, String)> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let lines: Vec<&str> = text.lines().collect();
     let used = lines
@@ -211,7 +169,7 @@ pub fn parse_groundtruth(text: &str) -> Result<Vec<Option<Rect>>, (usize, String
         .collect()
 }
 
-fn parse_line(line: &str) -> Result<Option<Rect>, String> {
+fn parse_line(line: &str) -> Result<Option<BBox>, String> {
     let line = line.trim();
     if line.is_empty() {
         return Err("blank line before the last box".into());
@@ -242,11 +200,17 @@ fn parse_line(line: &str) -> Result<Option<Rect>, String> {
     if v.iter().any(|x| !x.is_finite()) {
         return Err(format!("partly NaN or infinite box `{line}`"));
     }
-    Ok(Some(Rect::new(v[0], v[1], v[2], v[3])))
+    // f32 (the tracker's box type) holds OTB's pixel boxes to 1e-4 px and more
+    Ok(Some(BBox::new(
+        v[0] as f32,
+        v[1] as f32,
+        v[2] as f32,
+        v[3] as f32,
+    )))
 }
 
 /// Reads a box file (ground truth or tracker results); same format as `groundtruth_rect.txt`.
-pub fn read_boxes(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
+pub fn read_boxes(path: &Path) -> Result<Vec<Option<BBox>>, OtbError> {
     let text = fs::read_to_string(path).map_err(|source| OtbError::Io {
         path: path.to_path_buf(),
         source,
@@ -260,7 +224,7 @@ pub fn read_boxes(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
 
 /// Reads the boxes of a `sparsetracker` results CSV (`frame,pts_ns,x,y,w,h,...` with a header
 /// line); rows whose box fields are NaN (not tracking) become `None`.
-pub fn read_results_csv(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
+pub fn read_results_csv(path: &Path) -> Result<Vec<Option<BBox>>, OtbError> {
     let text = fs::read_to_string(path).map_err(|source| OtbError::Io {
         path: path.to_path_buf(),
         source,
@@ -277,7 +241,12 @@ pub fn read_results_csv(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
                     msg: format!("expected a number in column {}", k + 1),
                 })
         };
-        let r = Rect::new(parse(2)?, parse(3)?, parse(4)?, parse(5)?);
+        let r = BBox::new(
+            parse(2)? as f32,
+            parse(3)? as f32,
+            parse(4)? as f32,
+            parse(5)? as f32,
+        );
         boxes.push(r.is_finite().then_some(r));
     }
     Ok(boxes)
@@ -288,7 +257,7 @@ pub fn read_results_csv(path: &Path) -> Result<Vec<Option<Rect>>, OtbError> {
 /// `None` (and any box with a non-finite value) is written as `NaN,NaN,NaN,NaN`, which
 /// [`read_boxes`] reads back as `None`. Values use Rust's shortest round-trip formatting, so
 /// finite boxes read back bit-exactly.
-pub fn write_boxes(path: &Path, boxes: &[Option<Rect>]) -> io::Result<()> {
+pub fn write_boxes(path: &Path, boxes: &[Option<BBox>]) -> io::Result<()> {
     let mut out = BufWriter::new(fs::File::create(path)?);
     for b in boxes {
         match b {
@@ -368,8 +337,8 @@ impl std::error::Error for OtbError {
 mod tests {
     use super::*;
 
-    fn r(x: f64, y: f64, w: f64, h: f64) -> Option<Rect> {
-        Some(Rect::new(x, y, w, h))
+    fn r(x: f32, y: f32, w: f32, h: f32) -> Option<BBox> {
+        Some(BBox::new(x, y, w, h))
     }
 
     /// `root/NAME` with the given frame files (contents are irrelevant) and ground truth.
@@ -395,7 +364,7 @@ mod tests {
         )
         .unwrap();
         let b = read_results_csv(&p).unwrap();
-        assert_eq!(b, vec![Some(Rect::new(1.0, 2.0, 3.0, 4.0)), None]);
+        assert_eq!(b, vec![Some(BBox::new(1.0, 2.0, 3.0, 4.0)), None]);
         fs::write(&p, "header\n1,0,x,2,3,4\n").unwrap();
         assert!(matches!(
             read_results_csv(&p),
@@ -596,7 +565,7 @@ mod tests {
         let boxes = vec![
             r(1.0, 2.0, 3.0, 4.0),
             None,
-            r(0.1, -2.5, 1e-7, 123456.789),
+            r(0.1, -2.5, 1e-7, 123456.79),
             r(1.0 / 3.0, 2.0 / 3.0, 10.0, 20.0),
         ];
         write_boxes(&path, &boxes).unwrap();
@@ -604,7 +573,7 @@ mod tests {
         let text = fs::read_to_string(&path).unwrap();
         assert!(text.starts_with("1,2,3,4\nNaN,NaN,NaN,NaN\n"), "{text}");
         // A non-finite box cannot be written as a box, so it becomes "no box".
-        write_boxes(&path, &[r(f64::NAN, 1.0, 2.0, 3.0)]).unwrap();
+        write_boxes(&path, &[r(f32::NAN, 1.0, 2.0, 3.0)]).unwrap();
         assert_eq!(read_boxes(&path).unwrap(), vec![None]);
     }
 

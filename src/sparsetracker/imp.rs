@@ -20,8 +20,8 @@ use super::meta::{self, MotRow, ResultsRow, ResultsWriter, RoiOutput};
 use super::overlay::{self, Rect};
 use super::settings::{self, parse_box, Settings};
 use super::{
-    frame, EnumNick, MessageBox, SkipReason, SparseTrackerState, TargetEntry, TargetSource,
-    TrackerEvent, TrackerEventKind, TrackerMessage,
+    frame, EnumNick, SkipReason, SparseTrackerState, TargetEntry, TargetSource, TrackerEvent,
+    TrackerEventKind, TrackerMessage,
 };
 use crate::tracking::build_pool;
 use crate::tracking::targets::{
@@ -148,8 +148,7 @@ impl TargetOut {
         TargetEntry {
             id: self.id,
             state: self.status,
-            bbox: (self.status == SparseTrackerState::Tracking)
-                .then(|| MessageBox::from(self.bbox)),
+            bbox: (self.status == SparseTrackerState::Tracking).then_some(self.bbox),
             confidence: self.confidence as f64,
             occlusion: self.occlusion as f64,
             parent_id: self.parent_id,
@@ -275,7 +274,7 @@ impl State {
         e.frame = self.frame;
         e.track_id = self.track_id;
         e.parent_id = self.parent_id;
-        e.bbox = self.last_box.map(MessageBox::from);
+        e.bbox = self.last_box;
         (e.frame_width, e.frame_height) = self.frame_size();
         e
     }
@@ -358,7 +357,7 @@ impl FrameReport {
         vec![TargetEntry {
             id: self.track_id as u64,
             state: self.status,
-            bbox: self.bbox.map(MessageBox::from),
+            bbox: self.bbox,
             confidence: self.confidence as f64,
             occlusion: self.occlusion as f64,
             parent_id: self.parent_id,
@@ -397,7 +396,7 @@ impl SparseTracker {
     /// box, source and `reason`) and one warning, for every way a box can be refused.
     fn reject(&self, out: &mut FrameOutcome, mut e: TrackerEvent, req: &Request, reason: &str) {
         if let Target::Box(b) = &req.target {
-            e.bbox = Some(MessageBox::from(*b));
+            e.bbox = Some(*b);
         }
         e.source = Some(req.source);
         e.reason = Some(reason.to_string());
@@ -921,7 +920,7 @@ fn target_event(
     e.track_id = id_i32(id);
     (e.frame_width, e.frame_height) = (fw, fh);
     if let Some(t) = target {
-        e.bbox = Some(MessageBox::from(t.bbox));
+        e.bbox = Some(t.bbox);
         e.confidence = t.confidence as f64;
         e.parent_id = t.parent_id;
     }
@@ -1413,7 +1412,7 @@ impl SparseTracker {
                 duration: times.duration,
                 frame,
                 track_id: r.track_id,
-                bbox: r.bbox.map(MessageBox::from),
+                bbox: r.bbox,
                 confidence: r.confidence as f64,
                 occlusion: r.occlusion as f64,
                 state: r.status,

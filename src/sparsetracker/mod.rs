@@ -233,44 +233,16 @@ pub fn register(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
     )
 }
 
-/// A box in frame pixels as carried by messages: top-left corner and size.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MessageBox {
-    /// Left edge.
-    pub x: f64,
-    /// Top edge.
-    pub y: f64,
-    /// Width.
-    pub width: f64,
-    /// Height.
-    pub height: f64,
-}
-
-impl From<BBox> for MessageBox {
-    fn from(b: BBox) -> Self {
-        MessageBox {
-            x: b.x as f64,
-            y: b.y as f64,
-            width: b.w as f64,
-            height: b.h as f64,
-        }
-    }
-}
-
-impl From<MessageBox> for BBox {
-    fn from(b: MessageBox) -> Self {
-        BBox::new(b.x as f32, b.y as f32, b.width as f32, b.height as f32)
-    }
-}
-
-fn box_fields(b: Option<MessageBox>) -> [f64; 4] {
+// The message fields are doubles (what applications read with gst_structure_get_double); the
+// tracker's f32 boxes convert exactly.
+fn box_fields(b: Option<BBox>) -> [f64; 4] {
     match b {
-        Some(b) => [b.x, b.y, b.width, b.height],
+        Some(b) => [b.x, b.y, b.w, b.h].map(f64::from),
         None => [f64::NAN; 4],
     }
 }
 
-fn box_from_structure(s: &gst::StructureRef) -> Result<Option<MessageBox>, glib::BoolError> {
+fn box_from_structure(s: &gst::StructureRef) -> Result<Option<BBox>, glib::BoolError> {
     let get = |f: &str| {
         s.get::<f64>(f)
             .map_err(|e| glib::bool_error!("field {f}: {e}"))
@@ -279,12 +251,7 @@ fn box_from_structure(s: &gst::StructureRef) -> Result<Option<MessageBox>, glib:
     Ok([x, y, width, height]
         .iter()
         .all(|v| v.is_finite())
-        .then_some(MessageBox {
-            x,
-            y,
-            width,
-            height,
-        }))
+        .then_some(BBox::new(x as f32, y as f32, width as f32, height as f32)))
 }
 
 fn time_field(s: &gst::StructureRef, f: &str) -> Result<Option<gst::ClockTime>, glib::BoolError> {
@@ -308,7 +275,7 @@ pub struct TrackerMessage {
     /// 0 while idle.
     pub track_id: i32,
     /// `None` (NaN fields) while not tracking.
-    pub bbox: Option<MessageBox>,
+    pub bbox: Option<BBox>,
     /// The tracker's confidence in [0, 1].
     pub confidence: f64,
     /// Occluded fraction of the template.
@@ -333,7 +300,7 @@ pub struct TargetEntry {
     /// Tracking or lost.
     pub state: SparseTrackerState,
     /// `None` (NaN fields) while lost.
-    pub bbox: Option<MessageBox>,
+    pub bbox: Option<BBox>,
     /// The tracker's confidence in [0, 1].
     pub confidence: f64,
     /// Occluded fraction of the template.
@@ -605,7 +572,7 @@ pub struct TrackerEvent {
     /// The track's id (saturating at 2^31 - 1; the targets list carries the full id).
     pub track_id: i32,
     /// The new or last box; for init-rejected the refused box (as given, unclamped).
-    pub bbox: Option<MessageBox>,
+    pub bbox: Option<BBox>,
     /// The tracker's confidence, NaN where there is none.
     pub confidence: f64,
     /// Frame width, pixels.
@@ -739,12 +706,7 @@ mod tests {
             duration: Some(gst::ClockTime::from_mseconds(33)),
             frame: 2,
             track_id: 1,
-            bbox: Some(MessageBox {
-                x: 1.5,
-                y: 2.0,
-                width: 30.0,
-                height: 20.0,
-            }),
+            bbox: Some(BBox::new(1.5, 2.0, 30.0, 20.0)),
             confidence: 0.8,
             occlusion: 0.1,
             state: SparseTrackerState::Tracking,
@@ -752,12 +714,7 @@ mod tests {
             targets: vec![TargetEntry {
                 id: 1,
                 state: SparseTrackerState::Tracking,
-                bbox: Some(MessageBox {
-                    x: 1.5,
-                    y: 2.0,
-                    width: 30.0,
-                    height: 20.0,
-                }),
+                bbox: Some(BBox::new(1.5, 2.0, 30.0, 20.0)),
                 confidence: 0.8,
                 occlusion: 0.1,
                 parent_id: 0,
@@ -803,12 +760,7 @@ mod tests {
             e.frame_width = 64;
             e.frame_height = 48;
             e.confidence = 0.5;
-            e.bbox = Some(MessageBox {
-                x: 1.0,
-                y: 2.0,
-                width: 3.0,
-                height: 4.0,
-            });
+            e.bbox = Some(BBox::new(1.0, 2.0, 3.0, 4.0));
             if kind == TrackerEventKind::InitRejected {
                 e.source = Some(TargetSource::SetTarget);
                 e.reason = Some("box outside".into());

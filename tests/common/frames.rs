@@ -8,7 +8,6 @@
 use std::path::{Path, PathBuf};
 
 use gst_video::prelude::*;
-use gstsparsetrack::eval::Rect;
 use gstsparsetrack::tracking::{BBox, LumaView, Preset, TrackState, Tracker, TrackerParams};
 
 /// An owned 8-bit grey frame, rows packed (stride = width).
@@ -185,34 +184,29 @@ pub fn set_param(p: &mut TrackerParams, name: &str, value: &str) {
 }
 
 /// The initial box as the evaluate tool gives it to the element: rounded to whole pixels.
-pub fn rounded_init(r: &Rect) -> BBox {
+pub fn rounded_init(r: &BBox) -> BBox {
     BBox::new(
-        r.x.round().max(0.0) as f32,
-        r.y.round().max(0.0) as f32,
-        r.w.round().max(1.0) as f32,
-        r.h.round().max(1.0) as f32,
+        r.x.round().max(0.0),
+        r.y.round().max(0.0),
+        r.w.round().max(1.0),
+        r.h.round().max(1.0),
     )
 }
 
 /// The element's ROI rectangle for a box: rounded edges, clamped to the frame.
-pub fn roi_rect(b: &BBox, width: usize, height: usize) -> Rect {
+pub fn roi_rect(b: &BBox, width: usize, height: usize) -> BBox {
     let (w, h) = (width as f32, height as f32);
     let x0 = b.x.round().clamp(0.0, w);
     let y0 = b.y.round().clamp(0.0, h);
     let x1 = (b.x + b.w).round().clamp(0.0, w);
     let y1 = (b.y + b.h).round().clamp(0.0, h);
-    Rect::new(
-        x0 as f64,
-        y0 as f64,
-        (x1 - x0).max(0.0) as f64,
-        (y1 - y0).max(0.0) as f64,
-    )
+    BBox::new(x0, y0, (x1 - x0).max(0.0), (y1 - y0).max(0.0))
 }
 
 /// What one core run gives, reported as the element and the evaluate tool report it.
 pub struct CoreRun {
     /// One box per frame: the ROI rectangle while tracking, the previous box otherwise.
-    pub boxes: Vec<Option<Rect>>,
+    pub boxes: Vec<Option<BBox>>,
     /// Frames (after the first) without a reported box (state lost).
     pub failures: usize,
     pub outputs: Vec<gstsparsetrack::tracking::TrackOutput>,
@@ -222,7 +216,7 @@ pub struct CoreRun {
 /// Runs the core from the rounded first box over `frames`, reporting boxes as the element
 /// does (rounded, clamped, none while lost or below the minimum size, the previous box kept
 /// by the evaluate tool), so its scores equal the pipeline's.
-pub fn track_like_element(params: &TrackerParams, frames: &[GreyFrame], init: &Rect) -> CoreRun {
+pub fn track_like_element(params: &TrackerParams, frames: &[GreyFrame], init: &BBox) -> CoreRun {
     let init = rounded_init(init);
     let first = &frames[0];
     let mut t = Tracker::new(params.clone(), &first.view(), init).expect("init");

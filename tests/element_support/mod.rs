@@ -300,7 +300,8 @@ pub fn centre_err(m: &TrackerMessage, i: u32) -> f64 {
     let b = m.bbox.expect("tracked box");
     let (tx, ty) = target_at(i);
     let (cx, cy) = (tx as f64 + TS as f64 / 2.0, ty as f64 + TS as f64 / 2.0);
-    ((b.x + b.width / 2.0 - cx).powi(2) + (b.y + b.height / 2.0 - cy).powi(2)).sqrt()
+    let (bx, by) = b.centre();
+    ((bx as f64 - cx).powi(2) + (by as f64 - cy).powi(2)).sqrt()
 }
 
 /// Adds a bus message to `c`: our element messages, warnings and errors (as "source: text").
