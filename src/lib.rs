@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 #![allow(unused_doc_comments)]
+#![warn(missing_docs)]
 
-//! sparsetrack: a GStreamer element that follows one target through UAV video with the
-//! sparse-representation tracker of Wan et al.
+//! sparsetrack: a GStreamer element that follows targets (one, or many seeded and corrected
+//! by a detector) through UAV video with the sparse-representation tracker of Wan et al.
 //!
 //! - [`tracking`]: the pure tracker core (no GStreamer types).
 //! - [`eval`]: OTB sequence reading and metrics.
@@ -25,17 +26,26 @@ fn plugin_init(plugin: &gst::Plugin) -> Result<(), glib::BoolError> {
     Ok(())
 }
 
-gst::plugin_define!(
-    sparsetrack,
-    env!("CARGO_PKG_DESCRIPTION"),
-    plugin_init,
-    concat!(env!("CARGO_PKG_VERSION"), "-", env!("COMMIT_ID")),
-    // the crate is MIT OR Apache-2.0 (LICENSE-MIT, LICENSE-APACHE); GStreamer's licence list
-    // has no way to say "or", so the plugin names the first choice, as gst-plugins-rs does
-    "MIT/X11",
-    env!("CARGO_PKG_NAME"),
-    env!("CARGO_PKG_NAME"),
-    // there is no published home yet: GStreamer's own default origin for such builds
-    "Unknown package origin",
-    env!("BUILD_REL_DATE")
-);
+/// The plugin descriptor and registration functions `gst::plugin_define!` generates (their
+/// `#[no_mangle]` symbols are exported from the cdylib wherever the module sits).
+mod plugin_desc {
+    #![allow(missing_docs)] // the macro's items carry no doc comments
+    use super::plugin_init;
+
+    gst::plugin_define!(
+        sparsetrack,
+        env!("CARGO_PKG_DESCRIPTION"),
+        plugin_init,
+        concat!(env!("CARGO_PKG_VERSION"), "-", env!("COMMIT_ID")),
+        // the crate is MIT OR Apache-2.0 (LICENSE-MIT, LICENSE-APACHE); GStreamer's licence list
+        // has no way to say "or", so the plugin names the first choice, as gst-plugins-rs does
+        "MIT/X11",
+        env!("CARGO_PKG_NAME"),
+        env!("CARGO_PKG_NAME"),
+        // there is no published home yet: GStreamer's own default origin for such builds
+        "Unknown package origin",
+        env!("BUILD_REL_DATE")
+    );
+}
+
+pub use plugin_desc::plugin_register_static;

@@ -21,7 +21,6 @@
 //!   instead of being counted with error -1;
 //! * frame 0 is scored with whatever the results hold (the toolkit overwrites it with the
 //!   ground truth; a tracker that reports its initial box there gets the same score).
-#![warn(missing_docs)]
 
 use crate::tracking::BBox;
 

@@ -12,7 +12,6 @@
 //! let s = summarize(&results, &seq.groundtruth);
 //! println!("{}: precision@20 {:.3}, AUC {:.3}", seq.name, s.precision_20, s.auc);
 //! ```
-#![warn(missing_docs)]
 
 pub mod metrics;
 pub mod otb;

@@ -11,7 +11,6 @@
 //! `NaN,NaN,NaN,NaN` marks a frame without a box (UAV123: target hidden / out of view) and is
 //! kept as `None` so line `i` stays frame `i`. Blank lines at the end are ignored; a blank line
 //! before the last box is an error because it would shift every later frame.
-#![warn(missing_docs)]
 
 use std::fmt;
 use std::fs;

@@ -33,7 +33,7 @@ static CAT: LazyLock<gst::DebugCategory> = LazyLock::new(|| {
     gst::DebugCategory::new(
         "sparsetracker",
         gst::DebugColorFlags::empty(),
-        Some("Sparse-representation single-target tracker"),
+        Some("Sparse-representation tracker"),
     )
 });
 

@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The `sparsetracker` element: public wrapper, enums and typed bus messages.
-#![warn(missing_docs)]
 
 /**
  * SECTION:element-sparsetracker

@@ -12,7 +12,6 @@
 //!
 //! Reference: C. D. Kuglin, D. C. Hines, "The phase correlation image alignment method",
 //! IEEE Conf. on Cybernetics and Society, 1975.
-#![warn(missing_docs)]
 
 use super::fft::{Complex32, Fft2};
 use super::image::{LumaView, Plane};

@@ -21,7 +21,6 @@
 //! filters", CVPR 2010; M. Danelljan et al., "Accurate scale estimation for robust visual
 //! tracking" (DSST), BMVC 2014; J. F. Henriques et al., "High-speed tracking with kernelized
 //! correlation filters", TPAMI 2015.
-#![warn(missing_docs)]
 
 use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
 use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};

@@ -1,5 +1,4 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-#![warn(missing_docs)]
 
 use std::fmt;
 

@@ -14,7 +14,6 @@
 //!
 //! Reference: P. F. Felzenszwalb, R. B. Girshick, D. McAllester, D. Ramanan, "Object detection
 //! with discriminatively trained part-based models", IEEE TPAMI 32(9), 2010.
-#![warn(missing_docs)]
 
 use super::image::{LumaView, Plane};
 

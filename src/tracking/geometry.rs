@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Boxes and the affine target state the particle filter samples over (Section III.C.1).
-#![warn(missing_docs)]
 
 /// Axis-aligned box in frame pixels: top-left corner `(x, y)`, width `w`, height `h`.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Grey input views, the anti-aliasing decimation, and the bilinear warp of a state's box to the
 //! template grid (the candidate patch `Y` of Section III.A, unit-L2 normalised).
-#![warn(missing_docs)]
 
 use super::error::TrackerError;
 use super::geometry::Pose;

@@ -6,7 +6,6 @@
 //! Table III with every extension off). The text setter, the range checks of
 //! [`TrackerParams::validate`], the element's properties and `tracker-params` fields and the
 //! README table are generated from that declaration.
-#![warn(missing_docs)]
 
 use super::error::TrackerError;
 

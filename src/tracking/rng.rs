@@ -1,7 +1,6 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The one random source of a tracker: a seeded xoshiro256++ stream, drawn sequentially on the
 //! calling thread only, so that the boxes depend on the seed and never on the thread count.
-#![warn(missing_docs)]
 
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;

@@ -1,6 +1,5 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The tracker of Algorithm 3: one [`Tracker`] per target, fed one frame at a time.
-#![warn(missing_docs)]
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};

@@ -66,7 +66,6 @@
 //!
 //! Linear in the number of targets: each tracker costs what a single [`Tracker`] costs; the
 //! association works on the pairs that overlap at all and is negligible next to the particles.
-#![warn(missing_docs)]
 
 pub mod assign;
 mod detection;
