@@ -15,7 +15,9 @@ use element_support::*;
 use gst::glib;
 use gst::prelude::*;
 use gst_video::{VideoFormat, VideoRegionOfInterestMeta};
-use gstsparsetrack::sparsetracker::{SparseTrackerState, TargetSource, TrackerEventKind};
+use gstsparsetrack::sparsetracker::{
+    SkipReason, SparseTrackerState, TargetSource, TrackerEventKind,
+};
 use gstsparsetrack::tracking::BBox;
 
 const MW: u32 = 320;
@@ -534,19 +536,62 @@ fn a_tracker_failure_reinitialises_every_track_with_its_id() {
     assert_eq!(d.warnings.len(), 1, "{:?}", d.warnings);
     assert!(d.warnings[0].contains("fault injected at frame 3"));
     assert!(d.events.iter().any(|e| e.kind == TrackerEventKind::Error));
+    // the failed buffer is reported skipped, the tracks as they stood, no lost/reacquired
     let m = d.frames.last().unwrap();
+    assert_eq!(m.skipped, Some(SkipReason::TrackerFailed));
     assert_eq!(m.targets.len(), 2);
     assert!(m
         .targets
         .iter()
-        .all(|t| t.state == SparseTrackerState::Lost));
+        .all(|t| t.state == SparseTrackerState::Tracking));
+    assert!(d
+        .events
+        .iter()
+        .all(|e| e.kind != TrackerEventKind::Lost && e.kind != TrackerEventKind::Reacquired));
     let out = r.push_scene(3);
     let ids: Vec<i32> = rois(&out, W, H).iter().map(|r| r.4).collect();
     assert_eq!(ids, [1, 2]);
     let d = drain(&r.bus);
     assert!(d.warnings.is_empty() && d.errors.is_empty(), "{d:?}");
-    assert!(d
-        .events
-        .iter()
-        .all(|e| e.kind != TrackerEventKind::Acquired && e.kind != TrackerEventKind::Terminated));
+    assert!(d.events.iter().all(|e| !matches!(
+        e.kind,
+        TrackerEventKind::Acquired
+            | TrackerEventKind::Terminated
+            | TrackerEventKind::Lost
+            | TrackerEventKind::Reacquired
+    )));
+    assert_eq!(d.frames.last().unwrap().skipped, None);
+}
+
+/// A CORRUPTED buffer with many targets passes untracked, as with one: no ROI meta, the
+/// message says `skipped=corrupted` and lists the tracks as they stand.
+#[test]
+fn a_corrupted_buffer_with_many_targets_carries_no_roi() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("max-targets", 2u32.to_value())],
+    );
+    r.push_scene(0);
+    let (x, y) = target_at(1);
+    r.elem.emit_by_name::<u64>(
+        "add-target",
+        &[&(x as f64), &(y as f64), &24.0f64, &24.0f64],
+    );
+    assert_eq!(rois(&r.push_scene(1), W, H).len(), 1);
+    drain(&r.bus);
+    let (tx, ty) = target_at(2);
+    let mut buf = buffer(&r.info, &scene(W, H, tx, ty, TS), 2);
+    buf.get_mut()
+        .unwrap()
+        .set_flags(gst::BufferFlags::CORRUPTED);
+    r.h.push(buf).unwrap();
+    assert!(rois(&r.h.pull().unwrap(), W, H).is_empty());
+    let d = drain(&r.bus);
+    let m = d.frames.last().unwrap();
+    assert_eq!(m.skipped, Some(SkipReason::Corrupted));
+    assert_eq!(m.targets.len(), 1);
+    assert_eq!(m.targets[0].state, SparseTrackerState::Tracking);
+    assert_eq!(rois(&r.push_scene(3), W, H).len(), 1, "tracked again");
 }

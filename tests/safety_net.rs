@@ -7,7 +7,7 @@
 
 use gst::prelude::*;
 use gstsparsetrack::sparsetracker::{
-    SparseTrackerState, TargetSource, TrackerEvent, TrackerEventKind, TrackerMessage,
+    SkipReason, SparseTrackerState, TargetSource, TrackerEvent, TrackerEventKind, TrackerMessage,
 };
 
 fn init() {
@@ -102,6 +102,8 @@ fn a_panic_in_a_step_drops_the_track_and_recovers_from_the_last_good_box() {
     // frame 5 reports no box; frame 6 re-initialises from the last good box, same track id
     assert!(r.frames[4].bbox.is_none());
     assert_eq!(r.frames[4].state, SparseTrackerState::Lost);
+    assert_eq!(r.frames[4].skipped, Some(SkipReason::TrackerFailed));
+    assert!(r.frames.iter().filter(|f| f.skipped.is_some()).count() == 1);
     let recovered = r
         .events
         .iter()

@@ -375,6 +375,8 @@ impl FrameReport {
 /// What one buffer produced: the report and the messages to post once the locks are released.
 struct FrameOutcome {
     report: FrameReport,
+    /// The tracker failed (panicked) on this buffer: it is reported skipped.
+    failed: bool,
     events: Vec<TrackerEvent>,
     warnings: Vec<gst::Message>,
 }
@@ -557,6 +559,7 @@ impl SparseTracker {
     ) -> Result<FrameOutcome, gst::FlowError> {
         let mut out = FrameOutcome {
             report: FrameReport::of(state),
+            failed: false,
             events: Vec::new(),
             warnings: Vec::new(),
         };
@@ -656,6 +659,9 @@ impl SparseTracker {
         drop(vframe);
         state.scratch = scratch;
         out.report = self.report(state, settings, output, &info, &mut out.events);
+        if out.failed {
+            out.report.skipped = Some(SkipReason::TrackerFailed);
+        }
         #[cfg(feature = "analytics")]
         {
             out.report.analytics = single_track_analytics(state, &out.report, times, settings);
@@ -823,6 +829,7 @@ impl SparseTracker {
         out: &mut FrameOutcome,
     ) {
         gst::error!(CAT, imp = self, "tracker failed: {}", panic);
+        out.failed = true;
         let mut e = state.event(TrackerEventKind::Error);
         e.reason = Some(panic.clone());
         out.events.push(e);
@@ -992,14 +999,11 @@ impl SparseTracker {
                     gst::LibraryError::Failed,
                     &format!("Tracker failed, every track re-initialised: {panic}"),
                 ));
-                let outs: Vec<TargetOut> = multi_outs_untracked(m)
-                    .into_iter()
-                    .map(|t| TargetOut {
-                        status: SparseTrackerState::Lost,
-                        ..t
-                    })
-                    .collect();
+                // reported like a skipped buffer: every track as it stands, nothing tracked
+                let outs = multi_outs_untracked(m);
                 self.summarise(state, outs, out);
+                out.report.bbox = None;
+                out.report.skipped = Some(SkipReason::TrackerFailed);
                 return;
             }
         };
@@ -1222,7 +1226,10 @@ impl SparseTracker {
             }
         }
         if let Some(targets) = &report.targets {
-            self.annotate_targets(buf, info, settings, targets, drag);
+            // a skipped buffer was not tracked: no ROI, nothing drawn (as with one target)
+            if report.skipped.is_none() {
+                self.annotate_targets(buf, info, settings, targets, drag);
+            }
             return;
         }
         if let Some(b) = report.bbox {
@@ -1458,6 +1465,9 @@ fn single_track_analytics(
     settings: &Settings,
 ) -> Vec<AnalyticsTrack> {
     let od = state.seed_od.take();
+    if r.skipped.is_some() {
+        return Vec::new();
+    }
     let tracked = r.status == SparseTrackerState::Tracking && r.bbox.is_some();
     let bbox = match (r.track_id, r.bbox.or(r.lost_box)) {
         (1.., Some(b)) if r.status != SparseTrackerState::Idle => b,

@@ -555,6 +555,11 @@ pub enum SkipReason {
         nick = "late"
     )]
     Late,
+    #[enum_value(
+        name = "The tracker failed on this buffer (a defect, reported by sparsetracker-error)",
+        nick = "tracker-failed"
+    )]
+    TrackerFailed,
 }
 
 /// A state-change message (always posted, whatever `post-messages` says).
