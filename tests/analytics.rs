@@ -306,13 +306,6 @@ fn centre_err(b: [i32; 4], i: u32) -> f32 {
     ((cx - ex).powi(2) + (cy - ey).powi(2)).sqrt()
 }
 
-fn collect_into(c: &mut Collected, d: Collected) {
-    c.frames.extend(d.frames);
-    c.events.extend(d.events);
-    c.warnings.extend(d.warnings);
-    c.errors.extend(d.errors);
-}
-
 #[test]
 fn the_element_with_an_init_box_writes_one_tracking_mtd_per_buffer() {
     let (tx, ty) = target_at(0);
@@ -364,7 +357,7 @@ fn an_idle_element_is_seeded_by_the_most_confident_object_of_the_classes() {
         r.h.push(buf).unwrap();
         let out = r.h.pull().unwrap();
         let tracks = read_tracks(&out);
-        collect_into(&mut c, drain(&r.bus));
+        c.extend(drain(&r.bus));
         if i < 2 {
             assert!(tracks.is_empty(), "frame {i}: nothing to track yet");
             continue;
@@ -385,11 +378,7 @@ fn an_idle_element_is_seeded_by_the_most_confident_object_of_the_classes() {
         }
         assert_eq!(tracks[0].first_seen, running_time(2));
     }
-    let acquired: Vec<_> = c
-        .events
-        .iter()
-        .filter(|e| e.kind == TrackerEventKind::Acquired)
-        .collect();
+    let acquired = c.events_of(TrackerEventKind::Acquired);
     assert_eq!(acquired.len(), 1, "{:?}", c.events);
     assert_eq!(acquired[0].source, Some(TargetSource::ObjectDetection));
     assert_eq!(acquired[0].frame, 3);
@@ -417,7 +406,7 @@ fn many_targets_are_started_and_corrected_by_objects_and_related_to_them() {
         let (buf, car) = scene_buffer(&r.info, i, detect);
         r.h.push(buf).unwrap();
         let out = r.h.pull().unwrap();
-        collect_into(&mut c, drain(&r.bus));
+        c.extend(drain(&r.bus));
         let tracks = read_tracks(&out);
         assert_eq!(tracks.len(), 1, "frame {i}: one car, the tree filtered out");
         let t = tracks[0];
@@ -441,11 +430,7 @@ fn many_targets_are_started_and_corrected_by_objects_and_related_to_them() {
         assert_eq!(n_od, usize::from(detect));
     }
     assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
-    let acquired: Vec<_> = c
-        .events
-        .iter()
-        .filter(|e| e.kind == TrackerEventKind::Acquired)
-        .collect();
+    let acquired = c.events_of(TrackerEventKind::Acquired);
     assert_eq!(acquired.len(), 1, "{:?}", c.events);
     assert_eq!(acquired[0].source, Some(TargetSource::ObjectDetection));
 }

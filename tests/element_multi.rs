@@ -151,11 +151,7 @@ fn run_three(props: &[(&str, glib::Value)]) -> (Collected, Vec<FrameRois>) {
                 })
                 .collect(),
         );
-        let d = drain(&r.bus);
-        c.frames.extend(d.frames);
-        c.events.extend(d.events);
-        c.warnings.extend(d.warnings);
-        c.errors.extend(d.errors);
+        c.extend(drain(&r.bus));
     }
     (c, rois_per_frame)
 }
@@ -166,11 +162,7 @@ fn three_objects_keep_their_ids_and_a_detection_after_a_loss_restores_the_id() {
     assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
 
     // each object is acquired once, from a detection, on the first frames
-    let acquired: Vec<_> = c
-        .events
-        .iter()
-        .filter(|e| e.kind == TrackerEventKind::Acquired)
-        .collect();
+    let acquired = c.events_of(TrackerEventKind::Acquired);
     assert_eq!(acquired.len(), 3, "{acquired:?}");
     let mut id_of = HashMap::new();
     for e in &acquired {
@@ -305,9 +297,8 @@ fn add_and_remove_targets_with_n_targets_and_ids_never_reused() {
     assert_eq!(r.elem.property::<u32>("n-targets"), 3);
     let d = drain(&r.bus);
     let acquired: Vec<i32> = d
-        .events
+        .events_of(TrackerEventKind::Acquired)
         .iter()
-        .filter(|e| e.kind == TrackerEventKind::Acquired)
         .map(|e| e.track_id)
         .collect();
     assert_eq!(acquired, [1, 2, 3]);
@@ -329,11 +320,7 @@ fn add_and_remove_targets_with_n_targets_and_ids_never_reused() {
     r.push_scene(3);
     assert_eq!(r.elem.property::<u32>("n-targets"), 2);
     let d = drain(&r.bus);
-    let ended: Vec<_> = d
-        .events
-        .iter()
-        .filter(|e| e.kind == TrackerEventKind::Terminated)
-        .collect();
+    let ended = d.events_of(TrackerEventKind::Terminated);
     assert_eq!(ended.len(), 1);
     assert_eq!(ended[0].track_id, 2);
     assert_eq!(ended[0].reason.as_deref(), Some("removed"));

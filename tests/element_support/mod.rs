@@ -12,7 +12,7 @@ use gst_check::Harness;
 use gst_video::prelude::*;
 use gst_video::{VideoFormat, VideoInfo, VideoRegionOfInterestMeta};
 
-use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerMessage};
+use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerEventKind, TrackerMessage};
 
 static INIT: Once = Once::new();
 
@@ -225,6 +225,21 @@ pub struct Collected {
     /// Warning headlines.
     pub warnings: Vec<String>,
     pub errors: Vec<String>,
+}
+
+impl Collected {
+    /// The events of `kind`, in the order they were posted.
+    pub fn events_of(&self, kind: TrackerEventKind) -> Vec<&TrackerEvent> {
+        self.events.iter().filter(|e| e.kind == kind).collect()
+    }
+
+    /// Appends what `more` collected (e.g. a later `drain`).
+    pub fn extend(&mut self, more: Collected) {
+        self.frames.extend(more.frames);
+        self.events.extend(more.events);
+        self.warnings.extend(more.warnings);
+        self.errors.extend(more.errors);
+    }
 }
 
 pub fn drain(bus: &gst::Bus) -> Collected {
