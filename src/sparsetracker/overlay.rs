@@ -15,6 +15,33 @@ pub struct Colour {
     pub grey: u8,
 }
 
+impl Colour {
+    /// The colour of `r, g, b` in every model: Y'CbCr by BT.601 (full range, 16-bit fixed
+    /// point, truncated), grey = Y'. The named colours above set their grey by hand instead,
+    /// for contrast on grey video.
+    pub const fn from_rgb(r: u8, g: u8, b: u8) -> Colour {
+        let (r, g, b) = (r as i32, g as i32, b as i32);
+        let y = (19595 * r + 38470 * g + 7471 * b) >> 16;
+        let u = 128 + ((-11059 * r - 21709 * g + 32768 * b) >> 16);
+        let v = 128 + ((32768 * r - 27439 * g - 5329 * b) >> 16);
+        Colour {
+            rgb: [r as u8, g as u8, b as u8],
+            yuv: [byte(y), byte(u), byte(v)],
+            grey: byte(y),
+        }
+    }
+}
+
+const fn byte(v: i32) -> u8 {
+    if v < 0 {
+        0
+    } else if v > 255 {
+        255
+    } else {
+        v as u8
+    }
+}
+
 pub const BOX: Colour = Colour {
     rgb: [0, 255, 0],
     yuv: [149, 43, 21],
@@ -44,41 +71,13 @@ pub const LOST: Colour = Colour {
 /// the others cycle through colours far from it and from each other.
 const TRACK_COLOURS: [Colour; 8] = [
     BOX,
-    Colour {
-        rgb: [0, 160, 255],
-        yuv: [122, 202, 40],
-        grey: 122,
-    },
-    Colour {
-        rgb: [255, 0, 255],
-        yuv: [105, 212, 234],
-        grey: 105,
-    },
-    Colour {
-        rgb: [255, 255, 0],
-        yuv: [225, 0, 148],
-        grey: 225,
-    },
-    Colour {
-        rgb: [0, 255, 255],
-        yuv: [178, 171, 0],
-        grey: 178,
-    },
-    Colour {
-        rgb: [255, 96, 96],
-        yuv: [143, 101, 207],
-        grey: 143,
-    },
-    Colour {
-        rgb: [160, 96, 255],
-        yuv: [133, 196, 147],
-        grey: 133,
-    },
-    Colour {
-        rgb: [255, 255, 255],
-        yuv: [255, 128, 127],
-        grey: 255,
-    },
+    Colour::from_rgb(0, 160, 255),
+    Colour::from_rgb(255, 0, 255),
+    Colour::from_rgb(255, 255, 0),
+    Colour::from_rgb(0, 255, 255),
+    Colour::from_rgb(255, 96, 96),
+    Colour::from_rgb(160, 96, 255),
+    Colour::from_rgb(255, 255, 255),
 ];
 
 /// The colour of track `id` (ids from 1; 0 gets track 1's).
@@ -366,6 +365,32 @@ pub fn draw_target(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn colours_from_rgb_follow_bt601_full_range() {
+        for (r, g, b) in [
+            (0, 160, 255),
+            (255, 96, 96),
+            (0, 0, 0),
+            (255, 255, 255),
+            (12, 200, 7),
+        ] {
+            let c = Colour::from_rgb(r, g, b);
+            let (r, g, b) = (r as f64, g as f64, b as f64);
+            let want = [
+                0.299 * r + 0.587 * g + 0.114 * b,
+                128.0 - 0.168736 * r - 0.331264 * g + 0.5 * b,
+                128.0 + 0.5 * r - 0.418688 * g - 0.081312 * b,
+            ];
+            for (got, want) in c.yuv.iter().zip(want) {
+                assert!(
+                    (*got as f64 - want.clamp(0.0, 255.0)).abs() < 1.0,
+                    "{c:?} vs {want}"
+                );
+            }
+            assert_eq!(c.grey, c.yuv[0]);
+        }
+    }
 
     #[test]
     fn rectangles_from_any_coordinates_are_small_integers() {
