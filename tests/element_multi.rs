@@ -553,12 +553,17 @@ fn a_tracker_failure_reinitialises_every_track_with_its_id() {
 /// A CORRUPTED buffer with many targets passes untracked, as with one: no ROI meta, the
 /// message says `skipped=corrupted` and lists the tracks as they stand.
 #[test]
-fn a_corrupted_buffer_with_many_targets_carries_no_roi() {
+fn a_corrupted_buffer_with_many_targets_carries_no_roi_and_no_mot_row() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("mot.txt");
     let mut r = rig(
         VideoFormat::Gray8,
         W,
         H,
-        &[("max-targets", 2u32.to_value())],
+        &[
+            ("max-targets", 2u32.to_value()),
+            ("results-location", csv.to_str().unwrap().to_value()),
+        ],
     );
     r.push_scene(0);
     let (x, y) = target_at(1);
@@ -581,4 +586,9 @@ fn a_corrupted_buffer_with_many_targets_carries_no_roi() {
     assert_eq!(m.targets.len(), 1);
     assert_eq!(m.targets[0].state, SparseTrackerState::Tracking);
     assert_eq!(rois(&r.push_scene(3), W, H).len(), 1, "tracked again");
+    // the MOT file has rows for frames 2 and 4, none for the skipped frame 3
+    drop(r);
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let frames: Vec<&str> = text.lines().map(|l| l.split(',').next().unwrap()).collect();
+    assert_eq!(frames, ["2", "4"], "{text}");
 }

@@ -1359,7 +1359,8 @@ impl SparseTracker {
         };
         let r = &out.report;
         let written = match &r.targets {
-            // MOT layout: a row per tracked target, none for a frame without one
+            // MOT layout: a row per tracked target, none for a frame without one or skipped
+            Some(_) if r.skipped.is_some() => Ok(()),
             Some(targets) => targets
                 .iter()
                 .filter(|t| t.status == SparseTrackerState::Tracking)
