@@ -743,3 +743,43 @@ fn a_track_the_detector_keeps_missing_is_taken_for_drifted() {
         }
     }
 }
+
+/// Twins: two identical objects, each with its own track. When the first is hidden, its lost
+/// tracker's wide search finds the other one; that object is taken, so the track that has
+/// followed it all along keeps it (and its id), and the lost track goes on waiting.
+#[test]
+fn a_lost_track_does_not_take_over_a_twin_another_track_follows() {
+    let objects = [
+        Object {
+            at: |k| (k < 15).then_some((60.0, 60.0)),
+            texture: |_, u, v| checker(u, v),
+        },
+        Object {
+            at: |k| Some((200.0 + 0.5 * k as f32, 150.0)),
+            texture: |_, u, v| checker(u, v),
+        },
+    ];
+    let mut targets = Targets::new(params(3), config(4)).unwrap();
+    assert_eq!(targets.add_target(truth(&objects[0], 0).unwrap()), Ok(1));
+    assert_eq!(targets.add_target(truth(&objects[1], 0).unwrap()), Ok(2));
+    let reports = run(&mut targets, &objects, 80, usize::MAX);
+    let mut lost_1 = false;
+    for (k, r) in reports.iter().enumerate() {
+        for e in &r.events {
+            assert!(
+                !matches!(e.kind, EventKind::Terminated { .. }),
+                "frame {k}: {e:?}"
+            );
+            lost_1 |= e.id == 1 && e.kind == EventKind::Lost;
+        }
+        let b = truth(&objects[1], k).unwrap();
+        let on_b: Vec<u64> = r
+            .tracks
+            .iter()
+            .filter(|t| t.status == TargetStatus::Tracking && t.bbox.iou(&b) > 0.3)
+            .map(|t| t.id)
+            .collect();
+        assert_eq!(on_b, [2], "frame {k}: the twin is track 2's");
+    }
+    assert!(lost_1, "track 1 is lost once its object is hidden");
+}

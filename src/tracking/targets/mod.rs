@@ -20,7 +20,11 @@
 //!    [`TargetsConfig::new_track_iou`] starts a **tentative** track, while there is room
 //!    ([`TargetsConfig::max_targets`]), the most confident detections first.
 //! 5. Two tracks that are not lost overlapping by more than [`TargetsConfig::duplicate_iou`]
-//!    are **duplicates**: the younger is terminated and the older id kept.
+//!    are **duplicates**: the younger is terminated and the older id kept. Before that, a
+//!    lost track whose own tracker finds an object another confirmed track goes on following
+//!    (IoU at least [`TargetsConfig::match_iou`]) found a look-alike: the object stays with
+//!    the track that followed it, and the lost one waits without a tracker for a detection
+//!    near where it was last seen (an id switch between twins otherwise).
 //! 6. With [`TargetsConfig::max_missed_detections`], a track that the detector keeps not
 //!    seeing (frames with detections, none matched to it) is taken for a **drifted** one: it
 //!    is lost and waits without a tracker for a detection near it.
@@ -788,6 +792,16 @@ impl Targets {
     /// State changes from the trackers' own outputs.
     fn absorb_steps(&mut self, times: FrameTimes, events: &mut Vec<TrackEvent>) {
         let probation = self.config.probation_frames;
+        let taken_iou = self.config.match_iou;
+        // the objects confirmed tracks go on following this frame: a lost track that "finds"
+        // one of them found a look-alike of its own object, which is taken
+        let followed: Vec<BBox> = self
+            .tracks
+            .iter()
+            .filter(|t| t.status == TargetStatus::Tracking && !t.fresh)
+            .filter_map(|t| t.output.filter(|o| o.track_state == TrackState::Tracking))
+            .map(|o| o.bbox)
+            .collect();
         let mut dropped = false;
         for t in &mut self.tracks {
             let Some(out) = t.output.filter(|_| !t.fresh) else {
@@ -816,6 +830,15 @@ impl Targets {
                         id: t.id,
                         kind: EventKind::Lost,
                     });
+                }
+                (TargetStatus::Lost, TrackState::Tracking)
+                    if followed.iter().any(|f| f.iou(&out.bbox) >= taken_iou) =>
+                {
+                    // refused: it waits, without a tracker, for a detection near where it
+                    // was last seen (as a drifted track does)
+                    t.tracker = None;
+                    t.output = None;
+                    t.bbox = t.seen_at;
                 }
                 (TargetStatus::Lost, TrackState::Tracking) => {
                     t.status = TargetStatus::Tracking;
