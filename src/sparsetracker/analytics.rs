@@ -208,7 +208,7 @@ pub fn read_detections(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Upst
     let Some(meta) = buffer.meta::<AnalyticsRelationMeta>() else {
         return out;
     };
-    for od in meta.iter::<AnalyticsODMtd>() {
+    for od in meta.iter::<AnalyticsODMtd>().take(MAX_OBJECTS_READ) {
         let class = od.obj_type();
         if !classes.is_empty() && !class.is_some_and(|c| classes.contains(&c)) {
             continue;
@@ -247,12 +247,7 @@ pub fn with_upstream_objects(
     let n_rois = rois.len();
     let mut od_of = vec![None; n_rois];
     let objects = read_detections(buffer, classes);
-    for (d, od) in objects
-        .detections
-        .into_iter()
-        .zip(objects.od_ids)
-        .take(MAX_OBJECTS_READ)
-    {
+    for (d, od) in objects.detections.into_iter().zip(objects.od_ids) {
         let twin = (0..n_rois)
             .find(|&i| od_of[i].is_none() && rois[i].bbox.iou(&d.bbox) >= SAME_OBJECT_IOU);
         match twin {
@@ -274,7 +269,6 @@ pub fn find_seed(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Option<(BB
         .detections
         .iter()
         .zip(&objects.od_ids)
-        .take(MAX_OBJECTS_READ)
         .filter(|(d, _)| d.bbox.is_finite() && d.bbox.w > 0.0 && d.bbox.h > 0.0)
         .max_by(|(a, _), (b, _)| a.confidence.total_cmp(&b.confidence))
         .map(|(d, &od)| (d.bbox, od))
