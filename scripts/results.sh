@@ -68,6 +68,7 @@ correlation-filter cf-weight=0
 cf-proposal cf-proposal=0
 redetect redetect=false
 cf-relative-psr cf-relative-psr=0
+coasting coast-below=0
 OPTIONS
 if [ "$ABLATION" = all ]; then
     while read -r label setting; do

@@ -21,21 +21,24 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.848, jogging 0.719, CarChase2 0.906, person11 0.433, truck2 0.547,
-/// S0601 0.427, horse 0.596, Gull1 0.371, boat1 0.781, truck4_2 0.087, wakeboard4 0.156), wider
-/// where the seeds disagree. truck4_2 and wakeboard4 are far below the 0.25: these
-/// floors record where the tracker is, they do not claim the target (docs/RESULTS.md).
+/// what it reaches (Car4 0.839, jogging 0.691, CarChase2 0.906, person11 0.436, truck2 0.651,
+/// S0601 0.694, horse 0.612, Gull1 0.366, boat1 0.791, truck4_2 0.231, wakeboard4 0.156), wider
+/// where the seeds disagree (truck4_2: 0.55, 0.09, 0.05). Coasting through occlusion raised
+/// truck2 (0.547), S0601 (0.427) and truck4_2 (0.086): their floors are above what the preset
+/// reaches without it, so they fail if coasting breaks. truck4_2 and wakeboard4 are below the
+/// issue's 0.25: these floors record where the tracker is, they do not claim the target
+/// (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
     ("jogging", 0.65),
     ("CarChase2", 0.87),
     ("person11", 0.38),
-    ("truck2", 0.45),
-    ("S0601", 0.35),
+    ("truck2", 0.58),
+    ("S0601", 0.60),
     ("horse", 0.55),
     ("Gull1", 0.32),
     ("boat1", 0.73),
-    ("truck4_2", 0.06),
+    ("truck4_2", 0.15),
     ("wakeboard4", 0.12),
 ];
 

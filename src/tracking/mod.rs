@@ -19,6 +19,7 @@
 
 mod apg;
 pub mod camera_motion;
+mod coast;
 mod coding;
 pub mod correlation;
 mod dictionary;

@@ -252,6 +252,12 @@ pub struct Extensions {
     /// correlation filter, alternately around the last position and over tiles of the whole
     /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
     pub redetect: bool,
+    /// A frame whose confidence falls below this fraction of its recent confidence (a sudden drop) is not
+    /// trusted for position: the target coasts on its predicted motion (see
+    /// [`coast`](super::coast)); 0 = off.
+    pub coast_below: f32,
+    /// At most this many coasted frames in a row.
+    pub coast_frames: u32,
 }
 
 impl Extensions {
@@ -279,6 +285,8 @@ impl Extensions {
         cf_relative_psr: 0.0,
         scale_filter: false,
         redetect: false,
+        coast_below: 0.0,
+        coast_frames: 10,
     };
 }
 
@@ -333,7 +341,8 @@ impl TrackerParams {
             // estimate, relative radii and the refinement pass measured worse and stay off.
             // Issue 9 (3-seed means over all eleven): camera motion, the constrained
             // correlation filter and re-detection; the filter trusted at 0.6 of its typical
-            // PSR (0.4 and 1.0 measured worse); the scale filter stays off.
+            // PSR (0.4 and 1.0 measured worse); the scale filter stays off. Coasting through
+            // occlusion below 0.9 of the recent confidence (0.85 and 0.95 measured worse).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -357,6 +366,8 @@ impl TrackerParams {
                     cf_proposal: 0.5,
                     cf_relative_psr: 0.6,
                     redetect: true,
+                    coast_below: 0.9,
+                    coast_frames: 10,
                     ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
@@ -728,6 +739,8 @@ declare_params! {
     "cf-relative-psr" => extensions.cf_relative_psr: f32 [0, 1], "The correlation filter is trusted above this fraction of its typical peak-to-sidelobe ratio; 0 = the floor only", "";
     "scale-filter" => extensions.scale_filter: bool, "Estimate scale with a separate 1-D scale filter instead of the candidates' scale", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
+    "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
+    "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
 }
 
 /// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::camera_motion::CameraMotion;
+use super::coast::{Coast, Observation};
 use super::coding::{code_candidate, Coding, CodingOptions, CodingScratch};
 use super::correlation::{CorrelationFilter, FilterConfig, Response};
 use super::dictionary::Dictionary;
@@ -169,6 +170,8 @@ pub struct Tracker {
     mask: Vec<bool>,
     /// Extension `camera_motion`.
     camera: CameraMotion,
+    /// Extension `coast_below`.
+    coast: Coast,
     /// Extension `cf_weight`: the filter and the pyramid its windows are sampled from.
     cf: Option<CorrelationFilter>,
     pyramid: Pyramid,
@@ -327,6 +330,7 @@ impl Tracker {
         });
         let t = Tracker {
             camera,
+            coast: Coast::default(),
             cf,
             pyramid,
             scale_filter,
@@ -699,13 +703,40 @@ impl Tracker {
         };
         let bridged = cf_vote == Some(true) && self.doubt_frames <= 2 * p.lost_frames;
         let low = doubted && !bridged;
-        if ext.velocity_gain > 0.0 && !lost && !low {
+        let coasting = self.coast.decide(
+            ext.coast_below,
+            ext.coast_frames,
+            Observation {
+                confidence,
+                lost,
+                velocity: self.velocity,
+                step: (best_state.cx - self.state.cx, best_state.cy - self.state.cy),
+                size,
+            },
+        );
+        if coasting {
+            // the result is not trusted for position: the target and the particles move on
+            // by the predicted motion (see `coast`)
+            let (px, py) = (
+                self.state.cx + self.velocity.0,
+                self.state.cy + self.velocity.1,
+            );
+            let (ox, oy) = (px - best_state.cx, py - best_state.cy);
+            best_state.cx = px;
+            best_state.cy = py;
+            for st in self.particles.states.iter_mut() {
+                st.cx += ox;
+                st.cy += oy;
+            }
+        }
+        if ext.velocity_gain > 0.0 && !lost && !low && !coasting {
             // learn only from confident results, and never more than a target size per frame,
             // so one bad frame cannot start a runaway prediction
             let g = ext.velocity_gain;
             let lim = (cur.w * cur.h).sqrt();
             let dx = (best_state.cx - self.state.cx).clamp(-lim, lim);
             let dy = (best_state.cy - self.state.cy).clamp(-lim, lim);
+            self.coast.observe((dx, dy), self.velocity);
             self.velocity = (
                 (1.0 - g) * self.velocity.0 + g * dx,
                 (1.0 - g) * self.velocity.1 + g * dy,
@@ -721,6 +752,7 @@ impl Tracker {
             visible,
             cf_vote.map(|_| cf_psr >= reacquire_psr),
             low,
+            coasting,
         );
 
         let np = self.dict.np;
@@ -734,16 +766,18 @@ impl Tracker {
                 xi: p.xi,
                 omega: p.omega,
             },
-            !(ext.freeze_when_lost
-                && (lost
-                    || self.track_state == TrackState::Lost
-                    || confidence < p.lost_confidence)),
+            !(coasting
+                || ext.freeze_when_lost
+                    && (lost
+                        || self.track_state == TrackState::Lost
+                        || confidence < p.lost_confidence)),
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
         let t_train = Instant::now();
         if self.cf.is_some()
             && cf_sure
+            && !coasting
             && self.track_state == TrackState::Tracking
             && confidence >= self.loss_threshold()
         {
@@ -1005,13 +1039,15 @@ impl Tracker {
     }
 
     /// `cf_strong`: with a correlation filter, whether its peak is clear enough to reacquire
-    /// on; `low`: whether this frame counts towards loss.
+    /// on; `low`: whether this frame counts towards loss; `coasting`: the frame's result was
+    /// not trusted (it does not enter the typical confidence).
     fn update_track_state(
         &mut self,
         confidence: f32,
         visible: bool,
         cf_strong: Option<bool>,
         low: bool,
+        coasting: bool,
     ) {
         let threshold = self.loss_threshold();
         let p = &self.params;
@@ -1024,7 +1060,7 @@ impl Tracker {
             self.low_frames = self.low_frames.saturating_add(1);
         } else {
             self.low_frames = 0;
-            if self.track_state == TrackState::Tracking && confidence >= threshold {
+            if self.track_state == TrackState::Tracking && confidence >= threshold && !coasting {
                 // the first frames set the scale quickly, later ones slowly
                 let g = if self.frame <= 6 { 0.5 } else { 0.05 };
                 let t = if self.frame == 2 {
