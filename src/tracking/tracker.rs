@@ -717,10 +717,7 @@ impl Tracker {
         if coasting {
             // the result is not trusted for position: the target and the particles move on
             // by the predicted motion (see `coast`)
-            let (px, py) = (
-                self.state.cx + self.velocity.0,
-                self.state.cy + self.velocity.1,
-            );
+            let (px, py) = self.predicted_centre();
             let (ox, oy) = (px - best_state.cx, py - best_state.cy);
             best_state.cx = px;
             best_state.cy = py;
@@ -912,15 +909,22 @@ impl Tracker {
             .map_or(0.0, |cf| cf.window_side(area.max(1.0).sqrt()))
     }
 
+    /// The predicted centre: the state (already moved by the camera) plus the target's own
+    /// velocity. The filter searches around it, the position prior centres on it and a
+    /// coasted frame goes there.
+    fn predicted_centre(&self) -> (f32, f32) {
+        (
+            self.state.cx + self.velocity.0,
+            self.state.cy + self.velocity.1,
+        )
+    }
+
     /// Runs the filter on this frame's pyramid around the predicted centre (the state,
     /// already moved by the camera, plus the target's own velocity).
     fn cf_detect(&mut self, size: f32) -> Option<Response> {
+        let (px, py) = self.predicted_centre();
         let cf = self.cf.as_mut()?;
         let side = cf.window_side(size);
-        let (px, py) = (
-            self.state.cx + self.velocity.0,
-            self.state.cy + self.velocity.1,
-        );
         let pyr = &self.pyramid;
         install(self.pool.as_deref(), || cf.detect(pyr, px, py, side))
     }
@@ -935,10 +939,7 @@ impl Tracker {
         LogPrior {
             scale: self.state.scale,
             scale_sigma: e.scale_prior,
-            centre: (
-                self.state.cx + self.velocity.0,
-                self.state.cy + self.velocity.1,
-            ),
+            centre: self.predicted_centre(),
             position_sigma: sigma,
         }
     }

@@ -403,6 +403,12 @@ struct Track {
 }
 
 impl Track {
+    /// Drops the track's tracker and its last output: it waits for a detection.
+    fn stop_tracking(&mut self) {
+        self.tracker = None;
+        self.output = None;
+    }
+
     fn report(&self) -> TrackReport {
         TrackReport {
             id: self.id,
@@ -836,8 +842,7 @@ impl Targets {
                 {
                     // refused: it waits, without a tracker, for a detection near where it
                     // was last seen (as a drifted track does)
-                    t.tracker = None;
-                    t.output = None;
+                    t.stop_tracking();
                     t.bbox = t.seen_at;
                 }
                 (TargetStatus::Lost, TrackState::Tracking) => {
@@ -1008,8 +1013,7 @@ impl Targets {
             if limit.is_none_or(|l| t.missed < l) {
                 continue;
             }
-            t.tracker = None;
-            t.output = None;
+            t.stop_tracking();
             if t.status == TargetStatus::Tentative {
                 dropped = true;
             } else {
