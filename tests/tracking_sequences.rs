@@ -21,19 +21,19 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.839, jogging 0.691, CarChase2 0.906, person11 0.436, truck2 0.651,
-/// S0601 0.694, horse 0.612, Gull1 0.366, boat1 0.791, truck4_2 0.231, wakeboard4 0.156), wider
-/// where the seeds disagree (truck4_2: 0.55, 0.09, 0.05). Coasting through occlusion raised
+/// what it reaches (Car4 0.839, jogging 0.695, CarChase2 0.906, person11 0.412, truck2 0.682,
+/// S0601 0.700, horse 0.613, Gull1 0.366, boat1 0.791, truck4_2 0.254, wakeboard4 0.204), wider
+/// where the seeds disagree (truck4_2: 0.62, 0.09, 0.05). Coasting through occlusion raised
 /// truck2 (0.547), S0601 (0.427) and truck4_2 (0.086): their floors are above what the preset
-/// reaches without it, so they fail if coasting breaks. truck4_2 and wakeboard4 are below the
-/// issue's 0.25: these floors record where the tracker is, they do not claim the target
-/// (docs/RESULTS.md).
+/// reaches without it, so they fail if coasting breaks. truck4_2 and wakeboard4 are near or
+/// below the 0.25 with large seed spreads: these floors record where the tracker is,
+/// they do not claim the target (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
     ("jogging", 0.65),
     ("CarChase2", 0.87),
-    ("person11", 0.38),
-    ("truck2", 0.58),
+    ("person11", 0.36),
+    ("truck2", 0.60),
     ("S0601", 0.60),
     ("horse", 0.55),
     ("Gull1", 0.32),

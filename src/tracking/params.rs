@@ -336,7 +336,7 @@ impl TrackerParams {
                 extensions: Extensions::NONE,
             },
             // Chosen by 3-seed means over the seven shared sequences (docs/RESULTS.md):
-            // velocity and loss handling helped everywhere; wide particles only pay while lost
+            // velocity and loss handling helped everywhere; wide particles only paid while lost
             // (on every frame they pull Car4 onto look-alike background); the top-k mean
             // estimate, relative radii and the refinement pass measured worse and stay off.
             // Issue 9 (3-seed means over all eleven): camera motion, the constrained
@@ -350,7 +350,10 @@ impl TrackerParams {
                 },
                 extensions: Extensions {
                     velocity_gain: 0.3,
-                    wide_fraction: 0.2,
+                    // off since coasting (17 Dec): the default without them measured 0.587
+                    // against 0.579 (truck2, truck4_2, wakeboard4 up, person11 down); a user
+                    // who sets wide-fraction gets the factor and delay below
+                    wide_fraction: 0.0,
                     wide_factor: 4.0,
                     wide_after: 5,
                     lost_widen: 2.5,
