@@ -252,8 +252,8 @@ pub struct Extensions {
     /// correlation filter, alternately around the last position and over tiles of the whole
     /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
     pub redetect: bool,
-    /// A frame whose confidence falls below this fraction of its recent confidence (a sudden drop) is not
-    /// trusted for position: the target coasts on its predicted motion (see
+    /// A frame whose confidence falls below this fraction of its recent confidence (a sudden
+    /// drop) is not trusted for position: the target coasts on its predicted motion (see
     /// [`coast`](super::coast)); 0 = off.
     pub coast_below: f32,
     /// At most this many coasted frames in a row.
