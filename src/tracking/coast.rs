@@ -64,14 +64,15 @@ impl Coast {
     /// on, and fewer than `max_frames` coasted frames in a row so far. `below` = 0 never coasts.
     pub fn decide(&mut self, below: f32, max_frames: u32, o: Observation) -> bool {
         let speed = o.velocity.0.hypot(o.velocity.1);
+        let moving = speed.is_finite() && speed > 0.0;
         let predictable = self.residual2.sqrt() <= MAX_RESIDUAL * o.size;
-        let moving = speed.is_finite() && speed > 0.0 && predictable;
         let progress =
             (o.step.0 * o.velocity.0 + o.step.1 * o.velocity.1) / (speed * speed).max(1e-12);
         // NaN-safe: a progress that is not a number is stuck
         let stuck = progress.is_nan() || progress < STUCK_PROGRESS;
         let suspect = o.confidence < below * self.recent && stuck;
-        let coast = below > 0.0 && !o.lost && moving && suspect && self.frames < max_frames;
+        let coast =
+            below > 0.0 && !o.lost && moving && predictable && suspect && self.frames < max_frames;
         if coast {
             self.frames += 1;
         } else {

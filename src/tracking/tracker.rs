@@ -763,11 +763,12 @@ impl Tracker {
                 xi: p.xi,
                 omega: p.omega,
             },
+            // nothing is learnt from a coasted frame, nor (freeze-when-lost) from a doubted one
             !(coasting
-                || ext.freeze_when_lost
+                || (ext.freeze_when_lost
                     && (lost
                         || self.track_state == TrackState::Lost
-                        || confidence < p.lost_confidence)),
+                        || confidence < p.lost_confidence))),
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
