@@ -248,6 +248,10 @@ pub struct Extensions {
     /// Estimate the scale change with a DSST-style 1-D scale filter at the located centre
     /// (see [`scale`](super::scale)) instead of taking the MAP particle's scale.
     pub scale_filter: bool,
+    /// Largest scale change per frame that the scale filter may make, as a factor (1.02 =
+    /// 2 %). The filter's estimate is clamped to it: one frame's wrong peak (a wake taken for
+    /// the boat) must not blow the box up, and real approach and recession are slower.
+    pub scale_filter_limit: f32,
     /// While lost, search a window three times wider than the tracking window with the
     /// correlation filter, alternately around the last position and over tiles of the whole
     /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
@@ -284,6 +288,7 @@ impl Extensions {
         cf_min_psr: 6.0,
         cf_relative_psr: 0.0,
         scale_filter: false,
+        scale_filter_limit: 1.02,
         redetect: false,
         coast_below: 0.0,
         coast_frames: 10,
@@ -341,8 +346,11 @@ impl TrackerParams {
             // estimate, relative radii and the refinement pass measured worse and stay off.
             // Issue 9 (3-seed means over all eleven): camera motion, the constrained
             // correlation filter and re-detection; the filter trusted at 0.6 of its typical
-            // PSR (0.4 and 1.0 measured worse); the scale filter stays off. Coasting through
+            // PSR (0.4 and 1.0 measured worse). Coasting through
             // occlusion below 0.9 of the recent confidence (0.85 and 0.95 measured worse).
+            // Since 17 Dec, over seeds 1-6: the filter's weight 8 (5, 10 and 20 measured
+            // worse); the scale filter stays off, even limited to 2 % a frame (person11 and
+            // horse gain 0.1, boat1 and truck4_2 lose more).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -365,7 +373,7 @@ impl TrackerParams {
                     position_prior: 2.0,
                     structure_weight: 0.0,
                     camera_motion: true,
-                    cf_weight: 5.0,
+                    cf_weight: 8.0,
                     cf_proposal: 0.5,
                     cf_relative_psr: 0.6,
                     redetect: true,
@@ -741,6 +749,7 @@ declare_params! {
     "cf-min-psr" => extensions.cf_min_psr: f32 [0, 1000], "Peak-to-sidelobe ratio below which the correlation filter is never trusted", "";
     "cf-relative-psr" => extensions.cf_relative_psr: f32 [0, 1], "The correlation filter is trusted above this fraction of its typical peak-to-sidelobe ratio; 0 = the floor only", "";
     "scale-filter" => extensions.scale_filter: bool, "Estimate scale with a separate 1-D scale filter instead of the candidates' scale", "";
+    "scale-filter-limit" => extensions.scale_filter_limit: f32 [1, 2], "Largest scale change per frame the scale filter may make, as a factor (1.02 = 2 %)", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";

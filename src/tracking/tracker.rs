@@ -654,7 +654,8 @@ impl Tracker {
             // the scale filter decides the size: the particles' scale walk is noise next to it
             let t_sc = Instant::now();
             if let Some(f) = sf.detect(&self.pyramid, best_state.cx, best_state.cy, cur.w, cur.h) {
-                best_state.scale = self.state.scale * f;
+                let limit = ext.scale_filter_limit;
+                best_state.scale = self.state.scale * f.clamp(1.0 / limit, limit);
                 best_state.aspect = self.state.aspect;
             }
             prof.scale += t_sc.elapsed();
