@@ -63,9 +63,9 @@ fn the_scale_filter_follows_an_approaching_target_within_its_limit() {
     let limit = TrackerParams::default().extensions.scale_filter_limit;
     for p in w.windows(2) {
         let r = p[1] / p[0];
-        // the reported box is rounded to whole pixels, hence the slack
+        // the aspect is held, so the width changes by the clamped factor exactly
         assert!(
-            r <= limit + 0.03 && r >= 1.0 / limit - 0.03,
+            r <= limit + 1e-4 && r >= 1.0 / limit - 1e-4,
             "a change of {r} in one frame: {w:?}"
         );
     }

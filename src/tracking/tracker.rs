@@ -651,7 +651,8 @@ impl Tracker {
             self.particles.states[best]
         };
         if let Some(sf) = self.scale_filter.as_mut() {
-            // the scale filter decides the size: the particles' scale walk is noise next to it
+            // the scale filter decides the size (the particles' scale walk is noise next to
+            // it), at most `scale_filter_limit` of change a frame
             let t_sc = Instant::now();
             if let Some(f) = sf.detect(&self.pyramid, best_state.cx, best_state.cy, cur.w, cur.h) {
                 let limit = ext.scale_filter_limit;
