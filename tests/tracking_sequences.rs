@@ -21,11 +21,12 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.843, jogging 0.707, CarChase2 0.908, person11 0.396, truck2 0.603,
-/// S0601 0.571, horse 0.580, Gull1 0.368, boat1 0.785, truck4_2 0.594, wakeboard4 0.344), wider
-/// where the seeds disagree (truck2: 0.76, 0.71, 0.34; S0601: 0.71, 0.72, 0.29). The filter's
-/// weight of 8 raised truck4_2 (0.254 at weight 5) and wakeboard4 (0.204): their floors are
-/// above what weight 5 reaches. The seeds still decide truck2, S0601, truck4_2 and wakeboard4:
+/// what it reaches (Car4 0.843, jogging 0.702, CarChase2 0.908, person11 0.402, truck2 0.744,
+/// S0601 0.573, horse 0.580, Gull1 0.369, boat1 0.785, truck4_2 0.612, wakeboard4 0.307), wider
+/// where the seeds disagree (S0601: 0.71, 0.72, 0.29; wakeboard4: 0.07, 0.49, 0.36). The
+/// filter's weight of 8 raised truck4_2 (0.254 at weight 5) and wakeboard4 (0.204), and
+/// coasting on a jump keeps truck2's third seed (0.34 without it): their floors are above what
+/// the preset reaches without those. The seeds still decide S0601, truck4_2 and wakeboard4:
 /// these floors record where the tracker is, they do not claim the targets
 /// (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
@@ -33,7 +34,7 @@ const SEQUENCES: [(&str, f64); 11] = [
     ("jogging", 0.65),
     ("CarChase2", 0.87),
     ("person11", 0.35),
-    ("truck2", 0.55),
+    ("truck2", 0.65),
     ("S0601", 0.50),
     ("horse", 0.53),
     ("Gull1", 0.32),
