@@ -18,9 +18,10 @@
 //! whereas a candidate that keeps up with the prediction is followed even when its confidence
 //! dips; or it must have *jumped* more than [`JUMP`] of the target size off the prediction
 //! while scoring below the recent level at all (a palm tree beside the truck, the background
-//! where a target left the picture). And the motion must be *predictable*: the constant-velocity prediction's recent error
-//! is at most [`MAX_RESIDUAL`] of the target size, so a target that swerves and accelerates (a
-//! wakeboarder, a gull) is never coasted on a velocity that no longer holds.
+//! where a target left the picture). And the motion must be *predictable*: the
+//! constant-velocity prediction's recent error is at most [`MAX_RESIDUAL`] of the target size,
+//! so a target that swerves and accelerates (a wakeboarder, a gull) is never coasted on a
+//! velocity that no longer holds.
 
 /// Smoothing gain of the recent confidence and of the prediction error: a few frames, so a
 /// slow decline (the target turning, the scale drifting) is followed and only a sudden drop
