@@ -4,10 +4,10 @@
 //! preset) follows it; its per-frame change never exceeds `scale-filter-limit`, and a limit of
 //! 1 holds the size.
 
-use gstsparsetrack::tracking::{BBox, LumaView, TrackerParams};
+use gstsparsetrack::tracking::{BBox, LumaView, Tracker, TrackerParams};
 
 mod common;
-use common::scenes;
+use common::{frames::set_param, scenes};
 
 const W: usize = 480;
 const H: usize = 360;
@@ -31,7 +31,7 @@ fn approaching() -> (Vec<Vec<u8>>, Vec<BBox>) {
 fn widths(params: TrackerParams) -> Vec<f32> {
     let (frames, truth) = approaching();
     let view = |i: usize| LumaView::from_u8(&frames[i], W, H, W).unwrap();
-    let mut t = gstsparsetrack::tracking::Tracker::new(params, &view(0), truth[0]).unwrap();
+    let mut t = Tracker::new(params, &view(0), truth[0]).unwrap();
     let mut w = vec![truth[0].w];
     for i in 1..FRAMES {
         w.push(t.step(&view(i)).bbox.w);
@@ -45,7 +45,7 @@ fn with(set: &[(&str, &str)]) -> TrackerParams {
         ..TrackerParams::default()
     };
     for (k, v) in set {
-        p.set(k, v).unwrap();
+        set_param(&mut p, k, v);
     }
     p.validate().unwrap();
     p

@@ -346,8 +346,8 @@ impl TrackerParams {
             // estimate, relative radii and the refinement pass measured worse and stay off.
             // Issue 9 (3-seed means over all eleven): camera motion, the constrained
             // correlation filter and re-detection; the filter trusted at 0.6 of its typical
-            // PSR (0.4 and 1.0 measured worse). Coasting through
-            // occlusion below 0.9 of the recent confidence (0.85 and 0.95 measured worse).
+            // PSR (0.4 and 1.0 measured worse). Coasting through occlusion below 0.9 of the
+            // recent confidence (0.85 and 0.95 measured worse).
             // 17 Dec, over seeds 1-6: the filter's weight 8 measured 0.595 against 0.557 at 5,
             // but it breaks two multi-target behaviours (tests/element_multi.rs: a box jumps
             // onto background when its object leaves; tests/targets.rs, with coasting on
