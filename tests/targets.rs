@@ -131,10 +131,17 @@ fn run(targets: &mut Targets, objects: &[Object], frames: usize, every: usize) -
         .collect()
 }
 
-/// `rings` in negative: what the third object looks like after it was hidden (turned over,
-/// lit differently), so that only a detection can give it back its id.
-fn rings_changed(u: f32, v: f32) -> f32 {
-    380.0 - rings(u, v)
+/// What the third object looks like after it was hidden (turned over, lit differently):
+/// horizontal stripes, unlike the rings in every channel the tracker has (grey, and the
+/// gradient orientations of the filter), so that only a detection can give it back its id.
+/// (The rings in negative were not enough: the filter's contrast-insensitive channels still
+/// know them, and a lost track found its own object again on its own, at the right place.)
+fn rings_changed(_u: f32, v: f32) -> f32 {
+    if (v as usize / 3).is_multiple_of(2) {
+        250.0
+    } else {
+        130.0
+    }
 }
 
 /// Three objects far apart; the third is hidden on frames 28..44 while it keeps moving, and
