@@ -132,8 +132,8 @@ fn run(targets: &mut Targets, objects: &[Object], frames: usize, every: usize) -
 }
 
 /// What the third object looks like after it was hidden (turned over, lit differently):
-/// horizontal stripes, unlike the rings in every channel the tracker has (grey, and the
-/// gradient orientations of the filter), so that only a detection can give it back its id.
+/// horizontal stripes, unlike the rings in grey and in their gradients (one orientation
+/// against all of them), so that only a detection can give it back its id.
 /// (The rings in negative were not enough: the filter's contrast-insensitive channels still
 /// know them, and a lost track found its own object again on its own, at the right place.)
 fn rings_changed(_u: f32, v: f32) -> f32 {

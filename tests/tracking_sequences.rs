@@ -21,25 +21,26 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.839, jogging 0.695, CarChase2 0.906, person11 0.412, truck2 0.682,
-/// S0601 0.700, horse 0.613, Gull1 0.366, boat1 0.791, truck4_2 0.254, wakeboard4 0.204), wider
-/// where the seeds disagree (truck4_2: 0.62, 0.09, 0.05). Coasting through occlusion raised
-/// truck2 (0.547), S0601 (0.427) and truck4_2 (0.086): their floors are above what the preset
-/// reaches without it, so they fail if coasting breaks. truck4_2 and wakeboard4 are near or
-/// below the 0.25 with large seed spreads: these floors record where the tracker is,
-/// they do not claim the target (docs/RESULTS.md).
+/// what it reaches (Car4 0.843, jogging 0.702, CarChase2 0.908, person11 0.402, truck2 0.744,
+/// S0601 0.573, horse 0.580, Gull1 0.369, boat1 0.785, truck4_2 0.612, wakeboard4 0.307), wider
+/// where the seeds disagree (S0601: 0.71, 0.72, 0.29; wakeboard4: 0.07, 0.49, 0.36). The
+/// filter's weight of 8 raised truck4_2 (0.254 at weight 5) and wakeboard4 (0.204), and
+/// coasting on a jump keeps truck2's third seed (0.34 without it): their floors are above what
+/// the preset reaches without those. The seeds still decide S0601, truck4_2 and wakeboard4:
+/// these floors record where the tracker is, they do not claim the targets
+/// (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
     ("jogging", 0.65),
     ("CarChase2", 0.87),
-    ("person11", 0.36),
-    ("truck2", 0.60),
-    ("S0601", 0.60),
-    ("horse", 0.55),
+    ("person11", 0.35),
+    ("truck2", 0.65),
+    ("S0601", 0.50),
+    ("horse", 0.53),
     ("Gull1", 0.32),
     ("boat1", 0.73),
-    ("truck4_2", 0.15),
-    ("wakeboard4", 0.12),
+    ("truck4_2", 0.40),
+    ("wakeboard4", 0.26),
 ];
 
 /// The floors for the paper's full model (Model A, Table III).

@@ -16,9 +16,12 @@
 //! Two guards keep it to that case. The best candidate must be *stuck*: it went less than
 //! [`STUCK_PROGRESS`] of the predicted move (a static occluder does not follow the target),
 //! whereas a candidate that keeps up with the prediction is followed even when its confidence
-//! dips. And the motion must be *predictable*: the constant-velocity prediction's recent error
-//! is at most [`MAX_RESIDUAL`] of the target size, so a target that swerves and accelerates (a
-//! wakeboarder, a gull) is never coasted on a velocity that no longer holds.
+//! dips; or it must have *jumped* more than [`JUMP`] of the target size off the prediction
+//! while scoring below the recent level at all (a palm tree beside the truck, the background
+//! where a target left the picture). And the motion must be *predictable*: the
+//! constant-velocity prediction's recent error is at most [`MAX_RESIDUAL`] of the target size,
+//! so a target that swerves and accelerates (a wakeboarder, a gull) is never coasted on a
+//! velocity that no longer holds.
 
 /// Smoothing gain of the recent confidence and of the prediction error: a few frames, so a
 /// slow decline (the target turning, the scale drifting) is followed and only a sudden drop
@@ -27,6 +30,10 @@ const RECENT_GAIN: f32 = 0.3;
 
 /// A best candidate that went less than this fraction of the predicted move is stuck.
 pub const STUCK_PROGRESS: f32 = 0.5;
+
+/// A best candidate further than this fraction of the target size from the prediction has
+/// jumped (measured with the filter at weight 8: docs/RESULTS.md).
+pub const JUMP: f32 = 0.3;
 
 /// Largest recent error of the constant-velocity prediction, over the target size sqrt(w h),
 /// for which the motion counts as predictable (0.15 and 0.2 measured worse: docs/RESULTS.md).
@@ -70,7 +77,12 @@ impl Coast {
             (o.step.0 * o.velocity.0 + o.step.1 * o.velocity.1) / (speed * speed).max(1e-12);
         // NaN-safe: a progress that is not a number is stuck
         let stuck = progress.is_nan() || progress < STUCK_PROGRESS;
-        let suspect = o.confidence < below * self.recent && stuck;
+        // a jump sideways (or ahead) off the prediction onto something that scores a little
+        // below the target did: a palm tree beside the truck, background where a target left
+        let off = (o.step.0 - o.velocity.0).hypot(o.step.1 - o.velocity.1);
+        let jump = off > JUMP * o.size;
+        let suspect =
+            (o.confidence < below * self.recent && stuck) || (jump && o.confidence < self.recent);
         let coast =
             below > 0.0 && !o.lost && moving && predictable && suspect && self.frames < max_frames;
         if coast {
@@ -156,6 +168,25 @@ mod tests {
                 "frame {k} ({conf})"
             );
         }
+    }
+
+    #[test]
+    fn a_jump_off_the_prediction_is_coasted_unless_it_scores_above_the_recent_level() {
+        let v = (1.0, 0.5);
+        let fresh = || {
+            let mut c = Coast::default();
+            for _ in 0..5 {
+                c.observe(v, v);
+                c.decide(0.9, 10, obs(0.95, v, v));
+            }
+            c
+        };
+        // 10 px sideways (a third of the 30 px target) at 0.90: not a 10 % drop, but a jump
+        assert!(fresh().decide(0.9, 10, obs(0.90, v, (-9.0, 0.5))));
+        // the same jump scoring above the recent level is followed
+        assert!(!fresh().decide(0.9, 10, obs(0.96, v, (-9.0, 0.5))));
+        // a 5 px step off the prediction is no jump
+        assert!(!fresh().decide(0.9, 10, obs(0.90, v, (-4.0, 0.5))));
     }
 
     #[test]
