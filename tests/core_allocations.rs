@@ -77,8 +77,8 @@ fn per_frame(params: TrackerParams) -> (f64, f64) {
 
 #[test]
 fn a_steady_frame_allocates_a_bounded_handful_of_buffers() {
-    // measured: paper 17, uav 20 a frame (each about 80 and 390 KiB) for 1 and 2 threads
-    for (name, preset, bound) in [("paper", Preset::Paper, 30.0), ("uav", Preset::Uav, 40.0)] {
+    // measured: paper 5, uav 8 a frame (each about 75 and 385 KiB) for 1 and 2 threads
+    for (name, preset, bound) in [("paper", Preset::Paper, 12.0), ("uav", Preset::Uav, 16.0)] {
         for threads in [1, 2] {
             let mut p = TrackerParams::preset(preset);
             p.threads = threads;

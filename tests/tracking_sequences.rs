@@ -21,13 +21,15 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.843, jogging 0.702, CarChase2 0.908, person11 0.402, truck2 0.744,
-/// S0601 0.573, horse 0.580, Gull1 0.369, boat1 0.785, truck4_2 0.612, wakeboard4 0.307), wider
-/// where the seeds disagree (S0601: 0.71, 0.72, 0.29; wakeboard4: 0.07, 0.49, 0.36). The
-/// filter's weight of 8 raised truck4_2 (0.254 at weight 5) and wakeboard4 (0.204), and
-/// coasting on a jump keeps truck2's third seed (0.34 without it): their floors are above what
-/// the preset reaches without those. The seeds still decide S0601, truck4_2 and wakeboard4:
-/// these floors record where the tracker is, they do not claim the targets
+/// what it reaches (Car4 0.850, jogging 0.698, CarChase2 0.906, person11 0.389, truck2 0.746,
+/// S0601 0.573, horse 0.702, Gull1 0.425, boat1 0.796, truck4_2 0.615, wakeboard4 0.193), wider
+/// where the seeds disagree (S0601: 0.71, 0.72, 0.29; Gull1: 0.45, 0.29, 0.53; wakeboard4: 0.26,
+/// 0.04, 0.28). The floors guard what each part earns: the filter's weight of 8 raised truck4_2
+/// (0.254 at weight 5); coasting on a jump keeps truck2's third seed (0.34 without it); the
+/// scale filter's size gate keeps truck4_2 (0.28 without it), its verification boat1 (0.60
+/// without it), and the filter itself horse (0.58 without it). The seeds still decide S0601,
+/// truck4_2 and wakeboard4 (0.307 before the scale filter, 0.193 with it; 0.137 and 0.164 on
+/// seeds 4-6): these floors record where the tracker is, they do not claim the targets
 /// (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
@@ -36,11 +38,11 @@ const SEQUENCES: [(&str, f64); 11] = [
     ("person11", 0.35),
     ("truck2", 0.65),
     ("S0601", 0.50),
-    ("horse", 0.53),
-    ("Gull1", 0.32),
+    ("horse", 0.65),
+    ("Gull1", 0.36),
     ("boat1", 0.73),
     ("truck4_2", 0.40),
-    ("wakeboard4", 0.26),
+    ("wakeboard4", 0.15),
 ];
 
 /// The floors for the paper's full model (Model A, Table III).

@@ -252,6 +252,13 @@ pub struct Extensions {
     /// 2 %). The filter's estimate is clamped to it: one frame's wrong peak (a wake taken for
     /// the boat) must not blow the box up, and real approach and recession are slower.
     pub scale_filter_limit: f32,
+    /// The scale filter decides only on targets whose sides are all at least this many pixels
+    /// (below, the particles' scale is kept).
+    pub scale_filter_min_size: f32,
+    /// The scale filter's size is taken only when the sparse confidence there is at most this
+    /// much below the confidence at the particles' size; 1 = always (confidences are in
+    /// [0, 1]).
+    pub scale_filter_margin: f32,
     /// While lost, search a window three times wider than the tracking window with the
     /// correlation filter, alternately around the last position and over tiles of the whole
     /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
@@ -289,6 +296,8 @@ impl Extensions {
         cf_relative_psr: 0.0,
         scale_filter: false,
         scale_filter_limit: 1.02,
+        scale_filter_min_size: 24.0,
+        scale_filter_margin: 0.0,
         redetect: false,
         coast_below: 0.0,
         coast_frames: 10,
@@ -350,9 +359,11 @@ impl TrackerParams {
             // recent confidence (0.85 and 0.95 measured worse).
             // 17 Dec, over seeds 1-6: the filter's weight 8 (0.595 against 0.557 at 5; 10 and
             // 20 measured worse), with coasting on a jump off the prediction (`coast`), which
-            // keeps a box off the background when its object leaves the picture; the scale
-            // filter stays off, even limited to 2 % a frame (person11 and horse gain 0.1,
-            // boat1 and truck4_2 lose more).
+            // keeps a box off the background when its object leaves the picture. The scale
+            // filter, but only on targets of 24 px and more and only where the sparse model
+            // scores its size at least as well as the particles' (0.603 against 0.595; horse
+            // +0.11 on every seed set; ungated it measured 0.586, with a margin of 0.02 and
+            // 0.05 0.601 and 0.587).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -381,6 +392,7 @@ impl TrackerParams {
                     redetect: true,
                     coast_below: 0.9,
                     coast_frames: 10,
+                    scale_filter: true,
                     ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
@@ -752,6 +764,8 @@ declare_params! {
     "cf-relative-psr" => extensions.cf_relative_psr: f32 [0, 1], "The correlation filter is trusted above this fraction of its typical peak-to-sidelobe ratio; 0 = the floor only", "";
     "scale-filter" => extensions.scale_filter: bool, "Estimate scale with a separate 1-D scale filter instead of the candidates' scale", "";
     "scale-filter-limit" => extensions.scale_filter_limit: f32 [1, 2], "Largest scale change per frame the scale filter may make, as a factor (1.02 = 2 %)", "";
+    "scale-filter-min-size" => extensions.scale_filter_min_size: f32 [0, 10000], "The scale filter decides only on targets whose sides are all at least this many pixels", "";
+    "scale-filter-margin" => extensions.scale_filter_margin: f32 [0, 1], "The scale filter's size is taken only when the sparse confidence there is at most this much below that at the particles' size; 1 = always", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";

@@ -46,6 +46,10 @@ pub struct ScaleFilter {
     sig: Vec<Complex32>,
     patch: Vec<f32>,
     feat: FeatureMap,
+    /// Per-scale buffers of `train` (energy) and `detect` (response), kept between frames.
+    energy: Vec<f32>,
+    acc: Vec<Complex32>,
+    response: Vec<f32>,
 }
 
 impl std::fmt::Debug for ScaleFilter {
@@ -118,6 +122,9 @@ impl ScaleFilter {
             sig: vec![Complex32::new(0.0, 0.0); dims * scales],
             patch: Vec::new(),
             feat: FeatureMap::default(),
+            energy: vec![0.0; scales],
+            acc: vec![Complex32::new(0.0, 0.0); scales],
+            response: vec![0.0; scales],
         }
     }
 
@@ -183,7 +190,8 @@ impl ScaleFilter {
         };
         let keep = 1.0 - rate;
         let s = self.scales;
-        let mut e = vec![0.0f32; s];
+        let e = &mut self.energy;
+        e.iter_mut().for_each(|v| *v = 0.0);
         for k in 0..self.dims {
             let sig = &self.sig[k * s..(k + 1) * s];
             let num = &mut self.num[k * s..(k + 1) * s];
@@ -193,7 +201,7 @@ impl ScaleFilter {
                 *slot = *slot * keep + g * x.conj() * rate;
             }
         }
-        for (d, v) in self.den.iter_mut().zip(e) {
+        for (d, &v) in self.den.iter_mut().zip(e.iter()) {
             *d = *d * keep + v * rate;
         }
         self.trained = true;
@@ -207,7 +215,8 @@ impl ScaleFilter {
         self.extract(pyr, cx, cy, w, h);
         let s = self.scales;
         let lambda = self.lambda * self.den.iter().sum::<f32>() / s as f32 + 1e-12;
-        let mut acc = vec![Complex32::new(0.0, 0.0); s];
+        let acc = &mut self.acc;
+        acc.iter_mut().for_each(|a| *a = Complex32::new(0.0, 0.0));
         for k in 0..self.dims {
             for (i, a) in acc.iter_mut().enumerate() {
                 *a += self.num[k * s + i] * self.sig[k * s + i];
@@ -216,8 +225,10 @@ impl ScaleFilter {
         for (a, d) in acc.iter_mut().zip(&self.den) {
             *a /= d + lambda;
         }
-        self.inv.process_with_scratch(&mut acc, &mut self.scratch);
-        let r: Vec<f32> = acc.iter().map(|c| c.re).collect();
+        self.inv.process_with_scratch(acc, &mut self.scratch);
+        let r = &mut self.response;
+        r.clear();
+        r.extend(acc.iter().map(|c| c.re));
         let mut best = 0;
         for (i, &v) in r.iter().enumerate() {
             if v > r[best] {

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! The tracker of Algorithm 3: one [`Tracker`] per target, fed one frame at a time.
 
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
@@ -186,6 +186,21 @@ pub struct Tracker {
     scratch: PerThread<CodingScratch>,
     /// The same for coding the result, kept between frames (taken out while a step runs).
     result_scratch: Option<CodingScratch>,
+    /// Buffers of [`Tracker::confidence`] (behind a lock because it takes `&self`).
+    confidence_scratch: Mutex<ConfidenceScratch>,
+    /// The patch the scale filter's size is verified on.
+    verify_patch: Vec<f32>,
+}
+
+/// Buffers of one confidence computation.
+#[derive(Default)]
+struct ConfidenceScratch {
+    gram: Vec<f32>,
+    corr: Vec<f32>,
+    norm: Vec<f32>,
+    alpha: Vec<f32>,
+    rec: Vec<f32>,
+    apg: super::apg::ApgScratch,
 }
 
 impl std::fmt::Debug for Tracker {
@@ -359,6 +374,8 @@ impl Tracker {
             mask: vec![false; params.template_size * params.template_size],
             scratch: PerThread::new(),
             result_scratch: None,
+            confidence_scratch: Mutex::default(),
+            verify_patch: Vec::new(),
             params,
         };
         Ok(t)
@@ -448,39 +465,54 @@ impl Tracker {
     pub fn confidence(&self, y: &[f32], mask: &[bool]) -> f32 {
         let d = &self.dict;
         let (n, np) = (d.n(), d.np);
-        let mut gram = vec![0.0; np * np];
+        // the buffers are kept between calls (several a frame: the result, the scale filter's
+        // verification, re-detection); a poisoned lock only means an earlier call panicked
+        // mid-way, and every buffer is rewritten before use
+        let mut guard = self
+            .confidence_scratch
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        let ConfidenceScratch {
+            gram,
+            corr,
+            norm,
+            alpha,
+            rec,
+            apg,
+        } = &mut *guard;
+        gram.clear();
         for i in 0..np {
-            gram[i * np..(i + 1) * np].copy_from_slice(&d.gram[i * n..i * n + np]);
+            gram.extend_from_slice(&d.gram[i * n..i * n + np]);
         }
-        let mut corr = vec![0.0; np];
-        for (k, c) in corr.iter_mut().enumerate() {
-            *c = super::apg::dot(d.atom(k), y);
-        }
-        let norm = super::apg::spectral_norm(&gram, np, &mut Vec::new());
+        corr.clear();
+        corr.extend((0..np).map(|k| super::apg::dot(d.atom(k), y)));
+        let gram_norm = super::apg::spectral_norm(gram, np, norm);
         let problem = super::apg::ApgProblem {
-            gram: &gram,
-            corr: &corr,
+            gram,
+            corr,
             ctc: 1.0,
-            gram_norm: norm,
+            gram_norm,
             lambda: self.params.lambda,
             gamma: 0.0,
             alpha0: &[],
         };
-        let mut alpha = vec![0.0; np];
+        alpha.clear();
+        alpha.resize(np, 0.0);
         super::apg::solve(
             &problem,
             self.params.apg_max_iters,
             self.params.apg_tol,
-            &mut alpha,
-            &mut Default::default(),
+            alpha,
+            apg,
         );
-        let mut rec = vec![0.0; d.q];
+        rec.clear();
+        rec.resize(d.q, 0.0);
         for (k, &a) in alpha.iter().enumerate() {
             for (r, v) in rec.iter_mut().zip(d.atom(k)) {
                 *r += a * v;
             }
         }
-        let c = zncc(y, &rec, mask);
+        let c = zncc(y, rec, mask);
         if c.is_finite() {
             c.clamp(0.0, 1.0)
         } else {
@@ -650,15 +682,9 @@ impl Tracker {
         } else {
             self.particles.states[best]
         };
-        if let Some(sf) = self.scale_filter.as_mut() {
-            // the scale filter decides the size (the particles' scale walk is noise next to
-            // it), at most `scale_filter_limit` of change a frame
+        if self.scale_filter.is_some() {
             let t_sc = Instant::now();
-            if let Some(f) = sf.detect(&self.pyramid, best_state.cx, best_state.cy, cur.w, cur.h) {
-                let limit = ext.scale_filter_limit;
-                best_state.scale = self.state.scale * f.clamp(1.0 / limit, limit);
-                best_state.aspect = self.state.aspect;
-            }
+            best_state = self.scale_from_filter(best_state, cur);
             prof.scale += t_sc.elapsed();
         }
         prof.likelihood = t_lik.elapsed();
@@ -888,6 +914,53 @@ impl Tracker {
             self.state = cand;
             self.particles.reset(cand);
             self.velocity = (0.0, 0.0);
+        }
+    }
+
+    /// Extension `scale_filter`: the scale filter's size for the located candidate `best`
+    /// (the particles' size `cur` before this frame), or `best` unchanged. The filter decides
+    /// only on targets whose sides are all at least `scale_filter_min_size` (on a 16 px truck
+    /// its 33 samples are a few fHOG cells and its peak is noise), changes the size by at most
+    /// `scale_filter_limit` a frame, and its size must be verified by the sparse model: its
+    /// confidence at most `scale_filter_margin` below that of the particles' size (a wake taken
+    /// for the boat, a background that grows the box, scores lower).
+    fn scale_from_filter(&mut self, best: Pose, cur: BBox) -> Pose {
+        let ext = &self.params.extensions;
+        let (limit, margin) = (ext.scale_filter_limit, ext.scale_filter_margin);
+        if cur.w.min(cur.h) < ext.scale_filter_min_size {
+            return best;
+        }
+        let Some(sf) = self.scale_filter.as_mut() else {
+            return best;
+        };
+        // a response that is not a number (a degenerate frame) leaves the size to the particles
+        let Some(f) = sf
+            .detect(&self.pyramid, best.cx, best.cy, cur.w, cur.h)
+            .filter(|f| f.is_finite() && *f > 0.0)
+        else {
+            return best;
+        };
+        // the filter is 1-D: its size keeps the previous aspect
+        let cand = Pose {
+            scale: self.state.scale * f.clamp(1.0 / limit, limit),
+            aspect: self.state.aspect,
+            ..best
+        };
+        if margin >= 1.0 {
+            // confidences are in [0, 1]: nothing to verify
+            return cand;
+        }
+        let mut y = std::mem::take(&mut self.verify_patch);
+        y.resize(self.dict.q, 0.0);
+        warp_patch(&self.plane, &cand, self.w0, self.h0, self.dict.side, &mut y);
+        let by_filter = self.confidence(&y, &[]);
+        warp_patch(&self.plane, &best, self.w0, self.h0, self.dict.side, &mut y);
+        let by_particles = self.confidence(&y, &[]);
+        self.verify_patch = y;
+        if by_filter >= by_particles - margin {
+            cand
+        } else {
+            best
         }
     }
 
