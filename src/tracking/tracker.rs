@@ -919,7 +919,7 @@ impl Tracker {
 
     /// Extension `scale_filter`: the scale filter's size for the located candidate `best`
     /// (the particles' size `cur` before this frame), or `best` unchanged. The filter decides
-    /// only on targets whose sides are all at least `scale_filter_min_size` (on a 16 px truck
+    /// only while tracking, only on targets whose sides are all at least `scale_filter_min_size` (on a 16 px truck
     /// its 33 samples are a few fHOG cells and its peak is noise), changes the size by at most
     /// `scale_filter_limit` a frame, and its size must be verified by the sparse model: its
     /// confidence at most `scale_filter_margin` below that of the particles' size (a wake taken
@@ -927,7 +927,9 @@ impl Tracker {
     fn scale_from_filter(&mut self, best: Pose, cur: BBox) -> Pose {
         let ext = &self.params.extensions;
         let (limit, margin) = (ext.scale_filter_limit, ext.scale_filter_margin);
-        if cur.w.min(cur.h) < ext.scale_filter_min_size {
+        // nothing to size while lost: the box is on background, and a size drifted there
+        // slows the reacquisition
+        if self.track_state == TrackState::Lost || cur.w.min(cur.h) < ext.scale_filter_min_size {
             return best;
         }
         let Some(sf) = self.scale_filter.as_mut() else {
