@@ -919,11 +919,12 @@ impl Tracker {
 
     /// Extension `scale_filter`: the scale filter's size for the located candidate `best`
     /// (the particles' size `cur` before this frame), or `best` unchanged. The filter decides
-    /// only while tracking, only on targets whose sides are all at least `scale_filter_min_size` (on a 16 px truck
-    /// its 33 samples are a few fHOG cells and its peak is noise), changes the size by at most
-    /// `scale_filter_limit` a frame, and its size must be verified by the sparse model: its
-    /// confidence at most `scale_filter_margin` below that of the particles' size (a wake taken
-    /// for the boat, a background that grows the box, scores lower).
+    /// only while tracking, only on targets whose sides are all at least
+    /// `scale_filter_min_size` (on a 16 px truck its 33 samples are a few fHOG cells and its
+    /// peak is noise), changes the size by at most `scale_filter_limit` a frame, and its size
+    /// must be verified by the sparse model: its confidence at most `scale_filter_margin`
+    /// below that of the particles' size (a wake taken for the boat, a background that grows
+    /// the box, scores lower).
     fn scale_from_filter(&mut self, best: Pose, cur: BBox) -> Pose {
         let ext = &self.params.extensions;
         let (limit, margin) = (ext.scale_filter_limit, ext.scale_filter_margin);
