@@ -136,7 +136,7 @@ fn run(targets: &mut Targets, objects: &[Object], frames: usize, every: usize) -
 /// against all of them), so that only a detection can give it back its id.
 /// (The rings in negative were not enough: the filter's contrast-insensitive channels still
 /// know them, and a lost track found its own object again on its own, at the right place.)
-fn rings_changed(_u: f32, v: f32) -> f32 {
+fn changed_look(_u: f32, v: f32) -> f32 {
     if (v as usize / 3).is_multiple_of(2) {
         250.0
     } else {
@@ -169,7 +169,7 @@ fn three_objects() -> [Object; 3] {
                 if k < 44 {
                     rings(u, v)
                 } else {
-                    rings_changed(u, v)
+                    changed_look(u, v)
                 }
             },
         },

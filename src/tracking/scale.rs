@@ -49,7 +49,6 @@ pub struct ScaleFilter {
     /// Per-scale buffers of `train` (energy) and `detect` (response), kept between frames.
     energy: Vec<f32>,
     acc: Vec<Complex32>,
-    response: Vec<f32>,
 }
 
 impl std::fmt::Debug for ScaleFilter {
@@ -124,7 +123,6 @@ impl ScaleFilter {
             feat: FeatureMap::default(),
             energy: vec![0.0; scales],
             acc: vec![Complex32::new(0.0, 0.0); scales],
-            response: vec![0.0; scales],
         }
     }
 
@@ -226,18 +224,15 @@ impl ScaleFilter {
             *a /= d + lambda;
         }
         self.inv.process_with_scratch(acc, &mut self.scratch);
-        let r = &mut self.response;
-        r.clear();
-        r.extend(acc.iter().map(|c| c.re));
+        // the response is the real part, read in place
+        let r = |i: usize| acc[i].re;
         let mut best = 0;
-        for (i, &v) in r.iter().enumerate() {
-            if v > r[best] {
+        for i in 0..s {
+            if r(i) > r(best) {
                 best = i;
             }
         }
-        let prev = r[(best + s - 1) % s];
-        let next = r[(best + 1) % s];
-        let sub = gaussian_vertex(prev, r[best], next);
+        let sub = gaussian_vertex(r((best + s - 1) % s), r(best), r((best + 1) % s));
         let mid = (s / 2) as isize;
         let d = if best as isize > mid {
             best as isize - s as isize

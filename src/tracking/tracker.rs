@@ -188,8 +188,8 @@ pub struct Tracker {
     result_scratch: Option<CodingScratch>,
     /// Buffers of [`Tracker::confidence`] (behind a lock because it takes `&self`).
     confidence_scratch: Mutex<ConfidenceScratch>,
-    /// The patch the scale filter's size is verified on.
-    verify_patch: Vec<f32>,
+    /// The patch of [`Tracker::confidence_at`], kept between calls.
+    probe_patch: Vec<f32>,
 }
 
 /// Buffers of one confidence computation.
@@ -375,7 +375,7 @@ impl Tracker {
             scratch: PerThread::new(),
             result_scratch: None,
             confidence_scratch: Mutex::default(),
-            verify_patch: Vec::new(),
+            probe_patch: Vec::new(),
             params,
         };
         Ok(t)
@@ -518,6 +518,18 @@ impl Tracker {
         } else {
             0.0
         }
+    }
+
+    /// [`Tracker::confidence`] of the patch of `pose` in this frame, nothing masked: how a
+    /// candidate that is not a particle (a re-detection peak, the scale filter's size) is
+    /// checked against the sparse model.
+    fn confidence_at(&mut self, pose: &Pose) -> f32 {
+        let mut y = std::mem::take(&mut self.probe_patch);
+        y.resize(self.dict.q, 0.0);
+        warp_patch(&self.plane, pose, self.w0, self.h0, self.dict.side, &mut y);
+        let c = self.confidence(&y, &[]);
+        self.probe_patch = y;
+        c
     }
 
     fn coding_options(&self, occlusion: bool) -> CodingOptions {
@@ -887,7 +899,6 @@ impl Tracker {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
         });
         if let Some(wide) = wide {
-            let mut y = vec![0.0; self.dict.q];
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
                 let pyr = &self.pyramid;
                 let near = install(self.pool.as_deref(), || cf.detect(pyr, x, yy, side));
@@ -902,8 +913,7 @@ impl Tracker {
                     cy: r.peak_y,
                     ..self.state
                 };
-                warp_patch(&self.plane, &cand, self.w0, self.h0, self.dict.side, &mut y);
-                let conf = self.confidence(&y, &[]);
+                let conf = self.confidence_at(&cand);
                 if conf >= threshold && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
                 }
@@ -953,14 +963,7 @@ impl Tracker {
             // confidences are in [0, 1]: nothing to verify
             return cand;
         }
-        let mut y = std::mem::take(&mut self.verify_patch);
-        y.resize(self.dict.q, 0.0);
-        warp_patch(&self.plane, &cand, self.w0, self.h0, self.dict.side, &mut y);
-        let by_filter = self.confidence(&y, &[]);
-        warp_patch(&self.plane, &best, self.w0, self.h0, self.dict.side, &mut y);
-        let by_particles = self.confidence(&y, &[]);
-        self.verify_patch = y;
-        if by_filter >= by_particles - margin {
+        if self.confidence_at(&cand) >= self.confidence_at(&best) - margin {
             cand
         } else {
             best
