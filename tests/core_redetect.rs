@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Re-detection in the tracker core: a target hidden for 30 frames that reappears 200 px away
 //! is reported lost while hidden and reacquired (TrackState::Lost, then Tracking at the new
-//! place) within 5 frames of its return.
+//! place) within 5 frames of its return; a track held by a look-alike that the sparse model
+//! accepts and the correlation filter doubts finds its target 600 px away without ever being
+//! lost (extension `redetect_unsure`).
 
 use gstsparsetrack::tracking::{LumaView, TrackState, Tracker, TrackerParams};
 
@@ -57,5 +59,66 @@ fn a_target_hidden_for_30_frames_is_reacquired_200_px_away_within_5_frames() {
                 states[i]
             );
         }
+    }
+}
+
+#[test]
+fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_tracking() {
+    const WIDE: usize = 900;
+    let (a, b) = ((100.0, 160.0), (700.0, 160.0));
+    let (before, after) = (20, 40);
+    let (frames, truth) = scenes::look_alike_swap(WIDE, 360, SIDE, a, b, (before, after));
+    let view = |i: usize| LumaView::from_u8(&frames[i], WIDE, 360, WIDE).unwrap();
+    let run = |params: TrackerParams| {
+        let mut t = Tracker::new(params, &view(0), truth[0]).unwrap();
+        (1..frames.len())
+            .map(|i| t.step(&view(i)))
+            .collect::<Vec<_>>()
+    };
+    // the frame of `outs` (frame i+1 at index i) from which the box is on the target
+    let on_target = |outs: &[gstsparsetrack::tracking::TrackOutput]| {
+        (0..outs.len())
+            .find(|&k| {
+                outs[k..]
+                    .iter()
+                    .enumerate()
+                    .all(|(j, o)| o.bbox.centre_distance(&truth[k + j + 1]) < 6.0)
+            })
+            .map(|k| k + 1)
+    };
+    for seed in [1u64, 2, 3] {
+        let params = TrackerParams {
+            seed,
+            ..TrackerParams::default()
+        };
+        let n = params.extensions.redetect_unsure;
+        assert!(n > 0, "redetect-unsure is off in the default preset");
+        // the scene is the case: without the search the track stays on the look-alike,
+        // tracking, to the end
+        let mut off = params.clone();
+        off.extensions.redetect_unsure = 0;
+        let outs = run(off);
+        let last = outs.last().unwrap();
+        assert!(
+            last.bbox.centre_distance(&truth[frames.len() - 1]) > 500.0
+                && outs[before..]
+                    .iter()
+                    .all(|o| o.track_state == TrackState::Tracking),
+            "seed {seed}: without redetect-unsure the look-alike does not hold the track"
+        );
+        let outs = run(params);
+        let found =
+            on_target(&outs).unwrap_or_else(|| panic!("seed {seed}: the target was never found"));
+        // n unsure frames, then the search alternates the last position and the tiles
+        // nearest first: a few frames more
+        assert!(
+            found <= before + n as usize + 12,
+            "seed {seed}: on the target from frame {found}, the swap was at frame {before}"
+        );
+        assert!(
+            outs.iter().all(|o| o.track_state == TrackState::Tracking),
+            "seed {seed}: reported lost: {:?}",
+            outs.iter().map(|o| o.track_state).collect::<Vec<_>>()
+        );
     }
 }

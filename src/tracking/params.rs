@@ -263,6 +263,11 @@ pub struct Extensions {
     /// correlation filter, alternately around the last position and over tiles of the whole
     /// frame, and move to a peak that both models accept (see [`redetect`](super::redetect)).
     pub redetect: bool,
+    /// While tracking, search as when lost once the filter's peak has not been trusted for
+    /// this many frames in a row, and move to a peak that both models accept and the sparse
+    /// model scores above the current position (a track that slid onto background at an
+    /// occlusion and scores it just above the loss threshold); 0 = only while lost.
+    pub redetect_unsure: u32,
     /// A frame whose confidence falls below this fraction of its recent confidence (a sudden
     /// drop) is not trusted for position: the target coasts on its predicted motion (see
     /// [`coast`](super::coast)); 0 = off.
@@ -299,6 +304,7 @@ impl Extensions {
         scale_filter_min_size: 24.0,
         scale_filter_margin: 0.0,
         redetect: false,
+        redetect_unsure: 0,
         coast_below: 0.0,
         coast_frames: 10,
     };
@@ -363,7 +369,10 @@ impl TrackerParams {
             // filter, but only on targets of 24 px and more and only where the sparse model
             // scores its size at least as well as the particles' (0.603 against 0.595; horse
             // +0.11 on every seed set; ungated it measured 0.586, with a margin of 0.02 and
-            // 0.05 0.601 and 0.587).
+            // 0.05 0.601 and 0.587). Re-detection also while tracking after 5 frames in a row
+            // that the filter doubts, moving only where the sparse model scores better than
+            // the current position (0.627 against 0.602; S0601 +0.13, truck4_2 +0.14; after 3
+            // frames 0.614).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -390,6 +399,7 @@ impl TrackerParams {
                     cf_proposal: 0.5,
                     cf_relative_psr: 0.6,
                     redetect: true,
+                    redetect_unsure: 5,
                     coast_below: 0.9,
                     coast_frames: 10,
                     scale_filter: true,
@@ -767,6 +777,7 @@ declare_params! {
     "scale-filter-min-size" => extensions.scale_filter_min_size: f32 [0, 10000], "The scale filter decides only on targets whose sides are all at least this many pixels", "";
     "scale-filter-margin" => extensions.scale_filter_margin: f32 [0, 1], "The scale filter's size is taken only when the sparse confidence there is at most this much below that at the particles' size; 1 = always", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
+    "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
 }

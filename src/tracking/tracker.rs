@@ -159,6 +159,9 @@ pub struct Tracker {
     /// Consecutive frames the sparse model doubted (confidence below the loss threshold),
     /// whatever the correlation filter said.
     doubt_frames: u32,
+    /// Consecutive tracked frames on which the correlation filter's peak was not trusted
+    /// (extension `redetect_unsure`).
+    unsure_frames: u32,
     /// Running mean of the confidence over tracked frames.
     typical_confidence: f32,
     log_w: Vec<f32>,
@@ -367,6 +370,7 @@ impl Tracker {
             track_state: TrackState::Tracking,
             low_frames: 0,
             doubt_frames: 0,
+            unsure_frames: 0,
             typical_confidence: 1.0,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
@@ -606,8 +610,17 @@ impl Tracker {
         }
         if self.track_state == TrackState::Lost {
             if ext.redetect {
-                self.redetect(size);
+                self.redetect(size, None);
             }
+        } else if ext.redetect
+            && ext.redetect_unsure > 0
+            && self.unsure_frames >= ext.redetect_unsure
+        {
+            // still tracking, but the filter has not found its target for a while: a
+            // candidate elsewhere must beat where the track is now
+            let here = self.state;
+            let now = self.confidence_at(&here);
+            self.redetect(size, Some(now));
         } else {
             self.redetector.reset();
         }
@@ -617,6 +630,12 @@ impl Tracker {
         let cf_sure = response
             .as_ref()
             .is_some_and(|r| r.psr >= sure_psr && r.peak > 0.0);
+        self.unsure_frames =
+            if self.track_state == TrackState::Tracking && response.is_some() && !cf_sure {
+                self.unsure_frames.saturating_add(1)
+            } else {
+                0
+            };
 
         // line 4: resample, then the random walk
         let lost = self.track_state == TrackState::Lost;
@@ -879,8 +898,10 @@ impl Tracker {
     /// Extension `redetect`: one wide search while lost (see [`super::redetect`]). Each of
     /// the best peaks is verified by a normal detection centred on it (a clear peak) and by
     /// the sparse model (its confidence at least the loss threshold); the state and all
-    /// particles move to the most confident one, and the velocity is forgotten.
-    fn redetect(&mut self, size: f32) {
+    /// particles move to the most confident one, and the velocity is forgotten. While still
+    /// tracking (`beat` = the confidence at the current position, extension
+    /// `redetect_unsure`), a candidate must also score above `beat`.
+    fn redetect(&mut self, size: f32, beat: Option<f32>) {
         let Some(mut cf) = self.cf.take() else {
             return;
         };
@@ -892,7 +913,9 @@ impl Tracker {
             self.frame_h,
         );
         let min_psr = self.cf_reacquire_psr();
-        let threshold = self.loss_threshold();
+        let threshold = self
+            .loss_threshold()
+            .max(beat.map_or(0.0, |b| b + f32::EPSILON));
         let mut best: Option<(f32, Pose)> = None;
         let pyr = &self.pyramid;
         let wide = install(self.pool.as_deref(), || {

@@ -111,3 +111,49 @@ pub fn hide_and_reappear(
     }
     (out, truth)
 }
+
+/// The target's look box-blurred with radius `r`: the same grey layout without its edges
+/// (a look-alike the sparse grey model accepts and the gradient filter doubts).
+pub fn blurred_target(u: f32, v: f32, side: f32, r: i32) -> f32 {
+    let mut s = 0.0;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            let uu = (u + dx as f32).clamp(0.0, side - 1.0);
+            let vv = (v + dy as f32).clamp(0.0, side - 1.0);
+            s += target(uu, vv, side);
+        }
+    }
+    s / ((2 * r + 1) * (2 * r + 1)) as f32
+}
+
+/// A still camera; the target stands at `a` for `before` frames, then at `b` for `after`
+/// frames, while a look-alike (the target blurred, radius 7) takes its place at `a`. Returns
+/// the frames and the target's boxes.
+pub fn look_alike_swap(
+    w: usize,
+    h: usize,
+    side: f32,
+    a: (f32, f32),
+    b: (f32, f32),
+    (before, after): (usize, usize),
+) -> (Vec<Vec<u8>>, Vec<BBox>) {
+    let mut out = Vec::new();
+    let mut truth = Vec::new();
+    for k in 0..before + after {
+        let at = if k < before { a } else { b };
+        let mut f = render(w, h, (0.0, 0.0), Some(at), side);
+        if k >= before {
+            for y in 0..h {
+                for x in 0..w {
+                    let (u, v) = (x as f32 - a.0, y as f32 - a.1);
+                    if (0.0..side).contains(&u) && (0.0..side).contains(&v) {
+                        f[y * w + x] = blurred_target(u, v, side, 7).clamp(0.0, 255.0) as u8;
+                    }
+                }
+            }
+        }
+        out.push(f);
+        truth.push(BBox::new(at.0, at.1, side, side));
+    }
+    (out, truth)
+}
