@@ -1,5 +1,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Re-detection while lost (extension `redetect`): where to search, one wide window a frame.
+//! The same search also runs while still tracking once the filter has doubted its peak for
+//! `redetect_unsure` frames in a row; a candidate must then also beat the sparse confidence at
+//! the current position (`Tracker::redetect`).
 //!
 //! A lost target is searched with the correlation filter over a window [`FACTOR`] times wider
 //! than the tracking window ([`CorrelationFilter::detect_wide`](super::correlation::CorrelationFilter::detect_wide)).
