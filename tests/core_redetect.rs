@@ -5,7 +5,7 @@
 //! accepts and the correlation filter doubts finds its target 600 px away without ever being
 //! lost (extension `redetect_unsure`).
 
-use gstsparsetrack::tracking::{LumaView, TrackState, Tracker, TrackerParams};
+use gstsparsetrack::tracking::{LumaView, TrackOutput, TrackState, Tracker, TrackerParams};
 
 mod common;
 use common::scenes;
@@ -76,7 +76,7 @@ fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_trackin
             .collect::<Vec<_>>()
     };
     // the frame of `outs` (frame i+1 at index i) from which the box is on the target
-    let on_target = |outs: &[gstsparsetrack::tracking::TrackOutput]| {
+    let on_target = |outs: &[TrackOutput]| {
         (0..outs.len())
             .find(|&k| {
                 outs[k..]

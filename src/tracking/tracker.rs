@@ -913,9 +913,7 @@ impl Tracker {
             self.frame_h,
         );
         let min_psr = self.cf_reacquire_psr();
-        let threshold = self
-            .loss_threshold()
-            .max(beat.map_or(0.0, |b| b + f32::EPSILON));
+        let threshold = self.loss_threshold();
         let mut best: Option<(f32, Pose)> = None;
         let pyr = &self.pyramid;
         let wide = install(self.pool.as_deref(), || {
@@ -937,7 +935,8 @@ impl Tracker {
                     ..self.state
                 };
                 let conf = self.confidence_at(&cand);
-                if conf >= threshold && best.is_none_or(|(c, _)| conf > c) {
+                let accepted = conf >= threshold && beat.is_none_or(|b| conf > b);
+                if accepted && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
                 }
             }

@@ -112,23 +112,32 @@ pub fn hide_and_reappear(
     (out, truth)
 }
 
-/// The target's look box-blurred with radius `r`: the same grey layout without its edges
-/// (a look-alike the sparse grey model accepts and the gradient filter doubts).
-pub fn blurred_target(u: f32, v: f32, side: f32, r: i32) -> f32 {
-    let mut s = 0.0;
-    for dy in -r..=r {
-        for dx in -r..=r {
-            let uu = (u + dx as f32).clamp(0.0, side - 1.0);
-            let vv = (v + dy as f32).clamp(0.0, side - 1.0);
-            s += target(uu, vv, side);
+/// The target's look box-blurred with radius `r`, row-major `side x side`: the same grey
+/// layout without its edges (a look-alike the sparse grey model accepts and the gradient
+/// filter doubts).
+pub fn blurred_target(side: usize, r: i32) -> Vec<u8> {
+    let s = side as f32;
+    let mut out = Vec::with_capacity(side * side);
+    for v in 0..side {
+        for u in 0..side {
+            let mut sum = 0.0;
+            for dy in -r..=r {
+                for dx in -r..=r {
+                    let uu = (u as f32 + dx as f32).clamp(0.0, s - 1.0);
+                    let vv = (v as f32 + dy as f32).clamp(0.0, s - 1.0);
+                    sum += target(uu, vv, s);
+                }
+            }
+            out.push((sum / ((2 * r + 1) * (2 * r + 1)) as f32).clamp(0.0, 255.0) as u8);
         }
     }
-    s / ((2 * r + 1) * (2 * r + 1)) as f32
+    out
 }
 
 /// A still camera; the target stands at `a` for `before` frames, then at `b` for `after`
-/// frames, while a look-alike (the target blurred, radius 7) takes its place at `a`. Returns
-/// the frames and the target's boxes.
+/// frames, while a look-alike (the target blurred, radius 7) takes its place at `a`. `a` must
+/// be whole pixels with the look-alike inside the frame. Returns the frames and the target's
+/// boxes.
 pub fn look_alike_swap(
     w: usize,
     h: usize,
@@ -137,19 +146,19 @@ pub fn look_alike_swap(
     b: (f32, f32),
     (before, after): (usize, usize),
 ) -> (Vec<Vec<u8>>, Vec<BBox>) {
+    let n = side as usize;
+    let decoy = blurred_target(n, 7);
+    let (ax, ay) = (a.0 as usize, a.1 as usize);
+    assert!(ax as f32 == a.0 && ay as f32 == a.1 && ax + n <= w && ay + n <= h);
     let mut out = Vec::new();
     let mut truth = Vec::new();
     for k in 0..before + after {
         let at = if k < before { a } else { b };
         let mut f = render(w, h, (0.0, 0.0), Some(at), side);
         if k >= before {
-            for y in 0..h {
-                for x in 0..w {
-                    let (u, v) = (x as f32 - a.0, y as f32 - a.1);
-                    if (0.0..side).contains(&u) && (0.0..side).contains(&v) {
-                        f[y * w + x] = blurred_target(u, v, side, 7).clamp(0.0, 255.0) as u8;
-                    }
-                }
+            for (row, src) in decoy.chunks_exact(n).enumerate() {
+                let start = (ay + row) * w + ax;
+                f[start..start + n].copy_from_slice(src);
             }
         }
         out.push(f);
