@@ -16,6 +16,7 @@
 //! with discriminatively trained part-based models", IEEE TPAMI 32(9), 2010.
 
 use super::image::{LumaView, Plane};
+use rayon::prelude::*;
 
 /// fHOG channels per cell.
 pub const HOG_CHANNELS: usize = 31;
@@ -23,6 +24,10 @@ pub const HOG_CHANNELS: usize = 31;
 pub const CHANNELS: usize = HOG_CHANNELS + 1;
 
 const BINS: usize = 18;
+
+/// Patches of at least this many pixels compute their gradients on the pool's threads; the
+/// scale filter's small samples are not worth the hand-off.
+const PARALLEL_PIXELS: usize = 64 * 64;
 
 /// Feature channels on a `cells_x x cells_y` grid, channel-major: channel `c` of cell `(x, y)`
 /// is `data[c * cells_x * cells_y + y * cells_x + x]`.
@@ -38,6 +43,8 @@ pub struct FeatureMap {
     pub data: Vec<f32>,
     hist: Vec<f32>,
     norm: Vec<f32>,
+    /// Per pixel: the orientation bin and the gradient magnitude (0: no vote).
+    grad: Vec<(u8, f32)>,
 }
 
 impl FeatureMap {
@@ -67,27 +74,52 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
     if n == 0 || img.len() < width * height {
         return;
     }
-    let at = |x: usize, y: usize| img[y * width + x];
+    // The gradients (a square root and an arc tangent per pixel, most of the cost) are
+    // independent per pixel and computed in parallel rows; the votes that sum them into
+    // cells stay in raster order, so the sums are the same whatever the thread count.
+    out.grad.clear();
+    out.grad.resize(width * height, (0, 0.0));
     let bin_width = std::f32::consts::PI / 9.0;
-    let inv_cell = 1.0 / cell as f32;
-    for y in 0..height {
+    let gradient_row = |y: usize, row: &mut [(u8, f32)]| {
+        let at = |x: usize, y: usize| img[y * width + x];
         let (ym, yp) = (y.saturating_sub(1), (y + 1).min(height - 1));
-        // bilinear vote weights along y, the same for the whole row
-        let fy = (y as f32 + 0.5) * inv_cell - 0.5;
-        let iy = fy.floor();
-        let wy1 = fy - iy;
-        let iy = iy as isize;
-        for x in 0..width {
+        for (x, g) in row.iter_mut().enumerate() {
             let (xm, xp) = (x.saturating_sub(1), (x + 1).min(width - 1));
             let dx = at(xp, y) - at(xm, y);
             let dy = at(x, yp) - at(x, ym);
             let mag = (dx * dx + dy * dy).sqrt();
             if mag <= 0.0 {
+                *g = (0, 0.0);
                 continue;
             }
             // the nearest of 18 signed orientations (argmax of the dot product with each)
             let angle = dy.atan2(dx); // (-π, π]
-            let o = ((angle / bin_width).round() as isize).rem_euclid(BINS as isize) as usize;
+            let o = ((angle / bin_width).round() as isize).rem_euclid(BINS as isize);
+            *g = (o as u8, mag);
+        }
+    };
+    if width * height >= PARALLEL_PIXELS {
+        out.grad
+            .par_chunks_mut(width)
+            .enumerate()
+            .for_each(|(y, row)| gradient_row(y, row));
+    } else {
+        for (y, row) in out.grad.chunks_mut(width).enumerate() {
+            gradient_row(y, row);
+        }
+    }
+    let inv_cell = 1.0 / cell as f32;
+    for (y, row) in out.grad.chunks_exact(width).enumerate() {
+        // bilinear vote weights along y, the same for the whole row
+        let fy = (y as f32 + 0.5) * inv_cell - 0.5;
+        let iy = fy.floor();
+        let wy1 = fy - iy;
+        let iy = iy as isize;
+        for (x, &(o, mag)) in row.iter().enumerate() {
+            if mag <= 0.0 {
+                continue;
+            }
+            let o = o as usize;
             let fx = (x as f32 + 0.5) * inv_cell - 0.5;
             let ix = fx.floor();
             let wx1 = fx - ix;
@@ -371,5 +403,32 @@ mod tests {
         p.sample_square(-1e5, 1e5, 50.0, 8, &mut out);
         assert!(out.iter().all(|v| v.is_finite()));
         assert!(p.level_within(32).is_some());
+    }
+
+    #[test]
+    fn parallel_gradients_give_the_serial_features() {
+        // 96 x 80 is above PARALLEL_PIXELS: its gradient rows run on the pool's threads, and
+        // the features must be bit-identical to a one-thread pool's
+        let (w, h, cell) = (96, 80, 4);
+        assert!(w * h >= PARALLEL_PIXELS);
+        let img: Vec<f32> = (0..w * h)
+            .map(|i| {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                0.5 + 0.4 * (x * 0.37 + (y * 0.23).sin() * 3.0).sin() * (y * 0.11).cos()
+            })
+            .collect();
+        let features = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut f = FeatureMap::default();
+            pool.install(|| cell_features(&img, w, h, cell, &mut f));
+            f.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+        };
+        let one = features(1);
+        assert!(one.iter().any(|&b| f32::from_bits(b) > 0.01));
+        assert_eq!(one, features(2));
+        assert_eq!(one, features(4));
     }
 }

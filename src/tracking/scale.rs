@@ -19,6 +19,8 @@ use rustfft::{Fft, FftPlanner};
 use super::camera_motion::gaussian_vertex;
 use super::features::{cell_features, FeatureMap, Pyramid, HOG_CHANNELS};
 use super::fft::Complex32;
+use super::per_thread::PerThread;
+use rayon::prelude::*;
 
 /// Largest area of the resampled target, pixels (DSST's `scale_model_max_area`).
 pub const MODEL_AREA: f32 = 512.0;
@@ -44,8 +46,10 @@ pub struct ScaleFilter {
     inv: Arc<dyn Fft<f32>>,
     scratch: Vec<Complex32>,
     sig: Vec<Complex32>,
-    patch: Vec<f32>,
-    feat: FeatureMap,
+    /// `scales x dims`, row-major by scale: each scale's descriptor, filled in parallel.
+    desc: Vec<f32>,
+    /// Each pool thread's resampled patch and its features.
+    workers: PerThread<(Vec<f32>, FeatureMap)>,
     /// Per-scale buffers of `train` (energy) and `detect` (response), kept between frames.
     energy: Vec<f32>,
     acc: Vec<Complex32>,
@@ -119,8 +123,8 @@ impl ScaleFilter {
             inv,
             scratch,
             sig: vec![Complex32::new(0.0, 0.0); dims * scales],
-            patch: Vec::new(),
-            feat: FeatureMap::default(),
+            desc: vec![0.0; dims * scales],
+            workers: PerThread::new(),
             energy: vec![0.0; scales],
             acc: vec![Complex32::new(0.0, 0.0); scales],
         }
@@ -147,31 +151,39 @@ impl ScaleFilter {
         // every scale from the level of the smallest one: no blur jump across the series
         let level_step =
             (w / self.model_w as f32).min(h / self.model_h as f32) * self.factor(mid + 1);
-        for i in 0..s {
-            let f = self.factor(i);
-            pyr.sample_rect_level(
-                cx,
-                cy,
-                w * f,
-                h * f,
-                self.model_w,
-                self.model_h,
-                level_step,
-                &mut self.patch,
-            );
-            cell_features(
-                &self.patch,
-                self.model_w,
-                self.model_h,
-                CELL,
-                &mut self.feat,
-            );
+        // the scales are independent samples, each into its own row of `desc`: the same
+        // numbers whatever the thread count
+        self.workers.fit(|| (Vec::new(), FeatureMap::default()));
+        let mut desc = std::mem::take(&mut self.desc);
+        desc.resize(s * d, 0.0);
+        let (model_w, model_h) = (self.model_w, self.model_h);
+        let (this, workers) = (&*self, &self.workers);
+        let describe = |i: usize, row: &mut [f32], patch: &mut Vec<f32>, feat: &mut FeatureMap| {
+            let f = this.factor(i);
+            pyr.sample_rect_level(cx, cy, w * f, h * f, model_w, model_h, level_step, patch);
+            cell_features(patch, model_w, model_h, CELL, feat);
+            row.copy_from_slice(&feat.data[..d]);
+        };
+        desc.par_chunks_mut(d).enumerate().for_each(|(i, row)| {
+            let mut own;
+            let mut slot = workers.get();
+            let (patch, feat) = match slot.as_deref_mut() {
+                Some((p, f)) => (p, f),
+                // not reached: the slots were fitted above
+                None => {
+                    own = (Vec::new(), FeatureMap::default());
+                    (&mut own.0, &mut own.1)
+                }
+            };
+            describe(i, row, patch, feat);
+        });
+        for (i, row) in desc.chunks_exact(d).enumerate() {
             let win = self.window[(i + mid) % s];
-            let hog = &self.feat.data[..d];
-            for (k, &v) in hog.iter().enumerate() {
+            for (k, &v) in row.iter().enumerate() {
                 self.sig[k * s + i] = Complex32::new(v * win, 0.0);
             }
         }
+        self.desc = desc;
         for k in 0..d {
             self.fwd
                 .process_with_scratch(&mut self.sig[k * s..(k + 1) * s], &mut self.scratch);
@@ -286,5 +298,28 @@ mod tests {
                 "grown by {grow}, estimated {s}"
             );
         }
+    }
+
+    #[test]
+    fn the_same_estimate_on_one_and_three_threads() {
+        // the scales are sampled in parallel: the pool size must not change a bit
+        let (w, h) = (200, 200);
+        let estimate = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let mut pyr = Pyramid::default();
+                let f0 = ring(w, h, 30.0);
+                pyr.build(&LumaView::from_u8(&f0, w, h, w).unwrap(), 1);
+                let mut sf = ScaleFilter::new(60.0, 60.0, 33, 1.02);
+                sf.train(&pyr, 100.0, 100.0, 60.0, 60.0, 1.0);
+                let f = ring(w, h, 33.0);
+                pyr.build(&LumaView::from_u8(&f, w, h, w).unwrap(), 1);
+                sf.detect(&pyr, 101.0, 99.0, 60.0, 60.0).unwrap()
+            })
+        };
+        assert_eq!(estimate(1).to_bits(), estimate(3).to_bits());
     }
 }

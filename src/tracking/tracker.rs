@@ -43,7 +43,9 @@ pub enum TrackState {
     Lost,
 }
 
-/// Time spent in each part of a step (wall-clock; the particle parts are summed over threads).
+/// Time spent in each part of a step (wall-clock; the particle parts are summed over threads,
+/// and the camera estimate runs beside the plane and the pyramid, so the parts can add up to
+/// more than `total`).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct StepProfile {
     /// Decimating the frame and drawing the particles.
@@ -343,7 +345,9 @@ impl Tracker {
         let scale_filter = (cf.is_some() && ext.scale_filter).then(|| {
             let mut sf = ScaleFilter::new(init.w, init.h, SCALES, SCALE_STEP);
             let (cx, cy) = init.centre();
-            sf.train(&pyramid, cx, cy, init.w, init.h, 1.0);
+            install(pool.as_deref(), || {
+                sf.train(&pyramid, cx, cy, init.w, init.h, 1.0)
+            });
             sf
         });
         let t = Tracker {
@@ -577,37 +581,63 @@ impl Tracker {
         self.fit_scratch();
         let p = self.params.clone();
         let ext = p.extensions;
-        let mut camera_shift = (0.0, 0.0);
-        let t_cam = Instant::now();
-        if ext.camera_motion {
-            if let Some(g) = self.camera.estimate(frame) {
-                // the scene moved by (dx, dy): so did the target's last position and every
-                // hypothesis about it
-                camera_shift = (g.dx, g.dy);
-                self.state.cx += g.dx;
-                self.state.cy += g.dy;
-                for s in self.particles.states.iter_mut() {
-                    s.cx += g.dx;
-                    s.cy += g.dy;
-                }
-            }
-        }
-        prof.camera = t_cam.elapsed();
+        // The camera shift moves the box, never its size, so the decimation factor and the
+        // filter's pyramid level are known before it.
         let cur = self.state.to_box(self.w0, self.h0);
         let factor = if p.antialias {
             decimation_factor(cur.w, cur.h, p.template_size)
         } else {
             1
         };
-        Plane::decimate(frame, factor, &mut self.plane);
+        let size = (cur.w * cur.h).sqrt();
+        // The three passes over the whole frame (the camera estimate, the sparse model's plane
+        // and the filter's pyramid) only read it: they run side by side, each into its own
+        // state, so the numbers do not depend on the thread count.
+        let (camera, plane, pyramid) = (&mut self.camera, &mut self.plane, &mut self.pyramid);
+        let cf = self.cf.as_ref();
+        let t_join = Instant::now();
+        let (shift, (t_dec, t_pyr)) = install(self.pool.as_deref(), || {
+            rayon::join(
+                || {
+                    let t = Instant::now();
+                    let g = if ext.camera_motion {
+                        camera.estimate(frame)
+                    } else {
+                        None
+                    };
+                    (g, t.elapsed())
+                },
+                || {
+                    let t = Instant::now();
+                    Plane::decimate(frame, factor, plane);
+                    let t_dec = t.elapsed();
+                    let t = Instant::now();
+                    if let Some(cf) = cf {
+                        build_pyramid(pyramid, frame, cf, cf.window_side(size));
+                    }
+                    (t_dec, t.elapsed())
+                },
+            )
+        });
+        let t_join = t_join.elapsed();
+        let (shift, t_cam) = shift;
+        prof.camera = t_cam;
+        let mut camera_shift = (0.0, 0.0);
+        if let Some(g) = shift {
+            // the scene moved by (dx, dy): so did the target's last position and every
+            // hypothesis about it
+            camera_shift = (g.dx, g.dy);
+            self.state.cx += g.dx;
+            self.state.cy += g.dy;
+            for s in self.particles.states.iter_mut() {
+                s.cx += g.dx;
+                s.cy += g.dy;
+            }
+        }
 
         // the correlation filter's search around the predicted centre, after a re-detection
         // while lost
-        let size = (cur.w * cur.h).sqrt();
         let t_cf = Instant::now();
-        if let Some(cf) = &self.cf {
-            build_pyramid(&mut self.pyramid, frame, cf, cf.window_side(size));
-        }
         if self.track_state == TrackState::Lost {
             if ext.redetect {
                 self.redetect(size, None);
@@ -625,7 +655,8 @@ impl Tracker {
             self.redetector.reset();
         }
         let response = self.cf_detect(size);
-        prof.cf = t_cf.elapsed();
+        let t_search = t_cf.elapsed();
+        prof.cf = t_search + t_pyr;
         let sure_psr = self.cf_sure_psr();
         let cf_sure = response
             .as_ref()
@@ -669,7 +700,7 @@ impl Tracker {
         }
         self.constrain_particles();
         // the extensions' parts are reported on their own
-        prof.prepare = t_start.elapsed().saturating_sub(prof.camera + prof.cf);
+        prof.prepare = t_start.elapsed().saturating_sub(t_join + t_search) + t_dec;
 
         // lines 5-13: code every particle
         let occlusion = p.model.uses_occlusion();
@@ -842,14 +873,29 @@ impl Tracker {
             // become the model
             let side = self.cf_side(bbox.w * bbox.h);
             let (cx, cy) = (self.state.cx, self.state.cy);
-            let t_cf = Instant::now();
-            if let Some(cf) = self.cf.as_mut() {
-                let pyr = &self.pyramid;
-                install(self.pool.as_deref(), || {
-                    cf.train(pyr, cx, cy, side, (bbox.w, bbox.h), ext.cf_learning_rate)
-                });
-            }
-            prof.cf += t_cf.elapsed();
+            // the two filters learn side by side, each from the pyramid into its own model
+            let (pyr, rate) = (&self.pyramid, ext.cf_learning_rate);
+            let (cf, sf) = (self.cf.as_mut(), self.scale_filter.as_mut());
+            let (t_cf, t_sc) = install(self.pool.as_deref(), || {
+                rayon::join(
+                    || {
+                        let t = Instant::now();
+                        if let Some(cf) = cf {
+                            cf.train(pyr, cx, cy, side, (bbox.w, bbox.h), rate);
+                        }
+                        t.elapsed()
+                    },
+                    || {
+                        let t = Instant::now();
+                        if let Some(sf) = sf {
+                            sf.train(pyr, cx, cy, bbox.w, bbox.h, rate);
+                        }
+                        t.elapsed()
+                    },
+                )
+            });
+            prof.cf += t_cf;
+            prof.scale += t_sc;
             // the running typical PSR while tracking well, fast at first
             let g = if self.frame <= 6 { 0.5 } else { 0.05 };
             self.typical_psr = if self.typical_psr > 0.0 {
@@ -857,11 +903,6 @@ impl Tracker {
             } else {
                 cf_psr
             };
-            if let Some(sf) = self.scale_filter.as_mut() {
-                let t_sc = Instant::now();
-                sf.train(&self.pyramid, cx, cy, bbox.w, bbox.h, ext.cf_learning_rate);
-                prof.scale += t_sc.elapsed();
-            }
         }
         match self.alpha0.as_mut() {
             Some(a) => {
@@ -969,10 +1010,11 @@ impl Tracker {
             return best;
         };
         // a response that is not a number (a degenerate frame) leaves the size to the particles
-        let Some(f) = sf
-            .detect(&self.pyramid, best.cx, best.cy, cur.w, cur.h)
-            .filter(|f| f.is_finite() && *f > 0.0)
-        else {
+        let pyr = &self.pyramid;
+        let Some(f) = install(self.pool.as_deref(), || {
+            sf.detect(pyr, best.cx, best.cy, cur.w, cur.h)
+        })
+        .filter(|f| f.is_finite() && *f > 0.0) else {
             return best;
         };
         // the filter is 1-D: its size keeps the previous aspect
