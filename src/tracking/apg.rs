@@ -57,18 +57,26 @@ impl ApgProblem<'_> {
         self.corr.len()
     }
 
-    /// The objective at `a`, given `ga = G a`.
+    /// The objective at `a`, given `ga = G a`. The sums run in index order either way; the
+    /// temporal term's test is outside the loop, which this function's share of a solve
+    /// (a fifth) is sensitive to.
     fn objective_with(&self, a: &[f32], ga: &[f32]) -> f32 {
-        let mut quad = 0.0;
-        let mut lin = 0.0;
-        let mut l1 = 0.0;
-        let mut temporal = 0.0;
-        for i in 0..a.len() {
-            quad += a[i] * ga[i];
-            lin += a[i] * self.corr[i];
-            l1 += a[i].abs();
-            if self.gamma > 0.0 {
-                temporal += (a[i] - self.alpha0[i]).powi(2);
+        let (mut quad, mut lin, mut l1, mut temporal) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
+        let n = a.len();
+        let (ga, corr) = (&ga[..n], &self.corr[..n]);
+        if self.gamma > 0.0 {
+            let alpha0 = &self.alpha0[..n];
+            for i in 0..n {
+                quad += a[i] * ga[i];
+                lin += a[i] * corr[i];
+                l1 += a[i].abs();
+                temporal += (a[i] - alpha0[i]) * (a[i] - alpha0[i]);
+            }
+        } else {
+            for i in 0..n {
+                quad += a[i] * ga[i];
+                lin += a[i] * corr[i];
+                l1 += a[i].abs();
             }
         }
         0.5 * (self.ctc - 2.0 * lin + quad) + self.lambda * l1 + self.gamma * temporal
@@ -256,12 +264,20 @@ pub fn solve(
 /// `out = max(0, b − (∇f(b) + λ)/L)` with `∇f(b) = G b − c + 2γ(b − α₀)`.
 #[inline]
 fn prox_step(p: &ApgProblem<'_>, b: &[f32], gb: &[f32], inv_l: f32, out: &mut [f32]) {
-    for i in 0..b.len() {
-        let mut grad = gb[i] - p.corr[i];
-        if p.gamma > 0.0 {
-            grad += 2.0 * p.gamma * (b[i] - p.alpha0[i]);
+    let n = b.len();
+    let (gb, corr, out) = (&gb[..n], &p.corr[..n], &mut out[..n]);
+    // the temporal test outside the loop lets the element-wise loop vectorise
+    if p.gamma > 0.0 {
+        let alpha0 = &p.alpha0[..n];
+        for i in 0..n {
+            let grad = gb[i] - corr[i] + 2.0 * p.gamma * (b[i] - alpha0[i]);
+            out[i] = (b[i] - (grad + p.lambda) * inv_l).max(0.0);
         }
-        out[i] = (b[i] - (grad + p.lambda) * inv_l).max(0.0);
+    } else {
+        for i in 0..n {
+            let grad = gb[i] - corr[i];
+            out[i] = (b[i] - (grad + p.lambda) * inv_l).max(0.0);
+        }
     }
 }
 

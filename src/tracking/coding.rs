@@ -9,6 +9,7 @@
 
 use std::time::{Duration, Instant};
 
+use super::active_set::{self, ActiveSetScratch};
 use super::apg::{self, spectral_norm, ApgProblem, ApgScratch, SolveReport};
 use super::dictionary::Dictionary;
 use super::graphcut::Graph;
@@ -25,6 +26,10 @@ pub struct CodingOptions {
     pub smoothness: f32,
     pub apg_max_iters: usize,
     pub apg_tol: f32,
+    /// Extension `exact_coding`: the active set instead of APG.
+    pub exact: bool,
+    /// Extension `coding_ridge`, used by the active set.
+    pub ridge: f32,
 }
 
 /// Result of coding one candidate.
@@ -65,6 +70,7 @@ pub struct CodingScratch {
     pow: Vec<f32>,
     graph: Graph,
     apg: ApgScratch,
+    exact: ActiveSetScratch,
 }
 
 impl CodingScratch {
@@ -83,6 +89,7 @@ impl CodingScratch {
             pow: Vec::new(),
             graph: Graph::new(q, 2 * q),
             apg: ApgScratch::default(),
+            exact: ActiveSetScratch::default(),
         }
     }
 
@@ -138,13 +145,17 @@ pub fn code_candidate(
             gamma: opts.gamma,
             alpha0,
         };
-        report = apg::solve(
-            &problem,
-            opts.apg_max_iters,
-            opts.apg_tol,
-            &mut s.alpha,
-            &mut s.apg,
-        );
+        report = if opts.exact {
+            active_set::solve(&problem, opts.ridge, &mut s.alpha, &mut s.exact)
+        } else {
+            apg::solve(
+                &problem,
+                opts.apg_max_iters,
+                opts.apg_tol,
+                &mut s.alpha,
+                &mut s.apg,
+            )
+        };
         let t1 = Instant::now();
         apg_time += t1 - t0;
         apg_iterations += report.iterations;
@@ -189,7 +200,10 @@ pub fn code_candidate(
             }
         }
         ctc = ctc.max(0.0);
-        gram_norm = spectral_norm(&s.gram, n, &mut s.pow);
+        // only APG's step needs it
+        if !opts.exact {
+            gram_norm = spectral_norm(&s.gram, n, &mut s.pow);
+        }
         masked = true;
         cut_time += t1.elapsed();
     }
@@ -282,6 +296,8 @@ mod tests {
             smoothness: 0.1,
             apg_max_iters: 500,
             apg_tol: 1e-6,
+            exact: false,
+            ridge: 0.0,
         }
     }
 

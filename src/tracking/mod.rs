@@ -9,7 +9,7 @@
 //! | paper | module |
 //! |---|---|
 //! | eq. 2-6, joint dictionary, positive/negative sampling | [`dictionary`] |
-//! | eq. 17-21, Algorithm 1 (APG) | [`apg`] |
+//! | eq. 17-21, Algorithm 1 (APG) | [`apg`]; solved exactly (extension, `uav`) in [`active_set`] |
 //! | eq. 12-15, 23, occlusion MRF and η | [`occlusion`], min-cut in [`graphcut`] |
 //! | Algorithm 3 lines 8-12 (α/S alternation), ε_p, ε_n | [`coding`] |
 //! | eq. 24-27, particle filter | [`particles`] |
@@ -17,6 +17,7 @@
 //! | Algorithm 3 (the whole loop), temporal-term switching | [`tracker`] |
 //! | Table III and the ablation models | [`params`] |
 
+mod active_set;
 mod apg;
 pub mod camera_motion;
 mod coast;

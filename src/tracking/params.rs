@@ -274,6 +274,13 @@ pub struct Extensions {
     pub coast_below: f32,
     /// At most this many coasted frames in a row.
     pub coast_frames: u32,
+    /// Solve each candidate's coding problem (eq. 17) exactly by an active set
+    /// ([`active_set`](super::active_set)) instead of by at most `apg_max_iters` APG
+    /// iterations.
+    pub exact_coding: bool,
+    /// With `exact_coding`: the ridge weight μ of `+ μ‖α‖²` in the coding problem, standing in
+    /// for the shrinkage that stopping APG early gave; 0 = eq. 17 as printed.
+    pub coding_ridge: f32,
 }
 
 impl Extensions {
@@ -307,6 +314,8 @@ impl Extensions {
         redetect_unsure: 0,
         coast_below: 0.0,
         coast_frames: 10,
+        exact_coding: false,
+        coding_ridge: 0.0,
     };
 }
 
@@ -372,7 +381,9 @@ impl TrackerParams {
             // 0.05 0.601 and 0.587). Re-detection also while tracking after 5 frames in a row
             // that the filter doubts, moving only where the sparse model scores better than
             // the current position (0.627 against 0.602; S0601 +0.13, truck4_2 +0.14; after 3
-            // frames 0.614).
+            // frames 0.614). Exact coding with a ridge of 0.01 instead of 100 APG steps: 1.5x
+            // the frames/s, 0.633 against 0.627 over seeds 1-6 and 0.620 against 0.615 on seeds
+            // 7-9 (without the ridge 0.604, ridges 0.001 and 0.03 0.598 and 0.605).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -403,6 +414,8 @@ impl TrackerParams {
                     coast_below: 0.9,
                     coast_frames: 10,
                     scale_filter: true,
+                    exact_coding: true,
+                    coding_ridge: 0.01,
                     ..Extensions::NONE
                 },
                 ..Self::preset(Preset::Paper)
@@ -738,7 +751,7 @@ declare_params! {
     "motion-rotation" => motion.rotation: f32 [0, 10], "Spread of the candidates' rotation per frame, radians", "random walk, eq. 24";
     "motion-skew" => motion.skew: f32 [0, 10], "Spread of the candidates' skew per frame", "random walk, eq. 24";
     // the solver
-    "apg-max-iters" => apg_max_iters: usize [1, 100_000], "Iteration cap of the sparse-coding solver", "Algorithm 1";
+    "apg-max-iters" => apg_max_iters: usize [1, 100_000], "Iteration cap of the sparse-coding solver (APG); with exact-coding it only bounds the confidence's solve", "Algorithm 1";
     "apg-tol" => apg_tol: f32 [0, 1], "The sparse-coding solver stops when a step changes the solution by less than this fraction", "Algorithm 1";
     "occlusion-rounds" => occlusion_rounds: usize [1, 100], "Rounds of alternating sparse coding and occlusion mask per candidate", "Algorithm 3, lines 8-12";
     "occlusion-smoothness" => occlusion_smoothness: f32 [0, 100], "How strongly the occlusion mask prefers contiguous regions, relative to its threshold", "ς, eq. 23";
@@ -780,6 +793,8 @@ declare_params! {
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
+    "exact-coding" => extensions.exact_coding: bool, "Solve each candidate's sparse code exactly, by an active set, instead of by at most apg-max-iters solver steps: the largest part of a frame becomes a small one", "eq. 17";
+    "coding-ridge" => extensions.coding_ridge: f32 [0, 10], "With exact-coding: weight of a ridge term on the sparse code, the shrinkage that stopping the solver early gave; 0 = eq. 17 as printed", "";
 }
 
 /// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the

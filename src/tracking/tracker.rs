@@ -551,6 +551,8 @@ impl Tracker {
             smoothness: p.occlusion_smoothness,
             apg_max_iters: p.apg_max_iters,
             apg_tol: p.apg_tol,
+            exact: p.extensions.exact_coding,
+            ridge: p.extensions.coding_ridge,
         }
     }
 
