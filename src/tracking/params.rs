@@ -794,7 +794,7 @@ declare_params! {
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
     "exact-coding" => extensions.exact_coding: bool, "Solve each candidate's sparse code exactly, by an active set, instead of by at most apg-max-iters solver steps: the largest part of a frame becomes a small one", "eq. 17";
-    "coding-ridge" => extensions.coding_ridge: f32 [0, 10], "With exact-coding: weight of a ridge term on the sparse code, the shrinkage that stopping the solver early gave; 0 = eq. 17 as printed", "";
+    "coding-ridge" => extensions.coding_ridge: f32 [0, 10], "With exact-coding: weight of a ridge term on the sparse code, the shrinkage that stopping the solver early gave; 0 = the paper's problem as printed", "";
 }
 
 /// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the
