@@ -106,6 +106,10 @@ fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_trackin
                     .all(|o| o.track_state == TrackState::Tracking),
             "seed {seed}: without redetect-unsure the look-alike does not hold the track"
         );
+        assert!(
+            outs.iter().all(|o| !o.relocated),
+            "seed {seed}: relocated while off"
+        );
         let outs = run(params);
         let found =
             on_target(&outs).unwrap_or_else(|| panic!("seed {seed}: the target was never found"));
@@ -119,6 +123,20 @@ fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_trackin
             outs.iter().all(|o| o.track_state == TrackState::Tracking),
             "seed {seed}: reported lost: {:?}",
             outs.iter().map(|o| o.track_state).collect::<Vec<_>>()
+        );
+        // the jump is reported once, on the frame that made it: a frame whose box moved from
+        // the look-alike onto the target
+        let jumps: Vec<u64> = outs
+            .iter()
+            .filter(|o| o.relocated)
+            .map(|o| o.frame)
+            .collect();
+        assert_eq!(jumps.len(), 1, "seed {seed}: relocated on frames {jumps:?}");
+        let k = jumps[0] as usize - 1; // index into `truth`
+        assert!(
+            k > before && k <= found && outs[k - 1].bbox.centre_distance(&truth[k]) < 6.0,
+            "seed {seed}: relocated on frame {} but on the target from {found}",
+            jumps[0]
         );
     }
 }

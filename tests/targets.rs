@@ -2,13 +2,17 @@
 //! The multi-target manager on synthetic scenes with known truth: ids kept through a run with
 //! sparse detections, a detection restoring a lost track's id, probation, the lost timeout,
 //! duplicate suppression, bad detections, and the two identities (one target without detections
-//! is a plain `Tracker`; the thread count changes nothing).
+//! is a plain `Tracker`; the thread count changes nothing), and a track that its tracker's
+//! re-detection moves while tracking reported `Relocated`.
 
 use gstsparsetrack::tracking::targets::{
     Detection, EventKind, FrameReport, FrameTimes, TargetStatus, Targets, TargetsConfig,
     TargetsError, TerminateReason, TrackSource,
 };
 use gstsparsetrack::tracking::{BBox, LumaView, TrackState, Tracker, TrackerParams};
+
+mod common;
+use common::scenes;
 
 const W: usize = 320;
 const H: usize = 240;
@@ -789,4 +793,37 @@ fn a_lost_track_does_not_take_over_a_twin_another_track_follows() {
         assert_eq!(on_b, [2], "frame {k}: the twin is track 2's");
     }
     assert!(lost_1, "track 1 is lost once its object is hidden");
+}
+
+#[test]
+fn a_track_moved_off_a_look_alike_while_tracking_is_reported_relocated_once() {
+    // the core test's scene (tests/core_redetect.rs): a blurred look-alike takes the
+    // target's place while the target stands 600 px away
+    let (w, h) = (900, 360);
+    let (a, b) = ((100.0, 160.0), (700.0, 160.0));
+    let before = 20;
+    let (frames, truth) = scenes::look_alike_swap(w, h, 40.0, a, b, (before, 40));
+    let p = TrackerParams {
+        seed: 1,
+        ..TrackerParams::default()
+    };
+    let mut targets = Targets::new(p, config(1)).unwrap();
+    assert_eq!(targets.add_target(truth[0]), Ok(1));
+    let mut relocated = Vec::new();
+    for (k, f) in frames.iter().enumerate() {
+        let r = targets.update(&LumaView::from_u8(f, w, h, w).unwrap(), &[], times(k));
+        for e in &r.events {
+            assert_ne!(e.kind, EventKind::Lost, "frame {k}");
+            if e.kind == EventKind::Relocated {
+                assert_eq!(e.id, 1);
+                relocated.push(k);
+            }
+        }
+        if relocated.last() == Some(&k) {
+            let got = r.tracks[0].bbox;
+            assert!(got.centre_distance(&truth[k]) < 6.0, "frame {k}: {got:?}");
+        }
+    }
+    assert_eq!(relocated.len(), 1, "relocated on frames {relocated:?}");
+    assert!(relocated[0] > before, "relocated on frame {}", relocated[0]);
 }

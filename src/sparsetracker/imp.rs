@@ -800,6 +800,9 @@ impl SparseTracker {
             (SparseTrackerState::Lost, SparseTrackerState::Tracking) => {
                 Some(TrackerEventKind::Reacquired)
             }
+            (SparseTrackerState::Tracking, SparseTrackerState::Tracking) if o.relocated => {
+                Some(TrackerEventKind::Relocated)
+            }
             _ => None,
         };
         state.status = status;
@@ -1087,6 +1090,7 @@ impl SparseTracker {
                 }
                 EventKind::Lost => event(TrackerEventKind::Lost),
                 EventKind::Reacquired { .. } => event(TrackerEventKind::Reacquired),
+                EventKind::Relocated => event(TrackerEventKind::Relocated),
                 EventKind::Terminated { reason } => {
                     m.seen.remove(&id);
                     m.started_by.remove(&id);

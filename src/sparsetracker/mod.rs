@@ -450,6 +450,13 @@ pub enum TrackerEventKind {
     Lost,
     #[enum_value(name = "Lost -> tracking", nick = "reacquired")]
     Reacquired,
+    /// Still tracking, but re-detection moved the box to a verified peak elsewhere (the
+    /// `redetect-unsure` search): the box jumped.
+    #[enum_value(
+        name = "Still tracking; re-detection moved the box elsewhere",
+        nick = "relocated"
+    )]
+    Relocated,
     #[enum_value(name = "A box was refused", nick = "init-rejected")]
     InitRejected,
     #[enum_value(name = "The frame size changed", nick = "resized")]
@@ -473,10 +480,11 @@ pub enum TrackerEventKind {
 
 impl TrackerEventKind {
     /// Every kind.
-    pub const ALL: [TrackerEventKind; 8] = [
+    pub const ALL: [TrackerEventKind; 9] = [
         TrackerEventKind::Acquired,
         TrackerEventKind::Lost,
         TrackerEventKind::Reacquired,
+        TrackerEventKind::Relocated,
         TrackerEventKind::InitRejected,
         TrackerEventKind::Resized,
         TrackerEventKind::Reset,

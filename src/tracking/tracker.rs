@@ -131,6 +131,10 @@ pub struct TrackOutput {
     pub cf_psr: f32,
     /// The global shift applied for camera motion this frame, frame pixels.
     pub camera_shift: (f32, f32),
+    /// Re-detection moved the track this frame while it was still tracking (extension
+    /// `redetect_unsure`): the box jumped to a verified peak elsewhere instead of following
+    /// the local search. Never set while lost (that is a reacquisition).
+    pub relocated: bool,
     /// Where the step's time went.
     pub profile: StepProfile,
 }
@@ -456,6 +460,7 @@ impl Tracker {
             eps_n: 0.0,
             cf_psr: 0.0,
             camera_shift: (0.0, 0.0),
+            relocated: false,
             profile: StepProfile::default(),
         }
     }
@@ -640,6 +645,7 @@ impl Tracker {
         // the correlation filter's search around the predicted centre, after a re-detection
         // while lost
         let t_cf = Instant::now();
+        let mut relocated = false;
         if self.track_state == TrackState::Lost {
             if ext.redetect {
                 self.redetect(size, None);
@@ -652,7 +658,7 @@ impl Tracker {
             // candidate elsewhere must beat where the track is now
             let here = self.state;
             let now = self.confidence_at(&here);
-            self.redetect(size, Some(now));
+            relocated = self.redetect(size, Some(now));
         } else {
             self.redetector.reset();
         }
@@ -934,6 +940,7 @@ impl Tracker {
             eps_n: coding.eps_n,
             cf_psr,
             camera_shift,
+            relocated: relocated && self.track_state == TrackState::Tracking,
             profile: prof,
         }
     }
@@ -943,10 +950,10 @@ impl Tracker {
     /// the sparse model (its confidence at least the loss threshold); the state and all
     /// particles move to the most confident one, and the velocity is forgotten. While still
     /// tracking (`beat` = the confidence at the current position, extension
-    /// `redetect_unsure`), a candidate must also score above `beat`.
-    fn redetect(&mut self, size: f32, beat: Option<f32>) {
+    /// `redetect_unsure`), a candidate must also score above `beat`. True when the state moved.
+    fn redetect(&mut self, size: f32, beat: Option<f32>) -> bool {
         let Some(mut cf) = self.cf.take() else {
-            return;
+            return false;
         };
         let side = cf.window_side(size);
         let centre = self.redetector.next_centre(
@@ -989,7 +996,9 @@ impl Tracker {
             self.state = cand;
             self.particles.reset(cand);
             self.velocity = (0.0, 0.0);
+            return true;
         }
+        false
     }
 
     /// Extension `scale_filter`: the scale filter's size for the located candidate `best`

@@ -46,8 +46,8 @@
 //! A tentative track becomes `tracking` after [`TargetsConfig::probation_frames`] frames in
 //! which its tracker did not lose it, or at once when a second detection matches it. Events
 //! ([`TrackEvent`]) are reported only for tracks that were confirmed: `Acquired` (confirmed),
-//! `Lost`, `Reacquired`, `Terminated`; and `Rejected` for an `add_target` box that could not
-//! start a tracker. A confirmed track can be terminated from any state (removal, duplicate).
+//! `Lost`, `Reacquired`, `Relocated` (moved by its tracker's re-detection while tracking),
+//! `Terminated`; and `Rejected` for an `add_target` box that could not start a tracker. A confirmed track can be terminated from any state (removal, duplicate).
 //!
 //! ## Ids and random streams
 //!
@@ -281,6 +281,9 @@ pub enum EventKind {
     Lost,
     /// lost → tracking, by its own tracker or, when `by_detection`, by a matched detection.
     Reacquired { by_detection: bool },
+    /// Still tracking, but its tracker's re-detection moved it to a verified peak elsewhere
+    /// ([`TrackOutput::relocated`](crate::tracking::TrackOutput::relocated)).
+    Relocated,
     /// The track ended for `reason`; its id is never used again.
     Terminated { reason: TerminateReason },
     /// The box of an `add_target` could not start a tracker on this frame (`reason`); the id
@@ -852,6 +855,12 @@ impl Targets {
                         kind: EventKind::Reacquired {
                             by_detection: false,
                         },
+                    });
+                }
+                (TargetStatus::Tracking, TrackState::Tracking) if out.relocated => {
+                    events.push(TrackEvent {
+                        id: t.id,
+                        kind: EventKind::Relocated,
                     });
                 }
                 _ => {}
