@@ -120,7 +120,7 @@ pub fn solve(
                 s.blocked[j] = true;
                 break;
             }
-            if s.idx.iter().zip(&s.z).all(|(_, &z)| z > 0.0) {
+            if s.z.iter().all(|&z| z > 0.0) {
                 for (&i, &z) in s.idx.iter().zip(&s.z) {
                     alpha[i] = z;
                 }
