@@ -35,7 +35,7 @@
 //! R. Bro, S. de Jong, "A fast non-negativity-constrained least squares algorithm",
 //! J. Chemometrics 11, 1997.
 
-use super::apg::{ApgProblem, SolveReport, StopReason};
+use super::apg::{self, ApgProblem, SolveReport, StopReason};
 
 /// Per-thread working memory of [`solve`], so the particle loop does not allocate.
 #[derive(Debug, Default, Clone)]
@@ -49,6 +49,8 @@ pub struct ActiveSetScratch {
     idx: Vec<usize>,
     chol: Vec<f32>,
     z: Vec<f32>,
+    /// `Gα`, for the reported objective.
+    ga: Vec<f32>,
 }
 
 /// Solves `p` plus the ridge `ridge · ‖α‖²` exactly, writing the minimiser into `alpha`.
@@ -165,7 +167,12 @@ pub fn solve(
     SolveReport {
         iterations: solves,
         reason,
-        objective: objective(p, alpha) + ridge * alpha.iter().map(|a| a * a).sum::<f32>(),
+        objective: {
+            s.ga.clear();
+            s.ga.resize(n, 0.0);
+            apg::matvec(p.gram, alpha, &mut s.ga);
+            p.objective_with(alpha, &s.ga) + ridge * alpha.iter().map(|a| a * a).sum::<f32>()
+        },
     }
 }
 
@@ -224,33 +231,10 @@ fn solve_passive(
     z.iter().all(|v| v.is_finite())
 }
 
-/// Eq. 17 at `a` (the objective APG reports).
-fn objective(p: &ApgProblem<'_>, a: &[f32]) -> f32 {
-    let n = a.len();
-    let (mut quad, mut lin, mut l1, mut temporal) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
-    for i in 0..n {
-        if a[i] == 0.0 {
-            if p.gamma > 0.0 {
-                temporal += p.alpha0[i] * p.alpha0[i];
-            }
-            continue;
-        }
-        let row = &p.gram[i * n..(i + 1) * n];
-        let ga: f32 = row.iter().zip(a).map(|(g, x)| g * x).sum();
-        quad += a[i] * ga;
-        lin += a[i] * p.corr[i];
-        l1 += a[i];
-        if p.gamma > 0.0 {
-            temporal += (a[i] - p.alpha0[i]).powi(2);
-        }
-    }
-    0.5 * (p.ctc - 2.0 * lin + quad) + p.lambda * l1 + p.gamma * temporal
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tracking::apg::{self, dot, spectral_norm, ApgScratch};
+    use crate::tracking::apg::{dot, spectral_norm, ApgScratch};
     use crate::tracking::rng::TrackerRng;
 
     /// Dictionary D (q x n, non-negative like image patches, each atom unit norm) and target
@@ -330,7 +314,7 @@ mod tests {
                 a[i] = v as f32;
             }
             if ok {
-                best = best.min(objective(p, &a) as f64);
+                best = best.min(p.objective(&a) as f64);
             }
         }
         best

@@ -60,7 +60,7 @@ impl ApgProblem<'_> {
     /// The objective at `a`, given `ga = G a`. The sums run in index order either way; the
     /// temporal term's test is outside the loop, which this function's share of a solve
     /// (a fifth) is sensitive to.
-    fn objective_with(&self, a: &[f32], ga: &[f32]) -> f32 {
+    pub(super) fn objective_with(&self, a: &[f32], ga: &[f32]) -> f32 {
         let (mut quad, mut lin, mut l1, mut temporal) = (0.0f32, 0.0f32, 0.0f32, 0.0f32);
         let n = a.len();
         let (ga, corr) = (&ga[..n], &self.corr[..n]);

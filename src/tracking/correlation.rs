@@ -274,10 +274,10 @@ impl CorrelationFilter {
                 for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(c)).zip(window) {
                     *d = Complex32::new(s * w, 0.0);
                 }
-                match workers.get() {
-                    Some(mut w) => w.0.forward(dst),
-                    None => Fft2::new(cells, cells).forward(dst),
-                }
+                workers.with(
+                    || (Fft2::new(cells, cells), Admm::new(n)),
+                    |(fft, _)| fft.forward(dst),
+                )
             });
     }
 
@@ -314,20 +314,16 @@ impl CorrelationFilter {
                 .par_chunks_mut(n)
                 .zip(self.spec.par_chunks(n))
                 .for_each(|(model, x)| {
-                    let mut own;
-                    let mut slot = workers.get();
-                    let (fft, admm) = match slot.as_deref_mut() {
-                        Some((f, a)) => (f, a),
-                        // not reached: `extract` fitted the slots
-                        None => {
-                            own = (Fft2::new(cells, cells), Admm::new(n));
-                            (&mut own.0, &mut own.1)
-                        }
-                    };
-                    let h = admm.solve(fft, x, label, mask, lambda);
-                    for (slot, &v) in model.iter_mut().zip(h) {
-                        *slot = *slot * keep + v * rate;
-                    }
+                    // `extract` fitted the slots
+                    workers.with(
+                        || (Fft2::new(cells, cells), Admm::new(n)),
+                        |(fft, admm)| {
+                            let h = admm.solve(fft, x, label, mask, lambda);
+                            for (slot, &v) in model.iter_mut().zip(h) {
+                                *slot = *slot * keep + v * rate;
+                            }
+                        },
+                    );
                 });
         } else {
             for i in 0..n {

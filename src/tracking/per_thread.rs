@@ -47,6 +47,16 @@ impl<T: Send> PerThread<T> {
         let i = rayon::current_thread_index().unwrap_or(0) % self.slots.len();
         Some(self.slots[i].lock().unwrap_or_else(PoisonError::into_inner))
     }
+
+    /// Runs `f` on the calling thread's slot, or on a fresh `make()` when there is none
+    /// (before the first [`PerThread::fit`]: not reached by callers that fit first, but a
+    /// slower frame instead of a panic if one forgets).
+    pub fn with<R>(&self, make: impl FnOnce() -> T, f: impl FnOnce(&mut T) -> R) -> R {
+        match self.get() {
+            Some(mut slot) => f(&mut slot),
+            None => f(&mut make()),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -62,6 +72,8 @@ mod tests {
             .unwrap();
         let mut slots: PerThread<Vec<usize>> = PerThread::new();
         assert!(slots.get().is_none());
+        // without slots, `with` works on a fresh value
+        assert_eq!(slots.with(|| vec![7], |v| v.len()), 1);
         let made = std::sync::atomic::AtomicUsize::new(0);
         pool.install(|| {
             slots.fit(|| {

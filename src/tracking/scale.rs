@@ -165,17 +165,10 @@ impl ScaleFilter {
             row.copy_from_slice(&feat.data[..d]);
         };
         desc.par_chunks_mut(d).enumerate().for_each(|(i, row)| {
-            let mut own;
-            let mut slot = workers.get();
-            let (patch, feat) = match slot.as_deref_mut() {
-                Some((p, f)) => (p, f),
-                // not reached: the slots were fitted above
-                None => {
-                    own = (Vec::new(), FeatureMap::default());
-                    (&mut own.0, &mut own.1)
-                }
-            };
-            describe(i, row, patch, feat);
+            workers.with(
+                || (Vec::new(), FeatureMap::default()),
+                |(patch, feat)| describe(i, row, patch, feat),
+            )
         });
         for (i, row) in desc.chunks_exact(d).enumerate() {
             let win = self.window[(i + mid) % s];

@@ -1261,29 +1261,25 @@ impl Tracker {
             states
                 .par_iter()
                 .map(|st| {
-                    let mut own;
-                    let mut slot = slots.get();
-                    let s = match slot.as_deref_mut() {
-                        Some(s) => s,
-                        // not reached: `fit_scratch` ran in this step
-                        None => {
-                            own = CodingScratch::new(dict.q, dict.n());
-                            &mut own
-                        }
-                    };
-                    let t0 = Instant::now();
-                    warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
-                    let warp = t0.elapsed();
-                    let coding = code_candidate(dict, &opts, alpha0, s);
-                    let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
-                    if structure > 0.0 {
-                        log_w -= beta * structure * (1.0 - positive_structure(dict, s));
-                    }
-                    Candidate {
-                        log_w,
-                        coding,
-                        warp,
-                    }
+                    // `fit_scratch` ran in this step
+                    slots.with(
+                        || CodingScratch::new(dict.q, dict.n()),
+                        |s| {
+                            let t0 = Instant::now();
+                            warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
+                            let warp = t0.elapsed();
+                            let coding = code_candidate(dict, &opts, alpha0, s);
+                            let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
+                            if structure > 0.0 {
+                                log_w -= beta * structure * (1.0 - positive_structure(dict, s));
+                            }
+                            Candidate {
+                                log_w,
+                                coding,
+                                warp,
+                            }
+                        },
+                    )
                 })
                 .collect()
         };
