@@ -122,22 +122,21 @@ impl<'a> LumaView<'a> {
         }
     }
 
-    /// Adds the samples of row `y`, `factor` at a time, into the block sums `acc`; returns
+    /// Adds the samples of row `y` into the column sums `acc` (one per pixel: a loop the
+    /// compiler vectorises, where summing `factor`-wide blocks row by row does not); returns
     /// the full-scale value of a sample (255 or 65535).
-    fn accumulate_row(&self, y: usize, factor: usize, acc: &mut [u32]) -> u32 {
+    fn accumulate_row(&self, y: usize, acc: &mut [u32]) -> u32 {
         let start = y * self.stride;
         match self.data {
             LumaData::U8(d) => {
-                let row = &d[start..start + self.width];
-                for (a, block) in acc.iter_mut().zip(row.chunks(factor)) {
-                    *a += block.iter().map(|&v| v as u32).sum::<u32>();
+                for (a, &v) in acc.iter_mut().zip(&d[start..start + self.width]) {
+                    *a += v as u32;
                 }
                 255
             }
             LumaData::U16(d) => {
-                let row = &d[start..start + self.width];
-                for (a, block) in acc.iter_mut().zip(row.chunks(factor)) {
-                    *a += block.iter().map(|&v| v as u32).sum::<u32>();
+                for (a, &v) in acc.iter_mut().zip(&d[start..start + self.width]) {
+                    *a += v as u32;
                 }
                 65535
             }
@@ -156,7 +155,7 @@ pub struct Plane {
     pub height: usize,
     /// Frame pixels per plane pixel on a side (1, 2, 4, ...).
     pub factor: usize,
-    /// Block sums of the last decimation, kept so no frame allocates.
+    /// Column sums of the last decimation, kept so no frame allocates.
     sums: Vec<u32>,
 }
 
@@ -177,25 +176,27 @@ impl Plane {
             view.copy_rows(&mut out.data);
             return;
         }
+        // column sums over a block's rows, then the blocks' sums from them
         let mut sums = std::mem::take(&mut out.sums);
         for by in 0..h {
             sums.clear();
-            sums.resize(w, 0);
+            sums.resize(view.width, 0);
             let y0 = by * factor;
             let y1 = (y0 + factor).min(view.height);
             let mut full = 255;
             for y in y0..y1 {
-                full = view.accumulate_row(y, factor, &mut sums);
+                full = view.accumulate_row(y, &mut sums);
             }
             let rows = (y1 - y0) as u32;
             // The mean is one division of exact integers, so an 8-bit plane and the same
             // plane scaled to 16 bits (v * 257) give bit-identical values: 257 s / (65535 n)
             // and s / (255 n) are the same real number, rounded once.
-            for (bx, (a, &sum)) in out.data[by * w..(by + 1) * w]
+            for (bx, (a, block)) in out.data[by * w..(by + 1) * w]
                 .iter_mut()
-                .zip(&sums)
+                .zip(sums.chunks(factor))
                 .enumerate()
             {
+                let sum: u32 = block.iter().sum();
                 let cols = (view.width - bx * factor).min(factor) as u32;
                 *a = (sum as f64 / (full * rows * cols) as f64) as f32;
             }
@@ -221,12 +222,12 @@ impl Plane {
         } else {
             0.0
         };
-        let x0 = x as usize;
-        let y0 = y as usize;
+        let (x0, fx0) = cell_index(x, self.width - 1);
+        let (y0, fy0) = cell_index(y, self.height - 1);
         let x1 = (x0 + 1).min(self.width - 1);
         let y1 = (y0 + 1).min(self.height - 1);
-        let fx = x - x0 as f32;
-        let fy = y - y0 as f32;
+        let fx = x - fx0;
+        let fy = y - fy0;
         let r0 = y0 * self.width;
         let r1 = y1 * self.width;
         let top = self.data[r0 + x0] + fx * (self.data[r0 + x1] - self.data[r0 + x0]);
@@ -240,15 +241,15 @@ impl Plane {
     /// `[0, width - 1) x [0, height - 1)`. The cell indices are clamped to the last full cell
     /// anyway, so every read is in bounds by construction (the largest index is
     /// `(h - 2) w + (w - 2) + w + 1 = h w - 1`) whatever the caller passes, NaN included
-    /// (`NaN as usize` is 0). Inside the checked region the clamp changes nothing, so this
+    /// (`NaN as i32` is 0). Inside the checked region the clamp changes nothing, so this
     /// equals [`Plane::sample`] there. Requires `width, height >= 2`.
     #[inline]
     fn sample_inside(&self, x: f32, y: f32) -> f32 {
         let w = self.width;
-        let x0 = (x as usize).min(w - 2);
-        let y0 = (y as usize).min(self.height - 2);
-        let fx = x - x0 as f32;
-        let fy = y - y0 as f32;
+        let (x0, fx0) = cell_index(x, w - 2);
+        let (y0, fy0) = cell_index(y, self.height - 2);
+        let fx = x - fx0;
+        let fy = y - fy0;
         let i = y0 * w + x0;
         let (a, b) = (self.data[i], self.data[i + 1]);
         let (c, d) = (self.data[i + w], self.data[i + w + 1]);
@@ -256,6 +257,17 @@ impl Plane {
         let bot = c + fx * (d - c);
         top + fy * (bot - top)
     }
+}
+
+/// `x` truncated to an index in `[0, max]`, as `(x as usize).min(max)` (NaN and negatives
+/// give 0), with that index as a float. Through `i32`: x86-64 has no instruction for float to
+/// `usize` or back, and those conversions were a third of the warp's instructions. Planes are
+/// far below `i32::MAX` samples on a side.
+#[inline]
+fn cell_index(x: f32, max: usize) -> (usize, f32) {
+    let m = max.min(i32::MAX as usize) as i32;
+    let i = (x as i32).clamp(0, m);
+    (i as usize, i as f32)
 }
 
 /// The decimation factor for a box of `w x h` frame pixels on a `side x side` template:
