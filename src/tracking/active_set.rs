@@ -51,6 +51,8 @@ pub struct ActiveSetScratch {
     z: Vec<f32>,
     /// `Gα`, for the reported objective.
     ga: Vec<f32>,
+    /// The non-zero coefficients `(k, α_k)`, ascending in `k`.
+    nz: Vec<(usize, f32)>,
 }
 
 /// Solves `p` plus the ridge `ridge · ‖α‖²` exactly, writing the minimiser into `alpha`.
@@ -154,14 +156,22 @@ pub fn solve(
             // a new point: atoms blocked against the old passive set may help again
             s.blocked.iter_mut().for_each(|b| *b = false);
         }
-        for i in 0..n {
+        // w = b − Hα over the few non-zero coefficients (in index order, as a full loop
+        // that skips zeros would add them)
+        s.nz.clear();
+        s.nz.extend(
+            alpha
+                .iter()
+                .enumerate()
+                .filter(|(_, &a)| a != 0.0)
+                .map(|(k, &a)| (k, a)),
+        );
+        for (i, w) in s.w.iter_mut().enumerate() {
             let mut g = s.b[i];
-            for (k, &a) in alpha.iter().enumerate() {
-                if a != 0.0 {
-                    g -= h(i, k) * a;
-                }
+            for &(k, a) in &s.nz {
+                g -= h(i, k) * a;
             }
-            s.w[i] = g;
+            *w = g;
         }
     }
     SolveReport {

@@ -107,9 +107,28 @@ pub fn matvec(g: &[f32], x: &[f32], out: &mut [f32]) {
     }
 }
 
-/// Dot product with eight independent accumulators, so the compiler can vectorise it.
+/// Dot product with eight independent accumulators, so the compiler can vectorise it. On a
+/// CPU with AVX the eight lanes are one 256-bit register instead of two 128-bit ones (the
+/// default x86-64 target has only SSE2): the same additions in the same order, so the same
+/// bits, in half the instructions. It is the correlation `Dᵀy` of every candidate.
 #[inline]
 pub fn dot(a: &[f32], b: &[f32]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: `dot_avx` only requires AVX, which the CPU was just found to have.
+        return unsafe { dot_avx(a, b) };
+    }
+    dot_lanes(a, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn dot_avx(a: &[f32], b: &[f32]) -> f32 {
+    dot_lanes(a, b)
+}
+
+#[inline(always)]
+fn dot_lanes(a: &[f32], b: &[f32]) -> f32 {
     let mut acc = [0.0f32; 8];
     let ca = a.chunks_exact(8);
     let cb = b.chunks_exact(8);
