@@ -307,12 +307,7 @@ impl Pyramid {
         let x0 = (cx - 0.5 * w + 0.5 * sx) / f - 0.5;
         let y0 = (cy - 0.5 * h + 0.5 * sy) / f - 0.5;
         let (dx, dy) = (sx / f, sy / f);
-        for (j, row) in out.chunks_exact_mut(out_w).enumerate() {
-            let y = y0 + j as f32 * dy;
-            for (i, o) in row.iter_mut().enumerate() {
-                *o = plane.sample(x0 + i as f32 * dx, y);
-            }
-        }
+        plane.sample_grid(x0, dx, y0, dy, out_w, out_h, out);
     }
 
     /// The finest level with at most `max_side` samples on the longer side.

@@ -237,6 +237,57 @@ impl Plane {
 }
 
 impl Plane {
+    /// [`Plane::sample`] at every point `(x0 + i dx, y0 + j dy)` of an axis-aligned
+    /// `out_w x out_h` grid, row-major into `out`. The same numbers, but the column's cell and
+    /// weight are found once per column and the row's once per row instead of once per sample:
+    /// the search windows of the correlation and scale filters are such grids.
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_grid(
+        &self,
+        x0: f32,
+        dx: f32,
+        y0: f32,
+        dy: f32,
+        out_w: usize,
+        out_h: usize,
+        out: &mut [f32],
+    ) {
+        // the column table is per thread (the scale filter samples on every pool thread),
+        // kept between calls so that no frame allocates
+        thread_local! {
+            static COLS: std::cell::RefCell<Vec<(usize, usize, f32)>> =
+                const { std::cell::RefCell::new(Vec::new()) };
+        }
+        if self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
+            out.iter_mut().for_each(|o| *o = 0.0);
+            return;
+        }
+        // the clamping and the cell of `sample`, per axis
+        let axis = |v: f32, n: usize| {
+            let v = if v.is_finite() {
+                v.clamp(0.0, (n - 1) as f32)
+            } else {
+                0.0
+            };
+            let (i0, f0) = cell_index(v, n - 1);
+            (i0, (i0 + 1).min(n - 1), v - f0)
+        };
+        COLS.with_borrow_mut(|cols| {
+            cols.clear();
+            cols.extend((0..out_w).map(|i| axis(x0 + i as f32 * dx, self.width)));
+            for (j, row) in out.chunks_exact_mut(out_w.max(1)).take(out_h).enumerate() {
+                let (ya, yb, fy) = axis(y0 + j as f32 * dy, self.height);
+                let w = self.width;
+                let (r0, r1) = (&self.data[ya * w..][..w], &self.data[yb * w..][..w]);
+                for (o, &(xa, xb, fx)) in row.iter_mut().zip(cols.iter()) {
+                    let top = r0[xa] + fx * (r0[xb] - r0[xa]);
+                    let bot = r1[xa] + fx * (r1[xb] - r1[xa]);
+                    *o = top + fy * (bot - top);
+                }
+            }
+        })
+    }
+
     /// Bilinear sample for the fast path, where the caller has checked that `(x, y)` lies in
     /// `[0, width - 1) x [0, height - 1)`. The cell indices are clamped to the last full cell
     /// anyway, so every read is in bounds by construction (the largest index is
@@ -383,6 +434,41 @@ pub fn normalise(v: &mut [f32]) {
 mod tests {
     use super::*;
     use crate::tracking::geometry::BBox;
+
+    #[test]
+    fn a_grid_samples_what_sample_gives_at_each_point() {
+        let (w, h) = (23, 17);
+        let plane = Plane {
+            data: (0..w * h)
+                .map(|i| ((i * 37) % 101) as f32 / 101.0)
+                .collect(),
+            width: w,
+            height: h,
+            factor: 1,
+            sums: Vec::new(),
+        };
+        let grids: [(f32, f32, f32, f32, usize, usize); 6] = [
+            (2.3, 0.7, 1.1, 0.9, 19, 13),   // inside
+            (-5.5, 1.3, -3.2, 1.7, 30, 20), // across every border
+            (20.5, 0.01, 15.9, 0.02, 7, 5), // at the far corner
+            (f32::NAN, 1.0, 3.0, f32::INFINITY, 4, 3),
+            (1.0, -2.5, 40.0, -3.0, 9, 8), // backwards, from outside
+            (0.0, 1.0, 0.0, 1.0, 0, 4),    // no columns
+        ];
+        for (x0, dx, y0, dy, ow, oh) in grids {
+            let mut out = vec![-1.0; ow * oh];
+            plane.sample_grid(x0, dx, y0, dy, ow, oh, &mut out);
+            for j in 0..oh {
+                for i in 0..ow {
+                    let want = plane.sample(x0 + i as f32 * dx, y0 + j as f32 * dy);
+                    assert_eq!(out[j * ow + i].to_bits(), want.to_bits(), "({i}, {j})");
+                }
+            }
+        }
+        let mut out = vec![-1.0; 6];
+        Plane::default().sample_grid(0.0, 1.0, 0.0, 1.0, 3, 2, &mut out);
+        assert!(out.iter().all(|&v| v == 0.0));
+    }
 
     #[test]
     fn view_rejects_short_buffers_and_small_strides() {
