@@ -620,9 +620,16 @@ impl Admm {
             .for_each(|v| *v = Complex32::new(0.0, 0.0));
         let mut mu = Self::MU;
         for _ in 0..Self::ITERATIONS {
-            for i in 0..n {
-                self.hc[i] = (g[i] * x[i] + self.hm[i] * mu - self.l[i]) / (x[i].norm_sqr() + mu);
-                self.tmp[i] = self.l[i] + self.hc[i] * mu;
+            for ((((hc, t), &hm), &l), (&xi, &gi)) in self
+                .hc
+                .iter_mut()
+                .zip(self.tmp.iter_mut())
+                .zip(&self.hm)
+                .zip(&self.l)
+                .zip(x.iter().zip(g))
+            {
+                *hc = (gi * xi + hm * mu - l) / (xi.norm_sqr() + mu);
+                *t = l + *hc * mu;
             }
             fft.inverse(&mut self.tmp);
             let k = 1.0 / (d * (lambda / (2.0 * d) + mu));
@@ -631,8 +638,8 @@ impl Admm {
             }
             fft.forward(&mut self.tmp);
             std::mem::swap(&mut self.hm, &mut self.tmp);
-            for i in 0..n {
-                self.l[i] += (self.hc[i] - self.hm[i]) * mu;
+            for ((l, &hc), &hm) in self.l.iter_mut().zip(&self.hc).zip(&self.hm) {
+                *l += (hc - hm) * mu;
             }
             mu = (Self::BETA * mu).min(Self::MU_MAX);
         }

@@ -81,12 +81,13 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
     out.grad.resize(width * height, (0, 0.0));
     let bin_width = std::f32::consts::PI / 9.0;
     let gradient_row = |y: usize, row: &mut [(u8, f32)]| {
-        let at = |x: usize, y: usize| img[y * width + x];
-        let (ym, yp) = (y.saturating_sub(1), (y + 1).min(height - 1));
-        for (x, g) in row.iter_mut().enumerate() {
+        let line = |r: usize| &img[r * width..(r + 1) * width];
+        let (up, mid) = (line(y.saturating_sub(1)), line(y));
+        let down = line((y + 1).min(height - 1));
+        for (x, ((g, &u), &d)) in row.iter_mut().zip(up).zip(down).enumerate() {
             let (xm, xp) = (x.saturating_sub(1), (x + 1).min(width - 1));
-            let dx = at(xp, y) - at(xm, y);
-            let dy = at(x, yp) - at(x, ym);
+            let dx = mid[xp] - mid[xm];
+            let dy = d - u;
             let mag = (dx * dx + dy * dy).sqrt();
             if mag <= 0.0 {
                 *g = (0, 0.0);

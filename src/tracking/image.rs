@@ -317,7 +317,8 @@ impl Plane {
 #[inline]
 fn cell_index(x: f32, max: usize) -> (usize, f32) {
     let m = max.min(i32::MAX as usize) as i32;
-    let i = (x as i32).clamp(0, m);
+    // max/min rather than clamp, which asserts its bounds on every call
+    let i = (x as i32).max(0).min(m);
     (i as usize, i as f32)
 }
 
