@@ -210,24 +210,8 @@ impl Plane {
         if self.width == 0 || self.height == 0 || self.data.len() < self.width * self.height {
             return 0.0;
         }
-        let maxx = (self.width - 1) as f32;
-        let maxy = (self.height - 1) as f32;
-        let x = if x.is_finite() {
-            x.clamp(0.0, maxx)
-        } else {
-            0.0
-        };
-        let y = if y.is_finite() {
-            y.clamp(0.0, maxy)
-        } else {
-            0.0
-        };
-        let (x0, fx0) = cell_index(x, self.width - 1);
-        let (y0, fy0) = cell_index(y, self.height - 1);
-        let x1 = (x0 + 1).min(self.width - 1);
-        let y1 = (y0 + 1).min(self.height - 1);
-        let fx = x - fx0;
-        let fy = y - fy0;
+        let (x0, x1, fx) = border_cell(x, self.width);
+        let (y0, y1, fy) = border_cell(y, self.height);
         let r0 = y0 * self.width;
         let r1 = y1 * self.width;
         let top = self.data[r0 + x0] + fx * (self.data[r0 + x1] - self.data[r0 + x0]);
@@ -262,21 +246,11 @@ impl Plane {
             out.iter_mut().for_each(|o| *o = 0.0);
             return;
         }
-        // the clamping and the cell of `sample`, per axis
-        let axis = |v: f32, n: usize| {
-            let v = if v.is_finite() {
-                v.clamp(0.0, (n - 1) as f32)
-            } else {
-                0.0
-            };
-            let (i0, f0) = cell_index(v, n - 1);
-            (i0, (i0 + 1).min(n - 1), v - f0)
-        };
         COLS.with_borrow_mut(|cols| {
             cols.clear();
-            cols.extend((0..out_w).map(|i| axis(x0 + i as f32 * dx, self.width)));
+            cols.extend((0..out_w).map(|i| border_cell(x0 + i as f32 * dx, self.width)));
             for (j, row) in out.chunks_exact_mut(out_w.max(1)).take(out_h).enumerate() {
-                let (ya, yb, fy) = axis(y0 + j as f32 * dy, self.height);
+                let (ya, yb, fy) = border_cell(y0 + j as f32 * dy, self.height);
                 let w = self.width;
                 let (r0, r1) = (&self.data[ya * w..][..w], &self.data[yb * w..][..w]);
                 for (o, &(xa, xb, fx)) in row.iter_mut().zip(cols.iter()) {
@@ -308,6 +282,20 @@ impl Plane {
         let bot = c + fx * (d - c);
         top + fy * (bot - top)
     }
+}
+
+/// Where [`Plane::sample`] reads along an axis of `n >= 1` samples at coordinate `v`: `v`
+/// clamped to `[0, n − 1]` (non-finite to 0), the two samples around it and the weight of the
+/// second (the border replicated).
+#[inline]
+fn border_cell(v: f32, n: usize) -> (usize, usize, f32) {
+    let v = if v.is_finite() {
+        v.clamp(0.0, (n - 1) as f32)
+    } else {
+        0.0
+    };
+    let (i0, f0) = cell_index(v, n - 1);
+    (i0, (i0 + 1).min(n - 1), v - f0)
 }
 
 /// `x` truncated to an index in `[0, max]`, as `(x as usize).min(max)` (NaN and negatives
