@@ -733,8 +733,13 @@ mod tests {
                 prop_assert!((n - 1.0).abs() < 1e-3, "norm² {}", n);
                 let mut slow = clamped_warp(&p, &s, w0, h0, side);
                 normalise(&mut slow);
+                // Equal up to the row walk's rounding: `side` additions can carry a point up
+                // to side · ulp (3e-4 px at 39 steps near 106) past the last full cell, where
+                // the fast path extrapolates and the clamped one stops (a case of a box
+                // 7e-5 px inside the border gave 1.1e-5). A wrong cell or weight differs by
+                // far more than 1e-4 on this noise texture.
                 for (a, b) in fast.iter().zip(&slow) {
-                    prop_assert!((a - b).abs() <= 1e-5, "fast {} vs clamped {} for {:?}", a, b, s);
+                    prop_assert!((a - b).abs() <= 1e-4, "fast {} vs clamped {} for {:?}", a, b, s);
                 }
             }
 
