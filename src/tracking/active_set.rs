@@ -244,6 +244,7 @@ fn solve_passive(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tracking::apg::tests::Orthonormal;
     use crate::tracking::apg::{dot, spectral_norm, ApgScratch};
     use crate::tracking::rng::TrackerRng;
 
@@ -412,13 +413,7 @@ mod tests {
 
     #[test]
     fn orthonormal_dictionary_gives_non_negative_soft_threshold() {
-        let n = 6;
-        let mut g = vec![0.0; n * n];
-        for i in 0..n {
-            g[i * n + i] = 1.0;
-        }
-        let c = [0.9, -0.4, 0.05, 0.3, 1.7, 0.0];
-        let a0 = [0.0, 1.0, 0.2, 0.0, 0.5, 0.1];
+        let o = Orthonormal::new();
         let mut s = ActiveSetScratch::default();
         for (lambda, gamma, ridge) in [
             (0.1f32, 0.0f32, 0.0f32),
@@ -427,22 +422,12 @@ mod tests {
             (0.1, 0.0, 0.05),
             (0.2, 0.25, 0.5),
         ] {
-            let p = ApgProblem {
-                gram: &g,
-                corr: &c,
-                ctc: 1.0,
-                gram_norm: 1.0,
-                lambda,
-                gamma,
-                alpha0: &a0,
-            };
-            let mut a = vec![0.0; n];
+            let p = o.problem(lambda, gamma);
+            let mut a = vec![0.0; Orthonormal::N];
             solve(&p, ridge, &mut a, &mut s);
-            for i in 0..n {
-                let want = ((c[i] - lambda + 2.0 * gamma * a0[i])
-                    / (1.0 + 2.0 * gamma + 2.0 * ridge))
-                    .max(0.0);
-                assert!((a[i] - want).abs() < 1e-6, "{i}: {} vs {want}", a[i]);
+            for (i, &ai) in a.iter().enumerate() {
+                let want = o.solution(i, lambda, gamma, ridge);
+                assert!((ai - want).abs() < 1e-6, "{i}: {ai} vs {want}");
             }
         }
     }

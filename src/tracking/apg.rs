@@ -301,9 +301,52 @@ fn prox_step(p: &ApgProblem<'_>, b: &[f32], gb: &[f32], inv_l: f32, out: &mut [f
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::tracking::rng::TrackerRng;
+
+    /// The orthonormal case `G = I` of eq. 17, shared with the active set's tests: the data,
+    /// and the closed form `α_i = max(0, (c_i − λ + 2γ α0_i) / (1 + 2γ + 2ρ))` with a ridge
+    /// `ρ‖α‖²` (ρ = 0 for APG).
+    pub(crate) struct Orthonormal {
+        pub g: Vec<f32>,
+        pub c: [f32; 6],
+        pub a0: [f32; 6],
+    }
+
+    impl Orthonormal {
+        pub const N: usize = 6;
+
+        pub fn new() -> Self {
+            let n = Self::N;
+            let mut g = vec![0.0; n * n];
+            for i in 0..n {
+                g[i * n + i] = 1.0;
+            }
+            Orthonormal {
+                g,
+                c: [0.9, -0.4, 0.05, 0.3, 1.7, 0.0],
+                a0: [0.0, 1.0, 0.2, 0.0, 0.5, 0.1],
+            }
+        }
+
+        pub fn problem(&self, lambda: f32, gamma: f32) -> ApgProblem<'_> {
+            ApgProblem {
+                gram: &self.g,
+                corr: &self.c,
+                ctc: 1.0,
+                gram_norm: 1.0,
+                lambda,
+                gamma,
+                alpha0: &self.a0,
+            }
+        }
+
+        pub fn solution(&self, i: usize, lambda: f32, gamma: f32, ridge: f32) -> f32 {
+            ((self.c[i] - lambda + 2.0 * gamma * self.a0[i]) / (1.0 + 2.0 * gamma + 2.0 * ridge))
+                .max(0.0)
+        }
+    }
 
     /// A random problem with dictionary D (q x n, non-negative like image patches) and target y.
     fn random_problem(rng: &mut TrackerRng, q: usize, n: usize) -> (Vec<f32>, Vec<f32>, f32) {
@@ -362,31 +405,16 @@ mod tests {
 
     #[test]
     fn orthonormal_dictionary_gives_non_negative_soft_threshold() {
-        // G = I: α_i = max(0, (c_i − λ + 2γ α0_i) / (1 + 2γ))
-        let n = 6;
-        let mut g = vec![0.0; n * n];
-        for i in 0..n {
-            g[i * n + i] = 1.0;
-        }
-        let c = [0.9, -0.4, 0.05, 0.3, 1.7, 0.0];
-        let a0 = [0.0, 1.0, 0.2, 0.0, 0.5, 0.1];
+        let o = Orthonormal::new();
         let mut s = ApgScratch::default();
         for (lambda, gamma) in [(0.1f32, 0.0f32), (0.2, 0.25), (0.0, 1.0)] {
-            let p = ApgProblem {
-                gram: &g,
-                corr: &c,
-                ctc: 1.0,
-                gram_norm: 1.0,
-                lambda,
-                gamma,
-                alpha0: &a0,
-            };
-            let mut a = vec![0.0; n];
+            let p = o.problem(lambda, gamma);
+            let mut a = vec![0.0; Orthonormal::N];
             let r = solve(&p, 10_000, 1e-8, &mut a, &mut s);
             assert_eq!(r.reason, StopReason::Converged);
-            for i in 0..n {
-                let want = ((c[i] - lambda + 2.0 * gamma * a0[i]) / (1.0 + 2.0 * gamma)).max(0.0);
-                assert!((a[i] - want).abs() < 1e-5, "{i}: {} vs {want}", a[i]);
+            for (i, &ai) in a.iter().enumerate() {
+                let want = o.solution(i, lambda, gamma, 0.0);
+                assert!((ai - want).abs() < 1e-5, "{i}: {ai} vs {want}");
             }
         }
     }
