@@ -244,7 +244,7 @@ fn solve_passive(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tracking::apg::tests::Orthonormal;
+    use crate::tracking::apg::tests::{gram_form, Orthonormal};
     use crate::tracking::apg::{dot, spectral_norm, ApgScratch};
     use crate::tracking::rng::TrackerRng;
 
@@ -268,15 +268,7 @@ mod tests {
             .collect();
         let s = dot(&y, &y).sqrt();
         y.iter_mut().for_each(|x| *x /= s);
-        let mut g = vec![0.0; n * n];
-        let mut c = vec![0.0; n];
-        for i in 0..n {
-            c[i] = dot(&d[i], &y);
-            for j in 0..n {
-                g[i * n + j] = dot(&d[i], &d[j]);
-            }
-        }
-        (g, c, dot(&y, &y))
+        gram_form(&d, &y)
     }
 
     /// The minimum of eq. 17 by brute force: every support, its unconstrained minimiser by
@@ -507,18 +499,12 @@ mod tests {
                     d[0].iter_mut().for_each(|v| *v = 0.0);
                 }
                 let n = d.len();
-                let mut g = vec![0.0; n * n];
-                for i in 0..n {
-                    for j in 0..n {
-                        g[i * n + j] = dot(&d[i], &d[j]);
-                    }
-                }
-                let c: Vec<f32> = d.iter().map(|a| dot(a, &y)).collect();
+                let (g, c, ctc) = gram_form(&d, &y);
                 let a0: Vec<f32> = (0..n).map(|i| a0[i % a0.len()]).collect();
                 let p = ApgProblem {
                     gram: &g,
                     corr: &c,
-                    ctc: dot(&y, &y),
+                    ctc,
                     gram_norm: spectral_norm(&g, n, &mut Vec::new()),
                     lambda,
                     gamma,

@@ -348,21 +348,26 @@ pub(crate) mod tests {
         }
     }
 
+    /// Eq. 17's data in Gram form for atoms `d` and target `y`: `DᵀD`, `Dᵀy` and `yᵀy`.
+    pub(crate) fn gram_form(d: &[Vec<f32>], y: &[f32]) -> (Vec<f32>, Vec<f32>, f32) {
+        let n = d.len();
+        let mut g = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                g[i * n + j] = dot(&d[i], &d[j]);
+            }
+        }
+        let c = d.iter().map(|a| dot(a, y)).collect();
+        (g, c, dot(y, y))
+    }
+
     /// A random problem with dictionary D (q x n, non-negative like image patches) and target y.
     fn random_problem(rng: &mut TrackerRng, q: usize, n: usize) -> (Vec<f32>, Vec<f32>, f32) {
         let d: Vec<Vec<f32>> = (0..n)
             .map(|_| (0..q).map(|_| rng.uniform()).collect())
             .collect();
         let y: Vec<f32> = (0..q).map(|_| rng.uniform()).collect();
-        let mut g = vec![0.0; n * n];
-        let mut c = vec![0.0; n];
-        for i in 0..n {
-            c[i] = dot(&d[i], &y);
-            for j in 0..n {
-                g[i * n + j] = dot(&d[i], &d[j]);
-            }
-        }
-        (g, c, dot(&y, &y))
+        gram_form(&d, &y)
     }
 
     #[test]
