@@ -22,14 +22,16 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
 /// what it reaches (Car4 0.852, jogging 0.707, CarChase2 0.909, person11 0.387, truck2 0.710,
-/// S0601 0.703, horse 0.643, Gull1 0.367, boat1 0.798, truck4_2 0.637, wakeboard4 0.261), wider
-/// where the seeds disagree (horse: 0.61, 0.71, 0.62; Gull1: 0.31, 0.31, 0.48; truck4_2: 0.67,
-/// 0.51, 0.73; wakeboard4: 0.32, 0.04, 0.42). The floors guard what each part earns: the
+/// S0601 0.703, horse 0.642, Gull1 0.367, boat1 0.798, truck4_2 0.637, wakeboard4 0.345), wider
+/// where the seeds disagree (horse: 0.61, 0.70, 0.61; Gull1: 0.31, 0.31, 0.48; truck4_2: 0.67,
+/// 0.51, 0.73; wakeboard4: 0.31, 0.33, 0.39). The floors guard what each part earns: the
 /// filter's weight of 8 raised truck4_2 (0.254 at weight 5); coasting on a jump keeps truck2's
 /// third seed (0.34 without it); the scale filter's size gate keeps truck4_2 (0.28 without it),
 /// its verification boat1 (0.60 without it); re-detection while the filter doubts keeps S0601's
 /// third seed (0.29 without it, the mean 0.573); the exact coding's ridge keeps boat1 (0.648
-/// without it). The seeds still decide Gull1, truck4_2 and wakeboard4: these floors record
+/// without it); predicting in the picture where the camera follows its target keeps
+/// wakeboard4 (0.261 without it, seeds 0.32, 0.04, 0.42). The seeds still decide Gull1 and
+/// truck4_2: these floors record
 /// where the tracker is, they do not claim the targets (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
@@ -42,7 +44,7 @@ const SEQUENCES: [(&str, f64); 11] = [
     ("Gull1", 0.30),
     ("boat1", 0.73),
     ("truck4_2", 0.55),
-    ("wakeboard4", 0.18),
+    ("wakeboard4", 0.28),
 ];
 
 /// The floors for the paper's full model (Model A, Table III).

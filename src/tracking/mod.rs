@@ -27,6 +27,7 @@ mod dictionary;
 mod error;
 pub mod features;
 mod fft;
+mod follow;
 mod geometry;
 mod graphcut;
 pub mod image;

@@ -227,6 +227,10 @@ pub struct Extensions {
     /// [`camera_motion`](super::camera_motion)) and move the state and the particles with it
     /// before the random walk; the velocity is then the target's own motion in the scene.
     pub camera_motion: bool,
+    /// With `camera_motion` and a velocity gain: predict with the scene's or the picture's
+    /// motion, whichever predicted the recent results better (see
+    /// [`follow`](super::follow)), so a camera that follows its target is not compensated.
+    pub camera_follow: bool,
     /// Weight of the correlation filter's response (relative to its peak, so in [0, 1] near
     /// the target) in the log-likelihood of every particle; 0 = no correlation filter.
     pub cf_weight: f32,
@@ -299,6 +303,7 @@ impl Extensions {
         position_prior: 0.0,
         structure_weight: 0.0,
         camera_motion: false,
+        camera_follow: false,
         cf_weight: 0.0,
         cf_proposal: 0.0,
         cf_learning_rate: 0.02,
@@ -384,6 +389,11 @@ impl TrackerParams {
             // frames 0.614). Exact coding with a ridge of 0.01 instead of 100 APG steps: 1.5x
             // the frames/s, 0.633 against 0.627 over seeds 1-6 and 0.620 against 0.615 on seeds
             // 7-9 (without the ridge 0.604, ridges 0.001 and 0.03 0.598 and 0.605).
+            // 17 Dec (8), over seeds 1-6: the picture's predictor where the camera follows its
+            // target (`camera_follow`), 0.648 against 0.634. Its boxes are bit for bit the
+            // same until the picture's predictor takes the lead, which it did only on
+            // wakeboard4 (0.223 -> 0.388, seed spread 0.38 -> 0.15) and on a few frames of
+            // S0601 and horse (-0.001, -0.002).
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -406,6 +416,7 @@ impl TrackerParams {
                     position_prior: 2.0,
                     structure_weight: 0.0,
                     camera_motion: true,
+                    camera_follow: true,
                     cf_weight: 8.0,
                     cf_proposal: 0.5,
                     cf_relative_psr: 0.6,
@@ -778,6 +789,7 @@ declare_params! {
     "structure-weight" => extensions.structure_weight: f32 [0, 100], "Weight of a term that rejects flat, featureless candidates; 0 = off", "";
     // added for real UAV video (issue 9)
     "camera-motion" => extensions.camera_motion: bool, "Follow the camera: estimate the global shift between frames and move the search with it", "";
+    "camera-follow" => extensions.camera_follow: bool, "With camera-motion: predict with the scene's or the picture's motion, whichever predicted recent frames better, so a camera that follows its target is not compensated", "";
     "cf-weight" => extensions.cf_weight: f32 [0, 1000], "Weight of the correlation filter (gradient features, discriminative) in the candidate scores; 0 = no filter, no re-detection", "";
     "cf-proposal" => extensions.cf_proposal: f32 [0, 1], "Fraction of the candidates placed at the correlation filter's peak when the filter is sure", "";
     "cf-learning-rate" => extensions.cf_learning_rate: f32 [0, 1], "How fast the correlation filter follows appearance changes", "";

@@ -13,6 +13,7 @@ use super::correlation::{CorrelationFilter, FilterConfig, Response};
 use super::dictionary::Dictionary;
 use super::error::TrackerError;
 use super::features::Pyramid;
+use super::follow::MotionSelect;
 use super::geometry::{BBox, Pose};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
@@ -129,7 +130,8 @@ pub struct TrackOutput {
     pub eps_n: f32,
     /// Peak-to-sidelobe ratio of the correlation filter this frame (0 without one).
     pub cf_psr: f32,
-    /// The global shift applied for camera motion this frame, frame pixels.
+    /// The global shift applied for camera motion this frame, frame pixels (none while the
+    /// picture's predictor leads, extension `camera_follow`).
     pub camera_shift: (f32, f32),
     /// Re-detection moved the track this frame while it was still tracking (extension
     /// `redetect_unsure`): the box jumped to a verified peak elsewhere instead of following
@@ -173,6 +175,8 @@ pub struct Tracker {
     log_w: Vec<f32>,
     /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
     velocity: (f32, f32),
+    /// Extension `camera_follow`: the scene's and the picture's predictors.
+    motion: MotionSelect,
     /// r1, r2, r3 after the optional scaling with the target size.
     radii: (f32, f32, f32),
     /// Occlusion mask S of the last result, template grid, row-major.
@@ -382,6 +386,7 @@ impl Tracker {
             typical_confidence: 1.0,
             log_w: Vec::with_capacity(params.particles),
             velocity: (0.0, 0.0),
+            motion: MotionSelect::default(),
             radii,
             mask: vec![false; params.template_size * params.template_size],
             scratch: PerThread::new(),
@@ -630,7 +635,16 @@ impl Tracker {
         let (shift, t_cam) = shift;
         prof.camera = t_cam;
         let mut camera_shift = (0.0, 0.0);
-        if let Some(g) = shift {
+        let mut measured = shift.map_or((0.0, 0.0), |g| (g.dx, g.dy));
+        let mut last = (self.state.cx, self.state.cy);
+        let follow = ext.camera_follow && self.motion.follows();
+        if ext.camera_follow {
+            // the leading predictor's velocity (while the scene leads, bit for bit the one the
+            // tracker would have learnt without the extension)
+            self.velocity = self.motion.velocity();
+        }
+        // while the camera follows the target, the scene's shift does not move the search
+        if let (Some(g), false) = (shift, follow) {
             // the scene moved by (dx, dy): so did the target's last position and every
             // hypothesis about it
             camera_shift = (g.dx, g.dy);
@@ -659,6 +673,11 @@ impl Tracker {
             let here = self.state;
             let now = self.confidence_at(&here);
             relocated = self.redetect(size, Some(now));
+            if relocated {
+                // the predictors learn nothing from a jump that no motion made
+                last = (self.state.cx, self.state.cy);
+                measured = (0.0, 0.0);
+            }
         } else {
             self.redetector.reset();
         }
@@ -836,6 +855,10 @@ impl Tracker {
                 (1.0 - g) * self.velocity.0 + g * dx,
                 (1.0 - g) * self.velocity.1 + g * dy,
             );
+            if ext.camera_follow {
+                self.motion
+                    .observe(last, measured, (best_state.cx, best_state.cy), g, lim);
+            }
         }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
@@ -996,6 +1019,7 @@ impl Tracker {
             self.state = cand;
             self.particles.reset(cand);
             self.velocity = (0.0, 0.0);
+            self.motion.stop();
             return true;
         }
         false
