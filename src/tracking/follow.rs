@@ -10,9 +10,11 @@
 //! and one in picture coordinates (last position + its velocity in the picture). Under a
 //! steady shift the two agree once their velocities have settled; they differ on the shift's
 //! changes (a shake, an estimate that flickers between the water and the wake), which the
-//! target follows on the ground and ignores when the camera follows it. Each frame
-//! the one whose recent predictions were closer to the results decides where the search goes
-//! (the interacting-multiple-model idea with hard switching: Blom and Bar-Shalom, "The
+//! target follows on the ground and ignores when the camera follows it. The one whose recent
+//! predictions were closer to the results decides where the search goes, and the lead changes
+//! only when the other is clearly closer ([`SWITCH_RATIO`], [`SWITCH_GAP`]); the scene's leads
+//! at the start, as without this extension (the interacting-multiple-model idea with hard,
+//! hysteretic switching: Blom and Bar-Shalom, "The
 //! interacting multiple model algorithm for systems with Markovian switching coefficients",
 //! IEEE TAC 33(8), 1988).
 
