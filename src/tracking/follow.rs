@@ -62,6 +62,8 @@ impl MotionSelect {
     /// Learns from a confident result: `last` the previous position in this frame's picture
     /// before any shift, `shift` the measured camera shift, `result` the new position,
     /// `gain` the velocity gain and `size` the target's size (no velocity step beyond it).
+    /// Without `switching` (extension `camera_follow` off) the scene's predictor always leads
+    /// and only the velocities are learnt.
     pub fn observe(
         &mut self,
         last: (f32, f32),
@@ -69,6 +71,7 @@ impl MotionSelect {
         result: (f32, f32),
         gain: f32,
         size: f32,
+        switching: bool,
     ) {
         let size = size.max(1.0);
         // squared miss in target sizes, capped at two sizes so that one wild frame does not
@@ -89,7 +92,9 @@ impl MotionSelect {
         let pred_picture = (last.0 + self.picture.0, last.1 + self.picture.1);
         let e_s = sq(result, pred_scene);
         let e_p = sq(result, pred_picture);
-        if e_s.is_finite() && e_p.is_finite() {
+        if !switching {
+            self.following = false;
+        } else if e_s.is_finite() && e_p.is_finite() {
             self.err_scene += ERROR_GAIN * (e_s - self.err_scene);
             self.err_picture += ERROR_GAIN * (e_p - self.err_picture);
             let (lead, other) = if self.following {
@@ -101,8 +106,8 @@ impl MotionSelect {
                 self.following = !self.following;
             }
         }
-        // the same operations as the tracker's own velocity, so that while the scene leads
-        // its predictions are bit for bit those without this extension
+        // the scene's velocity is the tracker's velocity without `camera_follow`: while the
+        // scene leads, the predictions are bit for bit those without the extension
         let step = |v: f32| {
             if v.is_finite() {
                 v.clamp(-size, size)
@@ -143,7 +148,7 @@ mod tests {
         for k in 0..frames {
             let (shift, step) = motion(k);
             let next = (at.0 + step.0, at.1 + step.1);
-            m.observe(at, shift, next, 0.3, 40.0);
+            m.observe(at, shift, next, 0.3, 40.0, true);
             leads.push(m.follows());
             at = next;
         }
@@ -202,15 +207,30 @@ mod tests {
     fn bad_numbers_neither_poison_the_errors_nor_the_velocities() {
         let mut m = MotionSelect::default();
         feed(&mut m, 10, |k| (flicker(k), (0.0, 0.0)));
-        m.observe((100.0, 100.0), (f32::NAN, 0.0), (100.0, 100.0), 0.3, 40.0);
+        m.observe(
+            (100.0, 100.0),
+            (f32::NAN, 0.0),
+            (100.0, 100.0),
+            0.3,
+            40.0,
+            true,
+        );
         m.observe(
             (100.0, 100.0),
             (0.0, f32::INFINITY),
             (100.0, 100.0),
             0.3,
             0.0,
+            true,
         );
-        m.observe((f32::NAN, 100.0), (0.0, 0.0), (100.0, 100.0), 0.3, 40.0);
+        m.observe(
+            (f32::NAN, 100.0),
+            (0.0, 0.0),
+            (100.0, 100.0),
+            0.3,
+            40.0,
+            true,
+        );
         assert!(
             m.err_scene.is_finite() && m.err_picture.is_finite(),
             "{m:?}"
@@ -218,6 +238,20 @@ mod tests {
         let v = m.velocity();
         assert!(v.0.is_finite() && v.1.is_finite(), "{v:?}");
         assert!(m.follows(), "{m:?}");
+    }
+
+    #[test]
+    fn without_switching_the_scene_leads_and_its_velocity_is_learnt() {
+        // the case that hands the lead to the picture when switching, with it off
+        let mut m = MotionSelect::default();
+        let mut at = (100.0f32, 100.0f32);
+        for k in 0..10 {
+            let next = (at.0 + 1.0, at.1);
+            m.observe(at, flicker(k), next, 0.3, 40.0, false);
+            assert!(!m.follows());
+            at = next;
+        }
+        assert_eq!(m.velocity(), m.scene);
     }
 
     #[test]

@@ -173,9 +173,8 @@ pub struct Tracker {
     /// Running mean of the confidence over tracked frames.
     typical_confidence: f32,
     log_w: Vec<f32>,
-    /// Smoothed centre velocity, pixels per frame (extension `velocity_gain`).
-    velocity: (f32, f32),
-    /// Extension `camera_follow`: the scene's and the picture's predictors.
+    /// The smoothed centre velocity (extension `velocity_gain`): in the scene, and in the
+    /// picture for extension `camera_follow`, whose predictor leads.
     motion: MotionSelect,
     /// r1, r2, r3 after the optional scaling with the target size.
     radii: (f32, f32, f32),
@@ -385,7 +384,6 @@ impl Tracker {
             unsure_frames: 0,
             typical_confidence: 1.0,
             log_w: Vec::with_capacity(params.particles),
-            velocity: (0.0, 0.0),
             motion: MotionSelect::default(),
             radii,
             mask: vec![false; params.template_size * params.template_size],
@@ -637,14 +635,8 @@ impl Tracker {
         let mut camera_shift = (0.0, 0.0);
         let mut measured = shift.map_or((0.0, 0.0), |g| (g.dx, g.dy));
         let mut last = (self.state.cx, self.state.cy);
-        let follow = ext.camera_follow && self.motion.follows();
-        if ext.camera_follow {
-            // the leading predictor's velocity (while the scene leads, bit for bit the one the
-            // tracker would have learnt without the extension)
-            self.velocity = self.motion.velocity();
-        }
         // while the camera follows the target, the scene's shift does not move the search
-        if let (Some(g), false) = (shift, follow) {
+        if let (Some(g), false) = (shift, self.motion.follows()) {
             // the scene moved by (dx, dy): so did the target's last position and every
             // hypothesis about it
             camera_shift = (g.dx, g.dy);
@@ -703,7 +695,7 @@ impl Tracker {
             &p.motion,
             (cur.w * cur.h).sqrt(),
             widen,
-            self.velocity,
+            self.velocity(),
             if lost || self.low_frames >= ext.wide_after {
                 (ext.wide_fraction, ext.wide_factor)
             } else {
@@ -826,7 +818,7 @@ impl Tracker {
             Observation {
                 confidence,
                 lost,
-                velocity: self.velocity,
+                velocity: self.velocity(),
                 step: (best_state.cx - self.state.cx, best_state.cy - self.state.cy),
                 size,
             },
@@ -850,15 +842,10 @@ impl Tracker {
             let lim = (cur.w * cur.h).sqrt();
             let dx = (best_state.cx - self.state.cx).clamp(-lim, lim);
             let dy = (best_state.cy - self.state.cy).clamp(-lim, lim);
-            self.coast.observe((dx, dy), self.velocity);
-            self.velocity = (
-                (1.0 - g) * self.velocity.0 + g * dx,
-                (1.0 - g) * self.velocity.1 + g * dy,
-            );
-            if ext.camera_follow {
-                self.motion
-                    .observe(last, measured, (best_state.cx, best_state.cy), g, lim);
-            }
+            self.coast.observe((dx, dy), self.velocity());
+            let result = (best_state.cx, best_state.cy);
+            self.motion
+                .observe(last, measured, result, g, lim, ext.camera_follow);
         }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
@@ -1018,7 +1005,6 @@ impl Tracker {
         if let Some((_, cand)) = best {
             self.state = cand;
             self.particles.reset(cand);
-            self.velocity = (0.0, 0.0);
             self.motion.stop();
             return true;
         }
@@ -1094,10 +1080,13 @@ impl Tracker {
     /// velocity. The filter searches around it, the position prior centres on it and a
     /// coasted frame goes there.
     fn predicted_centre(&self) -> (f32, f32) {
-        (
-            self.state.cx + self.velocity.0,
-            self.state.cy + self.velocity.1,
-        )
+        let v = self.velocity();
+        (self.state.cx + v.0, self.state.cy + v.1)
+    }
+
+    /// The leading predictor's velocity, pixels per frame.
+    fn velocity(&self) -> (f32, f32) {
+        self.motion.velocity()
     }
 
     /// Runs the filter on this frame's pyramid around the predicted centre (the state,
