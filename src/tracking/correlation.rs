@@ -265,18 +265,37 @@ impl CorrelationFilter {
         let n = cells * cells;
         self.workers.fit(|| (Fft2::new(cells, cells), Admm::new(n)));
         let (feat, window, workers) = (&self.feat, &self.window, &self.workers);
-        // one transform per channel, each into its own slot: the same numbers whatever the
-        // thread count (a plan per thread, as plans keep scratch)
+        // one transform per pair of channels, each pair into its own slots: the same numbers
+        // whatever the thread count (a plan per thread, as plans keep scratch)
         self.spec
-            .par_chunks_mut(n)
+            .par_chunks_mut(2 * n)
             .enumerate()
-            .for_each(|(c, dst)| {
-                for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(c)).zip(window) {
-                    *d = Complex32::new(s * w, 0.0);
+            .for_each(|(k, dst)| {
+                let (a, b) = (2 * k, 2 * k + 1);
+                if b >= CHANNELS {
+                    for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(a)).zip(window) {
+                        *d = Complex32::new(s * w, 0.0);
+                    }
+                    return workers.with(
+                        || (Fft2::new(cells, cells), Admm::new(n)),
+                        |(fft, _)| fft.forward(dst),
+                    );
                 }
                 workers.with(
                     || (Fft2::new(cells, cells), Admm::new(n)),
-                    |(fft, _)| fft.forward(dst),
+                    |(fft, admm)| {
+                        let pair = &mut admm.tmp;
+                        for (((p, &sa), &sb), &w) in pair
+                            .iter_mut()
+                            .zip(feat.channel(a))
+                            .zip(feat.channel(b))
+                            .zip(window)
+                        {
+                            *p = Complex32::new(sa * w, sb * w);
+                        }
+                        let (da, db) = dst.split_at_mut(n);
+                        fft.forward_pair(pair, da, db);
+                    },
                 )
             });
     }
@@ -307,20 +326,23 @@ impl CorrelationFilter {
             self.admm.set_mask(cells, target.0 / cp, target.1 / cp);
             let lambda = self.cfg.lambda;
             let (label, mask) = (&self.label, &self.admm.mask);
-            // channels are solved independently (CSR-DCF), each into its own slot: the same
-            // numbers whatever the thread count
+            // channels are solved independently (CSR-DCF), two per task (they share the
+            // transforms), each into its own slot: the same numbers whatever the thread count
             let workers = &self.workers;
             self.filt
-                .par_chunks_mut(n)
-                .zip(self.spec.par_chunks(n))
+                .par_chunks_mut(2 * n)
+                .zip(self.spec.par_chunks(2 * n))
                 .for_each(|(model, x)| {
                     // `extract` fitted the slots
                     workers.with(
                         || (Fft2::new(cells, cells), Admm::new(n)),
                         |(fft, admm)| {
-                            let h = admm.solve(fft, x, label, mask, lambda);
-                            for (slot, &v) in model.iter_mut().zip(h) {
-                                *slot = *slot * keep + v * rate;
+                            let (xa, xb) = x.split_at(n.min(x.len()));
+                            let h = admm.solve_pair(fft, xa, xb, label, mask, lambda);
+                            for (model, h) in model.chunks_exact_mut(n).zip(h) {
+                                for (slot, &v) in model.iter_mut().zip(h) {
+                                    *slot = *slot * keep + v * rate;
+                                }
                             }
                         },
                     );
@@ -556,13 +578,20 @@ fn build_response(
 /// with CSR-DCF's constants (4 iterations, μ = 5, β = 3, μ_max = 20). Reference: A. Lukežič
 /// et al., "Discriminative correlation filter with channel and spatial reliability", CVPR
 /// 2017 (OpenCV's CSRT).
+///
+/// Two channels are solved together: `h_m` is real for both, so one complex transform
+/// carries channel a in its real part and channel b in its imaginary part (the transforms are
+/// most of the training's cost, and this halves them). The inverse needs nothing more, as
+/// `F⁻¹(Â + iB̂) = a + i b`; the forward result is split by Hermitian symmetry,
+/// `Â(k) = (Z(k) + conj Z(−k)) / 2`, `B̂(k) = (Z(k) − conj Z(−k)) / 2i`.
 #[derive(Debug, Clone)]
 struct Admm {
     mask: Vec<f32>,
-    hc: Vec<Complex32>,
-    hm: Vec<Complex32>,
-    l: Vec<Complex32>,
+    hc: [Vec<Complex32>; 2],
+    hm: [Vec<Complex32>; 2],
+    l: [Vec<Complex32>; 2],
     tmp: Vec<Complex32>,
+    zero: Vec<Complex32>,
 }
 
 impl Admm {
@@ -575,10 +604,11 @@ impl Admm {
         let z = vec![Complex32::new(0.0, 0.0); n];
         Admm {
             mask: vec![0.0; n],
-            hc: z.clone(),
-            hm: z.clone(),
-            l: z.clone(),
-            tmp: z,
+            hc: [z.clone(), z.clone()],
+            hm: [z.clone(), z.clone()],
+            l: [z.clone(), z.clone()],
+            tmp: z.clone(),
+            zero: z,
         }
     }
 
@@ -600,50 +630,61 @@ impl Admm {
         }
     }
 
-    /// Solves for one channel `x` with label `g` and support `mask` (this `Admm`'s own mask
-    /// is not used, so a per-thread scratch `Admm` can share the filter's).
-    fn solve(
-        &mut self,
+    /// Solves channels `xa` and `xb` (an empty `xb`: channel a alone) with label `g` and
+    /// support `mask` (this `Admm`'s own mask is not used, so a per-thread scratch `Admm` can
+    /// share the filter's). Returns the filters of the channels given.
+    fn solve_pair<'a>(
+        &'a mut self,
         fft: &mut Fft2,
-        x: &[Complex32],
+        xa: &[Complex32],
+        xb: &[Complex32],
         g: &[Complex32],
         mask: &[f32],
         lambda: f32,
-    ) -> &[Complex32] {
-        let n = x.len();
+    ) -> impl Iterator<Item = &'a [Complex32]> {
+        let n = xa.len();
+        let channels = if xb.len() == n { 2 } else { 1 };
+        let xb = if channels == 2 { xb } else { &self.zero[..] };
         let d = n as f32;
-        self.hm
-            .iter_mut()
-            .for_each(|v| *v = Complex32::new(0.0, 0.0));
-        self.l
-            .iter_mut()
-            .for_each(|v| *v = Complex32::new(0.0, 0.0));
+        for v in self.hm.iter_mut().chain(self.l.iter_mut()) {
+            v.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
+        }
         let mut mu = Self::MU;
         for _ in 0..Self::ITERATIONS {
-            for ((((hc, t), &hm), &l), (&xi, &gi)) in self
-                .hc
+            for (c, x) in [xa, xb].into_iter().enumerate() {
+                for (((hc, &hm), &l), (&xi, &gi)) in self.hc[c]
+                    .iter_mut()
+                    .zip(&self.hm[c])
+                    .zip(&self.l[c])
+                    .zip(x.iter().zip(g))
+                {
+                    *hc = (gi * xi + hm * mu - l) / (xi.norm_sqr() + mu);
+                }
+            }
+            // tmp = (L̂_a + μ Ĥ_c,a) + i (L̂_b + μ Ĥ_c,b)
+            for (t, ((&la, &ca), (&lb, &cb))) in self
+                .tmp
                 .iter_mut()
-                .zip(self.tmp.iter_mut())
-                .zip(&self.hm)
-                .zip(&self.l)
-                .zip(x.iter().zip(g))
+                .zip((self.l[0].iter().zip(&self.hc[0])).zip(self.l[1].iter().zip(&self.hc[1])))
             {
-                *hc = (gi * xi + hm * mu - l) / (xi.norm_sqr() + mu);
-                *t = l + *hc * mu;
+                let (a, b) = (la + ca * mu, lb + cb * mu);
+                *t = Complex32::new(a.re - b.im, a.im + b.re);
             }
             fft.inverse(&mut self.tmp);
             let k = 1.0 / (d * (lambda / (2.0 * d) + mu));
             for (t, &m) in self.tmp.iter_mut().zip(mask) {
-                *t = Complex32::new(t.re * m * k, 0.0);
+                *t *= m * k;
             }
-            fft.forward(&mut self.tmp);
-            std::mem::swap(&mut self.hm, &mut self.tmp);
-            for ((l, &hc), &hm) in self.l.iter_mut().zip(&self.hc).zip(&self.hm) {
-                *l += (hc - hm) * mu;
+            let [hm_a, hm_b] = &mut self.hm;
+            fft.forward_pair(&mut self.tmp, hm_a, hm_b);
+            for c in 0..2 {
+                for ((l, &hc), &hm) in self.l[c].iter_mut().zip(&self.hc[c]).zip(&self.hm[c]) {
+                    *l += (hc - hm) * mu;
+                }
             }
             mu = (Self::BETA * mu).min(Self::MU_MAX);
         }
-        &self.hm
+        self.hm.iter().take(channels).map(|v| &v[..])
     }
 }
 
@@ -671,6 +712,60 @@ mod tests {
                 .clamp(0.0, 255.0) as u8
             })
             .collect()
+    }
+
+    #[test]
+    fn two_channels_solved_together_give_each_one_solved_alone() {
+        // spectra of two different real channels, as `extract` makes them
+        let cells = 16;
+        let n = cells * cells;
+        let mut fft = Fft2::new(cells, cells);
+        let mut channel = |k: f32| {
+            let mut v: Vec<Complex32> = (0..n)
+                .map(|i| {
+                    let (x, y) = ((i % cells) as f32, (i / cells) as f32);
+                    Complex32::new((x * 0.7 * k + y * 0.3).sin() + 0.2 * (x * y * k).cos(), 0.0)
+                })
+                .collect();
+            fft.forward(&mut v);
+            v
+        };
+        let (xa, xb) = (channel(1.0), channel(2.3));
+        let cf = CorrelationFilter::new(FilterConfig {
+            cells,
+            ..FilterConfig::default()
+        });
+        let mut admm = Admm::new(n);
+        admm.set_mask(cells, 5.0, 3.0);
+        let mask = admm.mask.clone();
+        let solve = |admm: &mut Admm, fft: &mut Fft2, a: &[Complex32], b: &[Complex32]| {
+            admm.solve_pair(fft, a, b, &cf.label, &mask, 1e-3)
+                .map(|h| h.to_vec())
+                .collect::<Vec<_>>()
+        };
+        let both = solve(&mut admm, &mut fft, &xa, &xb);
+        let alone_a = solve(&mut admm, &mut fft, &xa, &[]);
+        let alone_b = solve(&mut admm, &mut fft, &xb, &[]);
+        assert_eq!((both.len(), alone_a.len()), (2, 1));
+        let scale = both[0]
+            .iter()
+            .chain(&both[1])
+            .map(|v| v.norm())
+            .fold(0.0, f32::max);
+        assert!(scale > 1e-3);
+        for (pair, alone) in [(&both[0], &alone_a[0]), (&both[1], &alone_b[0])] {
+            for (p, a) in pair.iter().zip(alone) {
+                assert!((p - a).norm() <= 1e-4 * scale, "{p} vs {a}");
+            }
+        }
+        // the filter is supported on the mask: its spatial form vanishes outside
+        let mut h = both[1].clone();
+        fft.inverse(&mut h);
+        for (v, &m) in h.iter().zip(&mask) {
+            if m == 0.0 {
+                assert!(v.norm() <= 1e-4 * scale * n as f32, "{v}");
+            }
+        }
     }
 
     #[test]

@@ -45,6 +45,8 @@ pub struct FeatureMap {
     norm: Vec<f32>,
     /// Per pixel: the orientation bin and the gradient magnitude (0: no vote).
     grad: Vec<(u8, f32)>,
+    /// Per column: the first cell it votes into and the weight of the second.
+    cols: Vec<(isize, f32)>,
 }
 
 impl FeatureMap {
@@ -52,6 +54,31 @@ impl FeatureMap {
     pub fn channel(&self, c: usize) -> &[f32] {
         let n = self.cells_x * self.cells_y;
         &self.data[c * n..(c + 1) * n]
+    }
+}
+
+/// `tan` of the boundaries between the orientation bins of the first quadrant (10°, 30°, 50°,
+/// 70°): the bins are centred on multiples of 20°.
+const BIN_EDGES_TAN: [f32; 4] = [0.176_326_98, 0.577_350_26, 1.191_753_6, 2.747_477_5];
+
+/// The nearest of the 18 signed orientations `o · 20°` to the gradient `(dx, dy)` (not both
+/// zero). The arc tangent it replaces, `round(atan2(dy, dx) / 20°) mod 18`, was a third of the
+/// features' cost; comparing `|dy|` with `|dx| tan(edge)` finds the same bin within the
+/// quadrant, and the quadrant follows from the signs. A gradient along an axis keeps the bin
+/// the arc tangent gave it (a vertical one sits on the 80°/100° edge and rounded up to 100°).
+#[inline]
+fn orientation_bin(dx: f32, dy: f32) -> u8 {
+    let (ax, ay) = (dx.abs(), dy.abs());
+    let b = if ax == 0.0 {
+        5
+    } else {
+        BIN_EDGES_TAN.iter().filter(|&&t| ay > ax * t).count() as u8
+    };
+    match (dx < 0.0 && ax != 0.0, dy < 0.0) {
+        (false, false) => b,
+        (true, false) => 9 - b,
+        (false, true) => (18 - b) % 18,
+        (true, true) => 9 + b,
     }
 }
 
@@ -79,7 +106,6 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
     // cells stay in raster order, so the sums are the same whatever the thread count.
     out.grad.clear();
     out.grad.resize(width * height, (0, 0.0));
-    let bin_width = std::f32::consts::PI / 9.0;
     let gradient_row = |y: usize, row: &mut [(u8, f32)]| {
         let line = |r: usize| &img[r * width..(r + 1) * width];
         let (up, mid) = (line(y.saturating_sub(1)), line(y));
@@ -93,10 +119,7 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
                 *g = (0, 0.0);
                 continue;
             }
-            // the nearest of 18 signed orientations (argmax of the dot product with each)
-            let angle = dy.atan2(dx); // (-π, π]
-            let o = ((angle / bin_width).round() as isize).rem_euclid(BINS as isize);
-            *g = (o as u8, mag);
+            *g = (orientation_bin(dx, dy), mag);
         }
     };
     if width * height >= PARALLEL_PIXELS {
@@ -110,21 +133,24 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
         }
     }
     let inv_cell = 1.0 / cell as f32;
+    // bilinear vote weights along x, the same for every row
+    out.cols.clear();
+    out.cols.extend((0..width).map(|x| {
+        let fx = (x as f32 + 0.5) * inv_cell - 0.5;
+        let ix = fx.floor();
+        (ix as isize, fx - ix)
+    }));
     for (y, row) in out.grad.chunks_exact(width).enumerate() {
         // bilinear vote weights along y, the same for the whole row
         let fy = (y as f32 + 0.5) * inv_cell - 0.5;
         let iy = fy.floor();
         let wy1 = fy - iy;
         let iy = iy as isize;
-        for (x, &(o, mag)) in row.iter().enumerate() {
+        for (&(o, mag), &(ix, wx1)) in row.iter().zip(&out.cols) {
             if mag <= 0.0 {
                 continue;
             }
             let o = o as usize;
-            let fx = (x as f32 + 0.5) * inv_cell - 0.5;
-            let ix = fx.floor();
-            let wx1 = fx - ix;
-            let ix = ix as isize;
             for (cy, wy) in [(iy, 1.0 - wy1), (iy + 1, wy1)] {
                 if cy < 0 || cy >= cy_n as isize {
                     continue;
@@ -374,6 +400,50 @@ mod tests {
         let flat = vec![0.5; side * side];
         cell_features(&flat, side, side, cell, &mut f);
         assert!(f.data.iter().all(|v| v.abs() < 1e-6));
+    }
+
+    #[test]
+    fn orientation_bins_are_the_rounded_arc_tangent() {
+        // the nearest of 18 orientations by the arc tangent, as fHOG defines it
+        let by_angle = |dx: f32, dy: f32| {
+            let w = std::f64::consts::PI / 9.0;
+            (((dy as f64).atan2(dx as f64) / w).round() as i64).rem_euclid(18) as u8
+        };
+        for (dx, dy) in [
+            (1.0, 0.0),
+            (0.0, 1.0),
+            (-1.0, 0.0),
+            (0.0, -1.0),
+            (-0.0, 2.0),
+        ] {
+            assert_eq!(orientation_bin(dx, dy), by_angle(dx, dy), "({dx}, {dy})");
+        }
+        // pseudo-random gradients over every direction and many magnitudes; the two may only
+        // disagree within rounding of an edge between bins
+        let mut seed = 0x2545_f491_u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 40) as f32 / (1u64 << 24) as f32 * 2.0 - 1.0
+        };
+        let mut checked = 0;
+        for k in 0..200_000 {
+            let scale = 10f32.powi(k % 7 - 4);
+            let (dx, dy) = (next() * scale, next() * scale);
+            if dx == 0.0 && dy == 0.0 {
+                continue;
+            }
+            let deg = (dy as f64).atan2(dx as f64).to_degrees();
+            // the edges lie at 10° + k 20°
+            let r = (deg - 10.0).rem_euclid(20.0);
+            let to_edge = r.min(20.0 - r);
+            if to_edge > 1e-4 {
+                assert_eq!(orientation_bin(dx, dy), by_angle(dx, dy), "({dx}, {dy})");
+                checked += 1;
+            }
+        }
+        assert!(checked > 190_000);
     }
 
     #[test]

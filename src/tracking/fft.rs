@@ -77,6 +77,45 @@ impl Fft2 {
         self.run(data, false);
     }
 
+    /// Forward transforms of two real grids for the cost of one: `data` holds `a + i b` (grid
+    /// `a` in the real parts, `b` in the imaginary ones) and is transformed in place; their
+    /// spectra are then split by Hermitian symmetry into `a_hat` and `b_hat`,
+    /// `Â(k) = (Z(k) + conj Z(−k)) / 2` and `B̂(k) = (Z(k) − conj Z(−k)) / 2i`.
+    pub fn forward_pair(
+        &mut self,
+        data: &mut [Complex32],
+        a_hat: &mut [Complex32],
+        b_hat: &mut [Complex32],
+    ) {
+        self.run(data, true);
+        let (w, h) = (self.width, self.height);
+        for v in 0..h {
+            let nv = (h - v) % h;
+            let (row, a_row, b_row) = (
+                &data[v * w..(v + 1) * w],
+                &mut a_hat[v * w..(v + 1) * w],
+                &mut b_hat[v * w..(v + 1) * w],
+            );
+            let mirror = &data[nv * w..(nv + 1) * w];
+            let split = |z: Complex32, m: Complex32, a: &mut Complex32, b: &mut Complex32| {
+                let zc = m.conj();
+                *a = (z + zc) * 0.5;
+                let e = z - zc;
+                *b = Complex32::new(0.5 * e.im, -0.5 * e.re);
+            };
+            // column −u is column 0 for u = 0 and w − u after it
+            split(row[0], mirror[0], &mut a_row[0], &mut b_row[0]);
+            for (((&z, &m), a), b) in row[1..]
+                .iter()
+                .zip(mirror[1..].iter().rev())
+                .zip(&mut a_row[1..])
+                .zip(&mut b_row[1..])
+            {
+                split(z, m, a, b);
+            }
+        }
+    }
+
     fn run(&mut self, data: &mut [Complex32], forward: bool) {
         let (w, h) = (self.width, self.height);
         assert_eq!(data.len(), w * h, "grid size");
@@ -123,6 +162,31 @@ mod tests {
         assert!(delta
             .iter()
             .all(|v| (v - Complex32::new(1.0, 0.0)).norm() < 1e-6));
+    }
+
+    #[test]
+    fn a_pair_of_real_grids_transforms_as_each_alone() {
+        let (w, h) = (12, 10);
+        let mut f = Fft2::new(w, h);
+        let grid = |k: usize| -> Vec<Complex32> {
+            (0..w * h)
+                .map(|i| Complex32::new(((i * k) % 13) as f32 - 6.0, 0.0))
+                .collect()
+        };
+        let (mut a, mut b) = (grid(7), grid(5));
+        let mut pair: Vec<Complex32> = a
+            .iter()
+            .zip(&b)
+            .map(|(x, y)| Complex32::new(x.re, y.re))
+            .collect();
+        let mut a_hat = vec![Complex32::new(0.0, 0.0); w * h];
+        let mut b_hat = a_hat.clone();
+        f.forward_pair(&mut pair, &mut a_hat, &mut b_hat);
+        f.forward(&mut a);
+        f.forward(&mut b);
+        for (x, y) in a_hat.iter().zip(&a).chain(b_hat.iter().zip(&b)) {
+            assert!((x - y).norm() < 1e-3, "{x} vs {y}");
+        }
     }
 
     #[test]

@@ -357,17 +357,94 @@ impl WarpGrid {
         )
     }
 
-    /// Fills `out` row by row with `sample` at every grid point. Each row starts from its
-    /// index; along a row the step is added (converting every index to float costs a third
-    /// of the warp), so the rounding drift is bounded by `side` additions within one row.
+    /// Fills `out` row by row with `sample` at every grid point, each point computed from its
+    /// indices as [`WarpGrid::at`] does (so the eight-lane path below gives the same bits).
     #[inline]
     fn walk(&self, side: usize, out: &mut [f32], sample: impl Fn(f32, f32) -> f32) {
         for (j, row) in out.chunks_exact_mut(side).enumerate() {
-            let (mut x, mut y) = self.at(0, j);
-            for o in row.iter_mut() {
+            for (i, o) in row.iter_mut().enumerate() {
+                let (x, y) = self.at(i, j);
                 *o = sample(x, y);
-                x += self.di.0;
-                y += self.di.1;
+            }
+        }
+    }
+
+    /// [`WarpGrid::walk`] with [`Plane::sample_inside`], eight grid points at a time with
+    /// AVX2 gathers where the CPU has them: the warp of every particle is a quarter of the
+    /// tracker's time, and a scalar bilinear sample is latency-bound on its four loads. The
+    /// same operations in the same order per lane (no fused multiply-add), so the same bits.
+    #[inline]
+    fn walk_inside(&self, plane: &Plane, side: usize, out: &mut [f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if plane.data.len() <= i32::MAX as usize && std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: AVX2 was just detected; `walk_inside_avx2` needs `width, height >= 2` and
+            // `data.len() == width * height < 2^31`, which `inside` and the test above ensure.
+            unsafe { self.walk_inside_avx2(plane, side, out) };
+            return;
+        }
+        self.walk(side, out, |x, y| plane.sample_inside(x, y));
+    }
+
+    /// The eight-lane body of [`WarpGrid::walk_inside`].
+    ///
+    /// # Safety
+    /// The CPU must have AVX2, and `plane` must satisfy `width, height >= 2` and
+    /// `data.len() == width * height <= i32::MAX`. Every gather then reads in bounds: each
+    /// lane's cell is clamped to `x0 <= width - 2`, `y0 <= height - 2` as in `sample_inside`
+    /// (NaN to 0), so the largest index read is `(h - 2) w + (w - 2) + w + 1 = h w - 1`.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn walk_inside_avx2(&self, plane: &Plane, side: usize, out: &mut [f32]) {
+        use std::arch::x86_64::*;
+        let w = plane.width;
+        let data = plane.data.as_ptr();
+        let zero = _mm256_setzero_ps();
+        let (max_x, max_y) = (
+            _mm256_set1_ps((w - 2) as f32),
+            _mm256_set1_ps((plane.height - 2) as f32),
+        );
+        let stride = _mm256_set1_epi32(w as i32);
+        let lanes = _mm256_setr_ps(0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0);
+        let (ox, oy) = (_mm256_set1_ps(self.origin.0), _mm256_set1_ps(self.origin.1));
+        let (dix, diy) = (_mm256_set1_ps(self.di.0), _mm256_set1_ps(self.di.1));
+        for (j, row) in out.chunks_exact_mut(side).enumerate() {
+            let fj = j as f32;
+            let (jx, jy) = (
+                _mm256_set1_ps(self.dj.0 * fj),
+                _mm256_set1_ps(self.dj.1 * fj),
+            );
+            let mut chunks = row.chunks_exact_mut(8);
+            for (k, o) in (&mut chunks).enumerate() {
+                // (origin + di i) + dj j, as `at` rounds it
+                let fi = _mm256_add_ps(_mm256_set1_ps((8 * k) as f32), lanes);
+                let x = _mm256_add_ps(_mm256_add_ps(ox, _mm256_mul_ps(dix, fi)), jx);
+                let y = _mm256_add_ps(_mm256_add_ps(oy, _mm256_mul_ps(diy, fi)), jy);
+                // `cell_index`: truncate, clamp to [0, max]; clamping the float first gives the
+                // same integer (and 0 for NaN, as max_ps returns its second operand)
+                let xi = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(x, zero), max_x));
+                let yi = _mm256_cvttps_epi32(_mm256_min_ps(_mm256_max_ps(y, zero), max_y));
+                let fx = _mm256_sub_ps(x, _mm256_cvtepi32_ps(xi));
+                let fy = _mm256_sub_ps(y, _mm256_cvtepi32_ps(yi));
+                let idx = _mm256_add_epi32(_mm256_mullo_epi32(yi, stride), xi);
+                // SAFETY: in bounds, see the function's contract
+                let (a, b, c, d) = unsafe {
+                    (
+                        _mm256_i32gather_ps::<4>(data, idx),
+                        _mm256_i32gather_ps::<4>(data.add(1), idx),
+                        _mm256_i32gather_ps::<4>(data.add(w), idx),
+                        _mm256_i32gather_ps::<4>(data.add(w + 1), idx),
+                    )
+                };
+                let top = _mm256_add_ps(a, _mm256_mul_ps(fx, _mm256_sub_ps(b, a)));
+                let bot = _mm256_add_ps(c, _mm256_mul_ps(fx, _mm256_sub_ps(d, c)));
+                let v = _mm256_add_ps(top, _mm256_mul_ps(fy, _mm256_sub_ps(bot, top)));
+                // SAFETY: `o` is a chunk of exactly eight floats
+                unsafe { _mm256_storeu_ps(o.as_mut_ptr(), v) };
+            }
+            let done = side - chunks.into_remainder().len();
+            for (i, o) in row.iter_mut().enumerate().skip(done) {
+                let (x, y) = self.at(i, j);
+                *o = plane.sample_inside(x, y);
             }
         }
     }
@@ -399,7 +476,7 @@ pub fn warp_patch(plane: &Plane, state: &Pose, w0: f32, h0: f32, side: usize, ou
     let grid = WarpGrid::new(plane, state, w0, h0, side);
     if grid.inside(plane, side) {
         // the whole patch is inside: no clamping needed
-        grid.walk(side, out, |x, y| plane.sample_inside(x, y));
+        grid.walk_inside(plane, side, out);
     } else {
         grid.walk(side, out, |x, y| plane.sample(x, y));
     }
@@ -535,7 +612,7 @@ mod tests {
     }
 
     #[test]
-    fn incremental_warp_matches_a_direct_per_pixel_warp() {
+    fn warp_matches_a_direct_per_pixel_warp() {
         let (w, h) = (90, 70);
         let d: Vec<u8> = (0..w * h).map(|i| ((i * 7919) % 251) as u8).collect();
         let v = LumaView::from_u8(&d, w, h, w).unwrap();
@@ -733,13 +810,30 @@ mod tests {
                 prop_assert!((n - 1.0).abs() < 1e-3, "norm² {}", n);
                 let mut slow = clamped_warp(&p, &s, w0, h0, side);
                 normalise(&mut slow);
-                // Equal up to the row walk's rounding: `side` additions can carry a point up
-                // to side · ulp (3e-4 px at 39 steps near 106) past the last full cell, where
-                // the fast path extrapolates and the clamped one stops (a case of a box
-                // 7e-5 px inside the border gave 1.1e-5). A wrong cell or weight differs by
+                // Equal up to the grid's rounding: a point computed from its indices can
+                // land an ulp or two past the last full cell, where the fast path
+                // extrapolates and the clamped one stops. A wrong cell or weight differs by
                 // far more than 1e-4 on this noise texture.
                 for (a, b) in fast.iter().zip(&slow) {
                     prop_assert!((a - b).abs() <= 1e-4, "fast {} vs clamped {} for {:?}", a, b, s);
+                }
+            }
+
+            /// The eight-lane sampler gives the scalar one's bits at every grid point (where
+            /// the CPU has AVX2; elsewhere both are the scalar walk).
+            #[test]
+            fn eight_lane_warp_gives_the_scalar_bits(
+                (w, h, factor, side, mut s, w0, h0, anchors) in warp_case()
+            ) {
+                let p = test_plane(w * factor.min(4), h * factor.min(4), factor);
+                place(&p, &mut s, w0, h0, side, anchors);
+                let grid = WarpGrid::new(&p, &s, w0, h0, side);
+                if grid.inside(&p, side) {
+                    let (mut lanes, mut scalar) = (vec![0.0; side * side], vec![0.0; side * side]);
+                    grid.walk_inside(&p, side, &mut lanes);
+                    grid.walk(side, &mut scalar, |x, y| p.sample_inside(x, y));
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    prop_assert_eq!(bits(&lanes), bits(&scalar));
                 }
             }
 
