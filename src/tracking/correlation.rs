@@ -591,7 +591,6 @@ struct Admm {
     hm: [Vec<Complex32>; 2],
     l: [Vec<Complex32>; 2],
     tmp: Vec<Complex32>,
-    zero: Vec<Complex32>,
 }
 
 impl Admm {
@@ -607,8 +606,7 @@ impl Admm {
             hc: [z.clone(), z.clone()],
             hm: [z.clone(), z.clone()],
             l: [z.clone(), z.clone()],
-            tmp: z.clone(),
-            zero: z,
+            tmp: z,
         }
     }
 
@@ -644,7 +642,8 @@ impl Admm {
     ) -> impl Iterator<Item = &'a [Complex32]> {
         let n = xa.len();
         let channels = if xb.len() == n { 2 } else { 1 };
-        let xb = if channels == 2 { xb } else { &self.zero[..] };
+        // a lone channel rides with itself; its twin's result is not returned
+        let xb = if channels == 2 { xb } else { xa };
         let d = n as f32;
         for v in self.hm.iter_mut().chain(self.l.iter_mut()) {
             v.iter_mut().for_each(|v| *v = Complex32::new(0.0, 0.0));
