@@ -271,20 +271,13 @@ impl CorrelationFilter {
             .par_chunks_mut(2 * n)
             .enumerate()
             .for_each(|(k, dst)| {
-                let (a, b) = (2 * k, 2 * k + 1);
-                if b >= CHANNELS {
-                    for ((d, &s), &w) in dst.iter_mut().zip(feat.channel(a)).zip(window) {
-                        *d = Complex32::new(s * w, 0.0);
-                    }
-                    return workers.with(
-                        || (Fft2::new(cells, cells), Admm::new(n)),
-                        |(fft, _)| fft.forward(dst),
-                    );
-                }
+                // a lone last channel rides with itself, its twin's spectrum discarded
+                let a = 2 * k;
+                let b = if a + 1 < CHANNELS { a + 1 } else { a };
                 workers.with(
                     || (Fft2::new(cells, cells), Admm::new(n)),
                     |(fft, admm)| {
-                        let pair = &mut admm.tmp;
+                        let Admm { tmp: pair, hc, .. } = admm;
                         for (((p, &sa), &sb), &w) in pair
                             .iter_mut()
                             .zip(feat.channel(a))
@@ -293,7 +286,11 @@ impl CorrelationFilter {
                         {
                             *p = Complex32::new(sa * w, sb * w);
                         }
-                        let (da, db) = dst.split_at_mut(n);
+                        let (da, db) = if dst.len() == 2 * n {
+                            dst.split_at_mut(n)
+                        } else {
+                            (dst, &mut hc[1][..])
+                        };
                         fft.forward_pair(pair, da, db);
                     },
                 )
