@@ -376,9 +376,14 @@ impl WarpGrid {
     #[inline]
     fn walk_inside(&self, plane: &Plane, side: usize, out: &mut [f32]) {
         #[cfg(target_arch = "x86_64")]
-        if plane.data.len() <= i32::MAX as usize && std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: AVX2 was just detected; `walk_inside_avx2` needs `width, height >= 2` and
-            // `data.len() == width * height < 2^31`, which `inside` and the test above ensure.
+        if plane.width >= 2
+            && plane.height >= 2
+            && plane.data.len() == plane.width * plane.height
+            && plane.data.len() <= i32::MAX as usize
+            && std::arch::is_x86_feature_detected!("avx2")
+        {
+            // SAFETY: AVX2 was just detected, and the plane's shape was just checked (a safe
+            // caller that skipped `inside` cannot make the gathers read out of bounds).
             unsafe { self.walk_inside_avx2(plane, side, out) };
             return;
         }
