@@ -22,20 +22,21 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
 /// what it reaches (Car4 0.850, jogging 0.706, CarChase2 0.908, person11 0.420, truck2 0.750,
-/// S0601 0.697, horse 0.680, Gull1 0.374, boat1 0.798, truck4_2 0.435, wakeboard4 0.338), wider
+/// S0601 0.697, horse 0.680, Gull1 0.374, boat1 0.798, truck4_2 0.627, wakeboard4 0.338), wider
 /// where the seeds disagree (horse: 0.70, 0.70, 0.63; Gull1: 0.33, 0.32, 0.48; truck4_2: 0.68,
-/// 0.50, 0.12; wakeboard4: 0.44, 0.37, 0.20). The floors guard what each part earns: the
+/// 0.50, 0.70; wakeboard4: 0.44, 0.37, 0.20). The floors guard what each part earns: the
 /// filter's weight of 8 raised truck4_2 (0.254 at weight 5); coasting on a jump keeps truck2's
 /// third seed (0.34 without it); the scale filter's size gate keeps truck4_2 (0.28 without it),
 /// its verification boat1 (0.60 without it); re-detection while the filter doubts keeps S0601's
 /// third seed (0.29 without it, the mean 0.573); the exact coding's ridge keeps boat1 (0.648
 /// without it); predicting in the picture where the camera follows its target keeps
-/// wakeboard4 (0.261 without it, seeds 0.32, 0.04, 0.42). The seeds still decide Gull1 and
-/// truck4_2: these floors record where the tracker is, they do not claim the targets
-/// (docs/RESULTS.md). truck4_2's truck passes behind a palm tree at frame 41 and about one
-/// seed in four stays on the tree; which seeds do changes with any rounding, so its floor
-/// is set by 18 seeds rather than by three (update 9: 0.549 over seeds 1-18 before the
-/// speed work of 18 Dec, 0.475 after, with 3 and 5 seeds lost).
+/// wakeboard4 (0.261 without it, seeds 0.32, 0.04, 0.42); the filter's second peak keeps
+/// truck4_2's truck when it comes out from behind the palm tree that the filter learnt at
+/// frame 41 (0.435 without it: seed 3 stays on the tree, 0.12). Over seeds 1-18 truck4_2's
+/// 3-seed windows are 0.59-0.66 with it (none lost; 5 of 18 lost without it), so its floor
+/// is no longer the 0.40 that the bistable tree set. The seeds still decide Gull1: these
+/// floors record where the tracker is, they do not claim the targets
+/// (docs/RESULTS.md).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
     ("jogging", 0.65),
@@ -46,7 +47,7 @@ const SEQUENCES: [(&str, f64); 11] = [
     ("horse", 0.58),
     ("Gull1", 0.30),
     ("boat1", 0.73),
-    ("truck4_2", 0.40),
+    ("truck4_2", 0.52),
     ("wakeboard4", 0.28),
 ];
 

@@ -272,6 +272,11 @@ pub struct Extensions {
     /// model scores above the current position (a track that slid onto background at an
     /// occlusion and scores it just above the loss threshold); 0 = only while lost.
     pub redetect_unsure: u32,
+    /// While tracking on a peak weaker than the typical one, a second peak of the filter's
+    /// window (at least half the main peak) that the sparse model scores this much above the
+    /// main peak takes the track (see `Tracker::rival`): the filter has learnt an occluder
+    /// the target passed behind; 0 = off.
+    pub rival_margin: f32,
     /// A frame whose confidence falls below this fraction of its recent confidence (a sudden
     /// drop) is not trusted for position: the target coasts on its predicted motion (see
     /// [`coast`](super::coast)); 0 = off.
@@ -317,6 +322,7 @@ impl Extensions {
         scale_filter_margin: 0.0,
         redetect: false,
         redetect_unsure: 0,
+        rival_margin: 0.0,
         coast_below: 0.0,
         coast_frames: 10,
         exact_coding: false,
@@ -422,6 +428,7 @@ impl TrackerParams {
                     cf_relative_psr: 0.6,
                     redetect: true,
                     redetect_unsure: 5,
+                    rival_margin: 0.05,
                     coast_below: 0.9,
                     coast_frames: 10,
                     scale_filter: true,
@@ -803,6 +810,7 @@ declare_params! {
     "scale-filter-margin" => extensions.scale_filter_margin: f32 [0, 1], "The scale filter's size is taken only when the sparse confidence there is at most this much below that at the particles' size; 1 = always", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
+    "rival-margin" => extensions.rival_margin: f32 [0, 1], "While tracking on a weaker peak than usual, move to a second peak of the correlation filter that the sparse model scores this much higher (the filter learnt an occluder); 0 = off", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
     "exact-coding" => extensions.exact_coding: bool, "Solve each candidate's sparse code exactly, by an active set, instead of by at most apg-max-iters solver steps: the largest part of a frame becomes a small one", "eq. 17";

@@ -27,6 +27,8 @@ use super::update::{update_templates, UpdateRule};
 /// Scales and their ratio searched by the scale filter (DSST's 33 scales of 2 %).
 const SCALES: usize = 33;
 const SCALE_STEP: f32 = 1.02;
+/// Second peaks of the filter's window that extension `rival_margin` checks.
+const RIVALS: usize = 3;
 
 /// Frames smaller than this on either side are refused.
 pub const MIN_FRAME_SIDE: usize = 8;
@@ -768,6 +770,19 @@ impl Tracker {
             best_state = self.scale_from_filter(best_state, cur);
             prof.scale += t_sc.elapsed();
         }
+        if ext.rival_margin > 0.0 && self.track_state == TrackState::Tracking && !relocated {
+            if let Some(cand) = response.as_ref().and_then(|r| self.rival(r, &best_state)) {
+                let (ox, oy) = (cand.cx - best_state.cx, cand.cy - best_state.cy);
+                best_state = cand;
+                for s in self.particles.states.iter_mut() {
+                    s.cx += ox;
+                    s.cy += oy;
+                }
+                relocated = true;
+                last = (best_state.cx, best_state.cy);
+                measured = (0.0, 0.0);
+            }
+        }
         prof.likelihood = t_lik.elapsed();
 
         // line 15: template update on the result
@@ -1009,6 +1024,62 @@ impl Tracker {
             return true;
         }
         false
+    }
+
+    /// Extension `rival_margin`: while the filter's peak `r` is weaker than its typical PSR, the
+    /// best other local maximum of its window that reaches half the main peak and that the
+    /// sparse model scores `rival_margin` above the main peak (and at least the loss
+    /// threshold), at the current shape. An occluder the target passed behind keeps a peak
+    /// in the filter it was learnt into, while the target, out again, is a second peak that
+    /// the templates recognise.
+    fn rival(&mut self, r: &Response, result: &Pose) -> Option<Pose> {
+        if !(r.peak > 0.0 && r.psr < self.typical_psr) {
+            return None;
+        }
+        let sep_cells = (r.cells / 8).max(2);
+        let sep = sep_cells as f32 * r.cell_px();
+        let threshold = self.loss_threshold();
+        // the result's own confidence is computed only if there is a second peak to weigh
+        let mut beat = None;
+        let mut best: Option<(f32, Pose)> = None;
+        for (x, y, v) in r.peaks(RIVALS + 1, sep_cells) {
+            if v < 0.5 * r.peak || (x - result.cx).abs().max((y - result.cy).abs()) < sep {
+                continue;
+            }
+            let floor = *beat.get_or_insert_with(|| {
+                self.confidence_at(result) + self.params.extensions.rival_margin
+            });
+            let cand = Pose {
+                cx: x,
+                cy: y,
+                ..*result
+            };
+            let c = self.confidence_at(&cand);
+            if c > floor && c >= threshold && best.is_none_or(|(b, _)| c > b) {
+                best = Some((c, cand));
+            }
+        }
+        // the winner must also be a clear peak of the filter centred on it, as a
+        // re-detection must, and keep its lead at that peak
+        let (_, cand) = best?;
+        let floor = beat?;
+        let min_psr = self.cf_reacquire_psr();
+        let b = result.to_box(self.w0, self.h0);
+        let mut cf = self.cf.take()?;
+        let side = cf.window_side((b.w * b.h).sqrt());
+        let pyr = &self.pyramid;
+        let near = install(self.pool.as_deref(), || {
+            cf.detect(pyr, cand.cx, cand.cy, side)
+        });
+        self.cf = Some(cf);
+        let near = near.filter(|n| n.psr >= min_psr)?;
+        let cand = Pose {
+            cx: near.peak_x,
+            cy: near.peak_y,
+            ..*result
+        };
+        let c = self.confidence_at(&cand);
+        (c > floor && c >= threshold).then_some(cand)
     }
 
     /// Extension `scale_filter`: the scale filter's size for the located candidate `best`
@@ -1491,5 +1562,144 @@ mod tests {
         assert!(zncc(&a, &c, &mask) < 0.9);
         mask[0] = true;
         assert!((zncc(&a, &c, &mask) - 1.0).abs() < 1e-5);
+    }
+
+    /// A square `side` target at `at` (a bright ring, a dark cross) over blocky noise.
+    fn scene(w: usize, h: usize, at: (usize, usize), side: usize) -> Vec<u8> {
+        (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if (at.0..at.0 + side).contains(&x) && (at.1..at.1 + side).contains(&y) {
+                    let (u, v) = (x as f32 - at.0 as f32, y as f32 - at.1 as f32);
+                    let (cu, cv) = (u - side as f32 / 2.0, v - side as f32 / 2.0);
+                    let r = (cu * cu + cv * cv).sqrt() / (side as f32 / 2.0);
+                    if cu.abs() < 3.0 || cv.abs() < 3.0 {
+                        15
+                    } else if (0.55..0.85).contains(&r) {
+                        245
+                    } else {
+                        170
+                    }
+                } else {
+                    let b = ((x / 6) as u32).wrapping_mul(374_761_393)
+                        ^ ((y / 6) as u32).wrapping_mul(668_265_263);
+                    let b = (b ^ (b >> 13)).wrapping_mul(1_274_126_177);
+                    (70 + ((b >> 16) % 80)) as u8
+                }
+            })
+            .collect()
+    }
+
+    /// Readies the plane and the pyramid for `v` as `step` does before its search.
+    fn look(t: &mut Tracker, v: &LumaView<'_>) {
+        let cur = t.state.to_box(t.w0, t.h0);
+        let factor = decimation_factor(cur.w, cur.h, t.params.template_size);
+        Plane::decimate(v, factor, &mut t.plane);
+        let cf = t.cf.as_ref().unwrap();
+        build_pyramid(
+            &mut t.pyramid,
+            v,
+            cf,
+            cf.window_side((cur.w * cur.h).sqrt()),
+        );
+    }
+
+    /// A response with the main peak at `main` and a second one, 0.7 as high, at `second`.
+    fn two_peaks(t: &Tracker, main: (f32, f32), second: (f32, f32), psr: f32) -> Response {
+        let cur = t.state.to_box(t.w0, t.h0);
+        let side = t.cf.as_ref().unwrap().window_side((cur.w * cur.h).sqrt());
+        let n = t.params.extensions.cf_cells;
+        let cp = side / n as f32;
+        let cell = |p: (f32, f32)| {
+            (
+                (p.0 - main.0) / cp + (n / 2) as f32,
+                (p.1 - main.1) / cp + (n / 2) as f32,
+            )
+        };
+        let (a, b) = (cell(main), cell(second));
+        let bump =
+            |c: (f32, f32), x: f32, y: f32| (-((x - c.0).powi(2) + (y - c.1).powi(2)) / 2.0).exp();
+        let map = (0..n * n)
+            .map(|i| {
+                let (x, y) = ((i % n) as f32, (i / n) as f32);
+                bump(a, x, y) + 0.7 * bump(b, x, y)
+            })
+            .collect();
+        Response {
+            cx: main.0,
+            cy: main.1,
+            side,
+            cells: n,
+            map,
+            peak_x: main.0,
+            peak_y: main.1,
+            peak: 1.0,
+            psr,
+        }
+    }
+
+    #[test]
+    fn a_second_peak_takes_the_track_only_where_the_templates_recognise_the_target() {
+        let (w, h, side) = (320, 240, 40);
+        let a = (100, 100);
+        let params = TrackerParams {
+            particles: 100,
+            seed: 1,
+            ..TrackerParams::default()
+        };
+        assert!(
+            params.extensions.rival_margin > 0.0,
+            "rival-margin is off in the default preset"
+        );
+        let f = scene(w, h, a, side);
+        let v = LumaView::from_u8(&f, w, h, w).unwrap();
+        let mut t = Tracker::new(
+            params,
+            &v,
+            BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32),
+        )
+        .unwrap();
+        for _ in 0..8 {
+            assert_eq!(t.step(&v).track_state, TrackState::Tracking);
+        }
+        let typical = t.typical_psr;
+        assert!(typical > 0.0);
+        let here = t.state;
+        let at_a = (a.0 as f32 + 20.0, a.1 as f32 + 20.0);
+        let at_b = (at_a.0 + 44.0, at_a.1 + 8.0);
+        assert!(
+            (here.cx - at_a.0).abs() < 2.0 && (here.cy - at_a.1).abs() < 2.0,
+            "{here:?}"
+        );
+
+        // the target has moved on to b; at a, where the filter still peaks, is background
+        let moved = scene(w, h, (a.0 + 44, a.1 + 8), side);
+        let mv = LumaView::from_u8(&moved, w, h, w).unwrap();
+        look(&mut t, &mv);
+        let r = two_peaks(&t, at_a, at_b, 0.5 * typical);
+        let got = t
+            .rival(&r, &here)
+            .expect("the target at the second peak was not taken");
+        assert!(
+            (got.cx - at_b.0).abs() < 3.0 && (got.cy - at_b.1).abs() < 3.0,
+            "took {got:?}, the target is at {at_b:?}"
+        );
+        assert_eq!((got.scale, got.aspect), (here.scale, here.aspect));
+        // a peak as clear as usual is not second-guessed
+        let r = two_peaks(&t, at_a, at_b, 1.1 * typical);
+        assert!(t.rival(&r, &here).is_none());
+
+        // the second peak must beat the result by the margin: no confidence beats the
+        // background's by 1
+        let margin = t.params.extensions.rival_margin;
+        t.params.extensions.rival_margin = 1.0;
+        let r = two_peaks(&t, at_a, at_b, 0.5 * typical);
+        assert!(t.rival(&r, &here).is_none());
+        t.params.extensions.rival_margin = margin;
+
+        // the target is still at a: a second peak over background does not take it
+        look(&mut t, &v);
+        let r = two_peaks(&t, at_a, at_b, 0.5 * typical);
+        assert!(t.rival(&r, &here).is_none());
     }
 }
