@@ -237,6 +237,10 @@ pub struct Extensions {
     /// Fraction of the particles re-centred on the filter's peak (the proposal), when its
     /// peak-to-sidelobe ratio reaches `cf_min_psr`.
     pub cf_proposal: f32,
+    /// How far the result's centre moves from the particles' estimate to the filter's peak
+    /// on a frame where the filter is sure (not while coasting, nor on a jump to a second
+    /// peak): 0 = the particles' estimate, 1 = the peak.
+    pub cf_position: f32,
     /// Learning rate η of the filter.
     pub cf_learning_rate: f32,
     /// Search window side over the target's geometric size sqrt(w h).
@@ -311,6 +315,7 @@ impl Extensions {
         camera_follow: false,
         cf_weight: 0.0,
         cf_proposal: 0.0,
+        cf_position: 0.0,
         cf_learning_rate: 0.02,
         cf_padding: 4.0,
         cf_cells: 48,
@@ -425,6 +430,9 @@ impl TrackerParams {
                     camera_follow: true,
                     cf_weight: 8.0,
                     cf_proposal: 0.5,
+                    // off: halfway to the peak raised nine seeds by 0.009 but lost truck4_2
+                    // on 4 of seeds 10-18 (docs/RESULTS.md, update 10)
+                    cf_position: 0.0,
                     cf_relative_psr: 0.6,
                     redetect: true,
                     redetect_unsure: 5,
@@ -799,6 +807,7 @@ declare_params! {
     "camera-follow" => extensions.camera_follow: bool, "With camera-motion: predict with the scene's or the picture's motion, whichever predicted recent frames better, so a camera that follows its target is not compensated", "";
     "cf-weight" => extensions.cf_weight: f32 [0, 1000], "Weight of the correlation filter (gradient features, discriminative) in the candidate scores; 0 = no filter, no re-detection", "";
     "cf-proposal" => extensions.cf_proposal: f32 [0, 1], "Fraction of the candidates placed at the correlation filter's peak when the filter is sure", "";
+    "cf-position" => extensions.cf_position: f32 [0, 1], "Where the correlation filter is sure, move the reported centre this far from the candidates' best towards the filter's peak; 0 = the candidates' best, 1 = the peak", "";
     "cf-learning-rate" => extensions.cf_learning_rate: f32 [0, 1], "How fast the correlation filter follows appearance changes", "";
     "cf-padding" => extensions.cf_padding: f32 [1.5, 10], "Correlation filter search window side over the target size", "";
     "cf-cells" => extensions.cf_cells: usize [8, 128], "Feature cells per side of the correlation filter's window (finer is slower)", "";

@@ -862,6 +862,9 @@ impl Tracker {
             self.motion
                 .observe(last, measured, result, g, lim, ext.camera_follow);
         }
+        if let (Some(r), true, false, false) = (&response, cf_sure, coasting, relocated) {
+            best_state = self.towards_filter_peak(r, best_state);
+        }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
@@ -1080,6 +1083,20 @@ impl Tracker {
         };
         let c = self.confidence_at(&cand);
         (c > floor && c >= threshold).then_some(cand)
+    }
+
+    /// Extension `cf_position`, on a frame where the filter is sure of its peak `r`: the result
+    /// `best` moved `cf_position` of the way to the peak. The filter's sub-cell peak locates
+    /// the centre more precisely than the best of particles jittered by a cell around it (off
+    /// in `uav`: at 1 wakeboard4's spray took the track on 5 of 9 seeds, at 0.5 truck4_2's palm
+    /// tree kept it on 4 of seeds 10-18; docs/RESULTS.md, update 10).
+    fn towards_filter_peak(&self, r: &Response, best: Pose) -> Pose {
+        let w = self.params.extensions.cf_position;
+        Pose {
+            cx: best.cx + w * (r.peak_x - best.cx),
+            cy: best.cy + w * (r.peak_y - best.cy),
+            ..best
+        }
     }
 
     /// Extension `scale_filter`: the scale filter's size for the located candidate `best`
@@ -1701,5 +1718,42 @@ mod tests {
         look(&mut t, &v);
         let r = two_peaks(&t, at_a, at_b, 0.5 * typical);
         assert!(t.rival(&r, &here).is_none());
+    }
+
+    #[test]
+    fn the_result_moves_part_of_the_way_to_the_filters_peak() {
+        let (w, h, side) = (320, 240, 40);
+        let a = (100, 100);
+        let params = TrackerParams {
+            particles: 100,
+            seed: 1,
+            ..TrackerParams::default()
+        };
+        let f = scene(w, h, a, side);
+        let v = LumaView::from_u8(&f, w, h, w).unwrap();
+        let mut t = Tracker::new(
+            params,
+            &v,
+            BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32),
+        )
+        .unwrap();
+        t.step(&v);
+        let centre = (a.0 as f32 + 20.0, a.1 as f32 + 20.0);
+        let off = Pose {
+            cx: centre.0 + 3.0,
+            cy: centre.1 - 2.0,
+            scale: 1.1,
+            ..t.state
+        };
+        let r = two_peaks(&t, centre, centre, 0.5);
+        t.params.extensions.cf_position = 0.5;
+        let got = t.towards_filter_peak(&r, off);
+        assert_eq!((got.cx, got.cy), (centre.0 + 1.5, centre.1 - 1.0));
+        assert_eq!((got.scale, got.aspect), (off.scale, off.aspect));
+        t.params.extensions.cf_position = 1.0;
+        let got = t.towards_filter_peak(&r, off);
+        assert_eq!((got.cx, got.cy), centre);
+        t.params.extensions.cf_position = 0.0;
+        assert_eq!(t.towards_filter_peak(&r, off), off);
     }
 }
