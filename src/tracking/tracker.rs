@@ -998,21 +998,12 @@ impl Tracker {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
         });
         if let Some(wide) = wide {
+            let shape = self.state;
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
-                let pyr = &self.pyramid;
-                let near = install(self.pool.as_deref(), || cf.detect(pyr, x, yy, side));
-                let Some(r) = near else {
+                let Some((conf, cand)) = self.verify_peak(&mut cf, (x, yy), side, &shape, min_psr)
+                else {
                     continue;
                 };
-                if r.psr.is_nan() || r.psr < min_psr {
-                    continue;
-                }
-                let cand = Pose {
-                    cx: r.peak_x,
-                    cy: r.peak_y,
-                    ..self.state
-                };
-                let conf = self.confidence_at(&cand);
                 let accepted = conf >= threshold && beat.is_none_or(|b| conf > b);
                 if accepted && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
@@ -1070,19 +1061,34 @@ impl Tracker {
         let b = result.to_box(self.w0, self.h0);
         let mut cf = self.cf.take()?;
         let side = cf.window_side((b.w * b.h).sqrt());
-        let pyr = &self.pyramid;
-        let near = install(self.pool.as_deref(), || {
-            cf.detect(pyr, cand.cx, cand.cy, side)
-        });
+        let verified = self.verify_peak(&mut cf, (cand.cx, cand.cy), side, result, min_psr);
         self.cf = Some(cf);
-        let near = near.filter(|n| n.psr >= min_psr)?;
-        let cand = Pose {
-            cx: near.peak_x,
-            cy: near.peak_y,
-            ..*result
-        };
-        let c = self.confidence_at(&cand);
+        let (c, cand) = verified?;
         (c > floor && c >= threshold).then_some(cand)
+    }
+
+    /// A candidate peak near `(x, y)`, checked as a re-detection checks one: a detection of
+    /// `cf` (taken out of `self` by the caller) centred there must be clear, its PSR at least
+    /// `min_psr`; `shape` moved to that detection's peak comes back with its sparse confidence.
+    fn verify_peak(
+        &mut self,
+        cf: &mut CorrelationFilter,
+        (x, y): (f32, f32),
+        side: f32,
+        shape: &Pose,
+        min_psr: f32,
+    ) -> Option<(f32, Pose)> {
+        let pyr = &self.pyramid;
+        let r = install(self.pool.as_deref(), || cf.detect(pyr, x, y, side))?;
+        if r.psr.is_nan() || r.psr < min_psr {
+            return None;
+        }
+        let cand = Pose {
+            cx: r.peak_x,
+            cy: r.peak_y,
+            ..*shape
+        };
+        Some((self.confidence_at(&cand), cand))
     }
 
     /// Extension `cf_position`, on a frame where the filter is sure of its peak `r`: the result
@@ -1655,30 +1661,40 @@ mod tests {
         }
     }
 
-    #[test]
-    fn a_second_peak_takes_the_track_only_where_the_templates_recognise_the_target() {
-        let (w, h, side) = (320, 240, 40);
-        let a = (100, 100);
+    /// The default preset (100 particles) on [`scene`] with the target at `a`, after `steps`
+    /// frames of it standing still (all tracked); the frame comes back too.
+    fn standing(
+        w: usize,
+        h: usize,
+        a: (usize, usize),
+        side: usize,
+        steps: usize,
+    ) -> (Tracker, Vec<u8>) {
         let params = TrackerParams {
             particles: 100,
             seed: 1,
             ..TrackerParams::default()
         };
-        assert!(
-            params.extensions.rival_margin > 0.0,
-            "rival-margin is off in the default preset"
-        );
         let f = scene(w, h, a, side);
         let v = LumaView::from_u8(&f, w, h, w).unwrap();
-        let mut t = Tracker::new(
-            params,
-            &v,
-            BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32),
-        )
-        .unwrap();
-        for _ in 0..8 {
+        let b = BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32);
+        let mut t = Tracker::new(params, &v, b).unwrap();
+        for _ in 0..steps {
             assert_eq!(t.step(&v).track_state, TrackState::Tracking);
         }
+        (t, f)
+    }
+
+    #[test]
+    fn a_second_peak_takes_the_track_only_where_the_templates_recognise_the_target() {
+        let (w, h, side) = (320, 240, 40);
+        let a = (100, 100);
+        let (mut t, f) = standing(w, h, a, side, 8);
+        assert!(
+            t.params.extensions.rival_margin > 0.0,
+            "rival-margin is off in the default preset"
+        );
+        let v = LumaView::from_u8(&f, w, h, w).unwrap();
         let typical = t.typical_psr;
         assert!(typical > 0.0);
         let here = t.state;
@@ -1722,22 +1738,8 @@ mod tests {
 
     #[test]
     fn the_result_moves_part_of_the_way_to_the_filters_peak() {
-        let (w, h, side) = (320, 240, 40);
         let a = (100, 100);
-        let params = TrackerParams {
-            particles: 100,
-            seed: 1,
-            ..TrackerParams::default()
-        };
-        let f = scene(w, h, a, side);
-        let v = LumaView::from_u8(&f, w, h, w).unwrap();
-        let mut t = Tracker::new(
-            params,
-            &v,
-            BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32),
-        )
-        .unwrap();
-        t.step(&v);
+        let (mut t, _) = standing(320, 240, a, 40, 1);
         let centre = (a.0 as f32 + 20.0, a.1 as f32 + 20.0);
         let off = Pose {
             cx: centre.0 + 3.0,
