@@ -1021,11 +1021,12 @@ impl Tracker {
     }
 
     /// Extension `rival_margin`: while the filter's peak `r` is weaker than its typical PSR, the
-    /// best other local maximum of its window that reaches half the main peak and that the
-    /// sparse model scores `rival_margin` above the main peak (and at least the loss
-    /// threshold), at the current shape. An occluder the target passed behind keeps a peak
-    /// in the filter it was learnt into, while the target, out again, is a second peak that
-    /// the templates recognise.
+    /// best of up to `RIVALS` other local maxima of its window, at least half a target from
+    /// `result` and half the main peak high, that the sparse model scores `rival_margin` above
+    /// `result` (and at least the loss threshold) at `result`'s shape, and still does at the
+    /// peak of a clear detection centred on it; `None` when there is none. An occluder the
+    /// target passed behind keeps a peak in the filter it was learnt into, while the target,
+    /// out again, is a second peak that the templates recognise.
     fn rival(&mut self, r: &Response, result: &Pose) -> Option<Pose> {
         if !(r.peak > 0.0 && r.psr < self.typical_psr) {
             return None;
