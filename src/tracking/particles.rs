@@ -42,6 +42,15 @@ impl ParticleSet {
         self.weights.iter_mut().for_each(|x| *x = w);
     }
 
+    /// Moves every particle's centre by `(dx, dy)`, keeping its shape and weight: the scene
+    /// moved (camera motion), or the estimate jumped or coasted and the hypotheses go with it.
+    pub fn shift(&mut self, dx: f32, dy: f32) {
+        for s in self.states.iter_mut() {
+            s.cx += dx;
+            s.cy += dy;
+        }
+    }
+
     /// Systematic resampling by weight (Algorithm 3, line 14): one uniform draw, P evenly
     /// spaced pointers, so a particle of weight w gets ⌊Pw⌋ or ⌈Pw⌉ copies.
     pub fn resample(&mut self, rng: &mut TrackerRng) {
@@ -127,6 +136,24 @@ impl ParticleSet {
 mod tests {
     use super::*;
     use crate::tracking::geometry::BBox;
+
+    #[test]
+    fn a_shift_moves_every_centre_and_nothing_else() {
+        let base = Pose::from_box(&BBox::new(10.0, 20.0, 8.0, 6.0));
+        let mut p = ParticleSet::new(base, 5);
+        for (i, s) in p.states.iter_mut().enumerate() {
+            s.cx += i as f32;
+            s.scale = 1.0 + i as f32 / 10.0;
+        }
+        p.weights = vec![0.1, 0.2, 0.3, 0.2, 0.2];
+        let before = p.states.clone();
+        p.shift(2.5, -1.5);
+        for (a, b) in p.states.iter().zip(&before) {
+            assert_eq!((a.cx, a.cy), (b.cx + 2.5, b.cy - 1.5));
+            assert_eq!((a.scale, a.aspect), (b.scale, b.aspect));
+        }
+        assert_eq!(p.weights, vec![0.1, 0.2, 0.3, 0.2, 0.2]);
+    }
 
     #[test]
     fn systematic_resampling_copies_in_proportion_to_weight() {

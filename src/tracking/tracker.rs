@@ -644,10 +644,7 @@ impl Tracker {
             camera_shift = (g.dx, g.dy);
             self.state.cx += g.dx;
             self.state.cy += g.dy;
-            for s in self.particles.states.iter_mut() {
-                s.cx += g.dx;
-                s.cy += g.dy;
-            }
+            self.particles.shift(g.dx, g.dy);
         }
 
         // the correlation filter's search around the predicted centre, after a re-detection
@@ -774,10 +771,7 @@ impl Tracker {
             if let Some(cand) = response.as_ref().and_then(|r| self.rival(r, &best_state)) {
                 let (ox, oy) = (cand.cx - best_state.cx, cand.cy - best_state.cy);
                 best_state = cand;
-                for s in self.particles.states.iter_mut() {
-                    s.cx += ox;
-                    s.cy += oy;
-                }
+                self.particles.shift(ox, oy);
                 relocated = true;
                 last = (best_state.cx, best_state.cy);
                 measured = (0.0, 0.0);
@@ -845,10 +839,7 @@ impl Tracker {
             let (ox, oy) = (px - best_state.cx, py - best_state.cy);
             best_state.cx = px;
             best_state.cy = py;
-            for st in self.particles.states.iter_mut() {
-                st.cx += ox;
-                st.cy += oy;
-            }
+            self.particles.shift(ox, oy);
         }
         if ext.velocity_gain > 0.0 && !lost && !low && !coasting {
             // learn only from confident results, and never more than a target size per frame,
