@@ -2,10 +2,11 @@
 //! Extension `cf_position` in the tracker core: a target gliding at a fraction of a pixel
 //! a frame over a textured world. Where the correlation filter is sure, its sub-cell peak
 //! locates the centre; the best of the particles, half of them jittered by a cell around
-//! that peak, is further off. (The option is off in the default preset: halfway, it raised the
-//! nine-seed mean by 0.009 but lost truck4_2's truck behind its palm tree on 4 of seeds 10-18.)
+//! that peak, is further off. (The default preset goes halfway, and not on frames where a pixel
+//! of the result is occluded: the peak may then be the occluder's. The coding here has no
+//! occlusion mask, Model C, so that every sure frame moves; the mask's gate has its unit test.)
 
-use gstsparsetrack::tracking::{BBox, LumaView, TrackState, Tracker, TrackerParams};
+use gstsparsetrack::tracking::{BBox, LumaView, Model, TrackState, Tracker, TrackerParams};
 
 mod common;
 use common::scenes;
@@ -45,6 +46,7 @@ fn the_filters_peak_locates_the_centre_closer_than_the_best_particle() {
     for seed in [1u64, 2, 3] {
         let params = TrackerParams {
             seed,
+            model: Model::Temporal,
             ..TrackerParams::default()
         };
         let at = |w: f32| {

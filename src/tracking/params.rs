@@ -430,9 +430,11 @@ impl TrackerParams {
                     camera_follow: true,
                     cf_weight: 8.0,
                     cf_proposal: 0.5,
-                    // off: halfway to the peak raised nine seeds by 0.009 but lost truck4_2
-                    // on 4 of seeds 10-18 (docs/RESULTS.md, update 10)
-                    cf_position: 0.0,
+                    // 18 Dec (11): halfway to the filter's peak where no pixel of the result
+                    // is occluded, 0.655 against 0.649 over nine seeds (up on 7 sequences,
+                    // S0601 loses seeds 2 and 9); without the occlusion gate truck4_2 lost 4
+                    // of seeds 10-18 to its palm tree (update 10), with it 1
+                    cf_position: 0.5,
                     cf_relative_psr: 0.6,
                     redetect: true,
                     redetect_unsure: 5,
@@ -807,7 +809,7 @@ declare_params! {
     "camera-follow" => extensions.camera_follow: bool, "With camera-motion: predict with the scene's or the picture's motion, whichever predicted recent frames better, so a camera that follows its target is not compensated", "";
     "cf-weight" => extensions.cf_weight: f32 [0, 1000], "Weight of the correlation filter (gradient features, discriminative) in the candidate scores; 0 = no filter, no re-detection", "";
     "cf-proposal" => extensions.cf_proposal: f32 [0, 1], "Fraction of the candidates placed at the correlation filter's peak when the filter is sure", "";
-    "cf-position" => extensions.cf_position: f32 [0, 1], "Where the correlation filter is sure, move the reported centre this far from the candidates' best towards the filter's peak; 0 = the candidates' best, 1 = the peak", "";
+    "cf-position" => extensions.cf_position: f32 [0, 1], "Where the correlation filter is sure and no pixel of the result is occluded, move the reported centre this far from the candidates' best towards the filter's peak; 0 = the candidates' best, 1 = the peak", "";
     "cf-learning-rate" => extensions.cf_learning_rate: f32 [0, 1], "How fast the correlation filter follows appearance changes", "";
     "cf-padding" => extensions.cf_padding: f32 [1.5, 10], "Correlation filter search window side over the target size", "";
     "cf-cells" => extensions.cf_cells: usize [8, 128], "Feature cells per side of the correlation filter's window (finer is slower)", "";

@@ -854,7 +854,7 @@ impl Tracker {
                 .observe(last, measured, result, g, lim, ext.camera_follow);
         }
         if let (Some(r), true, false, false) = (&response, cf_sure, coasting, relocated) {
-            best_state = self.towards_filter_peak(r, best_state);
+            best_state = self.towards_filter_peak(r, best_state, coding.occluded);
         }
         self.state = best_state;
         let bbox = self.state.to_box(self.w0, self.h0);
@@ -1084,11 +1084,15 @@ impl Tracker {
     }
 
     /// Extension `cf_position`, on a frame where the filter is sure of its peak `r`: the result
-    /// `best` moved `cf_position` of the way to the peak. The filter's sub-cell peak locates
-    /// the centre more precisely than the best of particles jittered by a cell around it (off
-    /// in `uav`: at 1 wakeboard4's spray took the track on 5 of 9 seeds, at 0.5 truck4_2's palm
-    /// tree kept it on 4 of seeds 10-18; docs/RESULTS.md, update 10).
-    fn towards_filter_peak(&self, r: &Response, best: Pose) -> Pose {
+    /// `best` moved `cf_position` of the way to the peak, unless the result's patch has
+    /// `occluded` pixels. The filter's sub-cell peak locates the centre more precisely than the
+    /// best of particles jittered by a cell around it; but an occluder in the window is what
+    /// the filter may have learnt (truck4_2's palm tree kept the track on 4 of seeds 10-18
+    /// when the move was not held back there; docs/RESULTS.md, updates 10 and 11).
+    fn towards_filter_peak(&self, r: &Response, best: Pose, occluded: usize) -> Pose {
+        if occluded > 0 {
+            return best;
+        }
         let w = self.params.extensions.cf_position;
         Pose {
             cx: best.cx + w * (r.peak_x - best.cx),
@@ -1741,13 +1745,15 @@ mod tests {
         };
         let r = two_peaks(&t, centre, centre, 0.5);
         t.params.extensions.cf_position = 0.5;
-        let got = t.towards_filter_peak(&r, off);
+        let got = t.towards_filter_peak(&r, off, 0);
         assert_eq!((got.cx, got.cy), (centre.0 + 1.5, centre.1 - 1.0));
         assert_eq!((got.scale, got.aspect), (off.scale, off.aspect));
+        // not where the result's patch has an occluded pixel: the peak may be the occluder's
+        assert_eq!(t.towards_filter_peak(&r, off, 1), off);
         t.params.extensions.cf_position = 1.0;
-        let got = t.towards_filter_peak(&r, off);
+        let got = t.towards_filter_peak(&r, off, 0);
         assert_eq!((got.cx, got.cy), centre);
         t.params.extensions.cf_position = 0.0;
-        assert_eq!(t.towards_filter_peak(&r, off), off);
+        assert_eq!(t.towards_filter_peak(&r, off, 0), off);
     }
 }
