@@ -21,29 +21,29 @@ use common::frames;
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.848, jogging 0.732, CarChase2 0.908, person11 0.448, truck2 0.747,
-/// S0601 0.577, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.656, wakeboard4 0.406), wider
-/// where the seeds disagree (S0601: 0.74, 0.29, 0.70; Gull1: 0.36, 0.48, 0.46; truck4_2: 0.67,
-/// 0.54, 0.75). The floors guard what each part earns: the filter's weight of 8 raised
-/// truck4_2 (0.254 at weight 5); coasting on a jump keeps truck2's third seed (0.34 without
-/// it); the scale filter's size gate keeps truck4_2 (0.28 without it), its verification boat1
-/// (0.60 without it); re-detection while the filter doubts keeps S0601's third seed (0.29
-/// without it); the exact coding's ridge keeps boat1 (0.648 without it); predicting in the
-/// picture where the camera follows its target keeps wakeboard4 (0.261 without it); the
-/// filter's second peak keeps truck4_2's truck when it comes out from behind the palm tree
-/// that the filter learnt at frame 41 (0.435 without it: seed 3 stays on the tree, 0.12); the
-/// centre moved halfway to the filter's peak raises jogging, horse, Gull1 and wakeboard4
-/// (0.706, 0.680, 0.374, 0.338 without it). S0601's floor is low because that move costs its
-/// seed 2 (0.29: lost at frame 27 as before, the re-detection at frame 40 now takes a
-/// look-alike 40 px from the target; seeds 2 and 9 of nine, docs/RESULTS.md update 11). These floors record where the tracker
-/// is, they do not claim the targets.
+/// what it reaches (Car4 0.848, jogging 0.732, CarChase2 0.908, person11 0.440, truck2 0.747,
+/// S0601 0.700, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.661, wakeboard4 0.407), wider
+/// where the seeds disagree (Gull1: 0.36, 0.48, 0.46; truck4_2: 0.69, 0.54, 0.75). The floors
+/// guard what each part earns: the filter's weight of 8 raised truck4_2 (0.254 at weight 5);
+/// coasting on a jump keeps truck2's third seed (0.34 without it); the scale filter's size
+/// gate keeps truck4_2 (0.28 without it), its verification boat1 (0.60 without it);
+/// re-detection while the filter doubts keeps S0601's third seed (0.29 without it); the exact
+/// coding's ridge keeps boat1 (0.648 without it); predicting in the picture where the camera
+/// follows its target keeps wakeboard4 (0.261 without it); the filter's second peak keeps
+/// truck4_2's truck when it comes out from behind the palm tree that the filter learnt at
+/// frame 41 (0.435 without it: seed 3 stays on the tree, 0.12); the centre moved halfway to
+/// the filter's peak raises jogging, horse, Gull1 and wakeboard4 (0.706, 0.680, 0.374, 0.338
+/// without it); and a jump while tracking that waits a frame keeps S0601's seed 2 (0.577
+/// without it: the search takes a queued look-alike a frame before the target comes out from
+/// behind the gantry sign). These floors record where the tracker is, they do not claim the
+/// issue's targets (docs/RESULTS.md, update 11).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
     ("jogging", 0.68),
     ("CarChase2", 0.87),
     ("person11", 0.38),
     ("truck2", 0.65),
-    ("S0601", 0.52),
+    ("S0601", 0.65),
     ("horse", 0.65),
     ("Gull1", 0.36),
     ("boat1", 0.73),

@@ -276,6 +276,11 @@ pub struct Extensions {
     /// model scores above the current position (a track that slid onto background at an
     /// occlusion and scores it just above the loss threshold); 0 = only while lost.
     pub redetect_unsure: u32,
+    /// With `redetect_unsure`: a candidate found while tracking is taken only if it holds on
+    /// the next frame (a detection centred on it still passes) and that frame's search found
+    /// no better one elsewhere, which would wait in its turn (see
+    /// [`Redetector::confirm`](super::redetect::Redetector::confirm)).
+    pub redetect_confirm: bool,
     /// While tracking on a peak weaker than the typical one, a second peak of the filter's
     /// window (at least half the main peak) that the sparse model scores this much above the
     /// main peak takes the track (see `Tracker::rival`): the filter has learnt an occluder
@@ -327,6 +332,7 @@ impl Extensions {
         scale_filter_margin: 0.0,
         redetect: false,
         redetect_unsure: 0,
+        redetect_confirm: false,
         rival_margin: 0.0,
         coast_below: 0.0,
         coast_frames: 10,
@@ -438,6 +444,11 @@ impl TrackerParams {
                     cf_relative_psr: 0.6,
                     redetect: true,
                     redetect_unsure: 5,
+                    // 18 Dec (11): S0601's target comes out from behind a gantry sign among
+                    // queued look-alikes, one of which the search may find a frame before the
+                    // target; waiting a frame, nine seeds 0.663 against 0.655 (S0601 0.700
+                    // against 0.619, no seed lost; no other sequence moves by more than 0.01)
+                    redetect_confirm: true,
                     rival_margin: 0.05,
                     coast_below: 0.9,
                     coast_frames: 10,
@@ -821,6 +832,7 @@ declare_params! {
     "scale-filter-margin" => extensions.scale_filter_margin: f32 [0, 1], "The scale filter's size is taken only when the sparse confidence there is at most this much below that at the particles' size; 1 = always", "";
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
+    "redetect-confirm" => extensions.redetect_confirm: bool, "With redetect-unsure: move only to a candidate that holds on the next frame, where no better one was found elsewhere", "";
     "rival-margin" => extensions.rival_margin: f32 [0, 1], "While tracking on a weaker peak than usual, move to a second peak of the correlation filter that the sparse model scores this much higher (the filter learnt an occluder); 0 = off", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";

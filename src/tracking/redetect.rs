@@ -17,16 +17,68 @@ pub const FACTOR: usize = 3;
 /// Peaks of a wide response that are verified.
 pub const CANDIDATES: usize = 3;
 
-/// The search cursor of one lost episode.
+use super::geometry::Pose;
+
+/// The search cursor of one lost episode, and the candidate of a search while tracking that
+/// waits for the next frame (extension `redetect_confirm`).
 #[derive(Debug, Clone, Default)]
 pub struct Redetector {
     cursor: usize,
+    pending: Option<(f32, f32)>,
+}
+
+/// What a search while tracking does on this frame (see [`Redetector::confirm`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hold {
+    /// Move to this verified candidate.
+    Jump(Pose),
+    /// Stay; this candidate is checked again on the next frame.
+    Wait(Pose),
+    /// Stay; nothing waits.
+    Nothing,
 }
 
 impl Redetector {
-    /// A new lost episode starts with the last position.
+    /// A new lost episode starts with the last position; nothing waits.
     pub fn reset(&mut self) {
         self.cursor = 0;
+        self.pending = None;
+    }
+
+    /// The centre of the candidate that waits from the previous frame, taken: it waits one
+    /// frame only.
+    pub fn take_pending(&mut self) -> Option<(f32, f32)> {
+        self.pending.take()
+    }
+
+    /// A jump while still tracking waits a frame: a look-alike the search finds as the target
+    /// comes out from behind an occluder (S0601's queued cars after the gantry sign) is
+    /// often the best candidate for a frame, then no longer. `held` is the candidate that
+    /// waited, checked again on this frame (its confidence and place; `None` if it no longer
+    /// passes), `found` this frame's best candidate, `apart` how far (along x or y) `found`
+    /// must be from `held` to be another one. The held candidate is taken unless this frame
+    /// found a better one elsewhere, which then waits in its turn.
+    pub fn confirm(
+        &mut self,
+        held: Option<(f32, Pose)>,
+        found: Option<(f32, Pose)>,
+        apart: f32,
+    ) -> Hold {
+        let hold = match (held, found) {
+            (Some((ch, h)), Some((cf, f)))
+                if cf > ch && (f.cx - h.cx).abs().max((f.cy - h.cy).abs()) > apart =>
+            {
+                Hold::Wait(f)
+            }
+            (Some((_, h)), _) => Hold::Jump(h),
+            (None, Some((_, f))) => Hold::Wait(f),
+            (None, None) => Hold::Nothing,
+        };
+        self.pending = match hold {
+            Hold::Wait(p) => Some((p.cx, p.cy)),
+            _ => None,
+        };
+        hold
     }
 
     /// The centre of this lost frame's wide window of `tile` frame pixels, around `last` or
@@ -111,5 +163,51 @@ mod tests {
         // degenerate sizes give no tiles and fall back to the last position
         assert!(tiles((0.0, 0.0), f32::NAN, 100, 100).is_empty());
         assert_eq!(tiles((0.0, 0.0), 500.0, 100, 80), vec![(50.0, 40.0)]);
+    }
+
+    #[test]
+    fn a_jump_while_tracking_waits_a_frame_and_a_better_candidate_elsewhere_waits_in_its_turn() {
+        let at = |cx: f32, cy: f32| Pose {
+            cx,
+            cy,
+            scale: 1.0,
+            aspect: 1.0,
+            rotation: 0.0,
+            skew: 0.0,
+        };
+        let (a, b) = (at(100.0, 100.0), at(140.0, 100.0));
+        let mut r = Redetector::default();
+        // found once: it waits, and is what the next frame checks
+        assert_eq!(r.confirm(None, Some((0.8, a)), 10.0), Hold::Wait(a));
+        assert_eq!(r.take_pending(), Some((100.0, 100.0)));
+        assert_eq!(r.take_pending(), None, "it waits one frame only");
+        // held again, and nothing better elsewhere: the jump
+        assert_eq!(r.confirm(Some((0.7, a)), None, 10.0), Hold::Jump(a));
+        assert_eq!(r.take_pending(), None);
+        // held again, and this frame's best is the same target (within `apart`): the jump
+        let a2 = at(104.0, 98.0);
+        assert_eq!(
+            r.confirm(Some((0.7, a)), Some((0.9, a2)), 10.0),
+            Hold::Jump(a)
+        );
+        // held, but a better candidate elsewhere: that one waits, nothing moves
+        assert_eq!(
+            r.confirm(Some((0.7, a)), Some((0.9, b)), 10.0),
+            Hold::Wait(b)
+        );
+        assert_eq!(r.take_pending(), Some((140.0, 100.0)));
+        // a worse candidate elsewhere does not stop the held one
+        assert_eq!(
+            r.confirm(Some((0.9, a)), Some((0.7, b)), 10.0),
+            Hold::Jump(a)
+        );
+        // the held one no longer passes: the new one waits
+        assert_eq!(r.confirm(None, Some((0.7, b)), 10.0), Hold::Wait(b));
+        assert_eq!(r.confirm(None, None, 10.0), Hold::Nothing);
+        assert_eq!(r.take_pending(), None);
+        // a new lost episode forgets what waited
+        r.confirm(None, Some((0.8, a)), 10.0);
+        r.reset();
+        assert_eq!(r.take_pending(), None);
     }
 }

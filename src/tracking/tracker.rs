@@ -19,7 +19,7 @@ use super::image::{decimation_factor, warp_patch, LumaView, Plane};
 use super::params::TrackerParams;
 use super::particles::{log_likelihood, ParticleSet};
 use super::per_thread::PerThread;
-use super::redetect::{Redetector, CANDIDATES, FACTOR};
+use super::redetect::{Hold, Redetector, CANDIDATES, FACTOR};
 use super::rng::TrackerRng;
 use super::scale::ScaleFilter;
 use super::update::{update_templates, UpdateRule};
@@ -969,7 +969,9 @@ impl Tracker {
     /// the sparse model (its confidence at least the loss threshold); the state and all
     /// particles move to the most confident one, and the velocity is forgotten. While still
     /// tracking (`beat` = the confidence at the current position, extension
-    /// `redetect_unsure`), a candidate must also score above `beat`. True when the state moved.
+    /// `redetect_unsure`), a candidate must also score above `beat`, and with
+    /// `redetect_confirm` it must hold over two frames ([`Redetector::confirm`]). True when the
+    /// state moved.
     fn redetect(&mut self, size: f32, beat: Option<f32>) -> bool {
         let Some(mut cf) = self.cf.take() else {
             return false;
@@ -988,18 +990,32 @@ impl Tracker {
         let wide = install(self.pool.as_deref(), || {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
         });
+        let shape = self.state;
+        let accepted = |conf: f32| conf >= threshold && beat.is_none_or(|b| conf > b);
         if let Some(wide) = wide {
-            let shape = self.state;
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
                 let Some((conf, cand)) = self.verify_peak(&mut cf, (x, yy), side, &shape, min_psr)
                 else {
                     continue;
                 };
-                let accepted = conf >= threshold && beat.is_none_or(|b| conf > b);
-                if accepted && best.is_none_or(|(c, _)| conf > c) {
+                if accepted(conf) && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
                 }
             }
+        }
+        if beat.is_some() && self.params.extensions.redetect_confirm {
+            // the candidate that waited from the previous frame, checked again by a detection
+            // centred on it, with this frame's acceptance
+            let held = self.redetector.take_pending().and_then(|at| {
+                self.verify_peak(&mut cf, at, side, &shape, min_psr)
+                    .filter(|&(c, _)| accepted(c))
+            });
+            best = match self.redetector.confirm(held, best, 0.25 * side) {
+                Hold::Jump(cand) => Some((0.0, cand)),
+                Hold::Wait(_) | Hold::Nothing => None,
+            };
+        } else {
+            self.redetector.take_pending();
         }
         self.cf = Some(cf);
         if let Some((_, cand)) = best {
