@@ -14,6 +14,8 @@
 #   STEP=docs scripts/results.sh            # only rebuild docs/RESULTS.md from out/results/
 #
 # Raw outputs (boxes per frame, results.md, results.json, all plots) stay in out/results/.
+# Hand-kept parts, kept across regenerations: docs/results-updates.md (the dated updates, placed
+# after the header) and docs/results-notes.md (placed after the ablation).
 set -eu
 cd "$(dirname "$0")/.."
 SEQ_ROOT=${SPARSETRACK_SEQUENCES:-../shared/data/sequences}
@@ -129,11 +131,15 @@ Regenerate everything (tables, JSON, plots):
 - Raw per-frame boxes: \`$OUT/TRACKER/SEQUENCE.txt\` (OTB format), numbers also in
   \`$OUT/results.json\`.
 
+HEADER
+    # the dated updates, newest first, hand-kept (kept across regenerations)
+    [ -f docs/results-updates.md ] && cat docs/results-updates.md
+    cat <<PLOTS
 Overall plots (mean of the per-sequence curves; legend: precision at 20 px / success AUC):
 
 ![overall precision](plots/overall_precision.png) ![overall success](plots/overall_success.png)
 
-HEADER
+PLOTS
     # the generated report without its title and command line
     sed -e '1,/^## Average/{/^## Average/!d}' "$OUT/results.md"
     echo

@@ -446,7 +446,7 @@ impl TrackerParams {
                     redetect_unsure: 5,
                     // 18 Dec (11): S0601's target comes out from behind a gantry sign among
                     // queued look-alikes, one of which the search may find a frame before the
-                    // target; waiting a frame, nine seeds 0.663 against 0.655 (S0601 0.700
+                    // target; waiting a frame, nine seeds 0.662 against 0.655 (S0601 0.700
                     // against 0.619, no seed lost; no other sequence moves by more than 0.01)
                     redetect_confirm: true,
                     rival_margin: 0.05,
