@@ -135,6 +135,7 @@ pub fn tiles(last: (f32, f32), tile: f32, frame_w: usize, frame_h: usize) -> Vec
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::tracking::geometry::BBox;
 
     #[test]
     fn tiles_cover_the_frame_and_the_search_alternates_with_the_last_position() {
@@ -167,14 +168,7 @@ mod tests {
 
     #[test]
     fn a_jump_while_tracking_waits_a_frame_and_a_better_candidate_elsewhere_waits_in_its_turn() {
-        let at = |cx: f32, cy: f32| Pose {
-            cx,
-            cy,
-            scale: 1.0,
-            aspect: 1.0,
-            rotation: 0.0,
-            skew: 0.0,
-        };
+        let at = |cx: f32, cy: f32| Pose::from_box(&BBox::new(cx - 10.0, cy - 10.0, 20.0, 20.0));
         let (a, b) = (at(100.0, 100.0), at(140.0, 100.0));
         let mut r = Redetector::default();
         // found once: it waits, and is what the next frame checks
