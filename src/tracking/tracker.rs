@@ -1003,22 +1003,23 @@ impl Tracker {
                 }
             }
         }
-        if beat.is_some() && self.params.extensions.redetect_confirm {
+        let target = if beat.is_some() && self.params.extensions.redetect_confirm {
             // the candidate that waited from the previous frame, checked again by a detection
             // centred on it, with this frame's acceptance
             let held = self.redetector.take_pending().and_then(|at| {
                 self.verify_peak(&mut cf, at, side, &shape, min_psr)
                     .filter(|&(c, _)| accepted(c))
             });
-            best = match self.redetector.confirm(held, best, 0.25 * side) {
-                Hold::Jump(cand) => Some((0.0, cand)),
+            match self.redetector.confirm(held, best, 0.25 * side) {
+                Hold::Jump(cand) => Some(cand),
                 Hold::Wait(_) | Hold::Nothing => None,
-            };
+            }
         } else {
             self.redetector.take_pending();
-        }
+            best.map(|(_, cand)| cand)
+        };
         self.cf = Some(cf);
-        if let Some((_, cand)) = best {
+        if let Some(cand) = target {
             self.state = cand;
             self.particles.reset(cand);
             self.motion.stop();
