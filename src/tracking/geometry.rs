@@ -94,6 +94,12 @@ pub struct Pose {
 }
 
 impl Pose {
+    /// How far apart two centres are along the farther axis (the Chebyshev distance): two
+    /// candidates are the same one when it is under a fraction of the search window.
+    pub fn centre_gap(&self, other: &Pose) -> f32 {
+        (self.cx - other.cx).abs().max((self.cy - other.cy).abs())
+    }
+
     /// The state of an initial box: its centre, scale and aspect 1, no rotation or skew.
     pub fn from_box(b: &BBox) -> Self {
         let (cx, cy) = b.centre();

@@ -238,8 +238,8 @@ pub struct Extensions {
     /// peak-to-sidelobe ratio reaches `cf_min_psr`.
     pub cf_proposal: f32,
     /// How far the result's centre moves from the particles' estimate to the filter's peak
-    /// on a frame where the filter is sure (not while coasting, nor on a jump to a second
-    /// peak): 0 = the particles' estimate, 1 = the peak.
+    /// on a frame where the filter is sure (not while coasting, nor on a jump, nor where a
+    /// pixel of the result's patch is occluded): 0 = the particles' estimate, 1 = the peak.
     pub cf_position: f32,
     /// Learning rate η of the filter.
     pub cf_learning_rate: f32,
@@ -283,7 +283,7 @@ pub struct Extensions {
     pub redetect_confirm: bool,
     /// While tracking on a peak weaker than the typical one, a second peak of the filter's
     /// window (at least half the main peak) that the sparse model scores this much above the
-    /// main peak takes the track (see `Tracker::rival`): the filter has learnt an occluder
+    /// result takes the track (see `Tracker::rival`): the filter has learnt an occluder
     /// the target passed behind; 0 = off.
     pub rival_margin: f32,
     /// A frame whose confidence falls below this fraction of its recent confidence (a sudden

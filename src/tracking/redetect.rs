@@ -12,12 +12,12 @@
 //! found within a number of frames twice the tile count. The best peaks are then verified by
 //! the tracker with both models before it moves there.
 
+use super::geometry::Pose;
+
 /// Wide window side over the tracking window side.
 pub const FACTOR: usize = 3;
 /// Peaks of a wide response that are verified.
 pub const CANDIDATES: usize = 3;
-
-use super::geometry::Pose;
 
 /// The search cursor of one lost episode, and the candidate of a search while tracking that
 /// waits for the next frame (extension `redetect_confirm`).
@@ -65,11 +65,7 @@ impl Redetector {
         apart: f32,
     ) -> Hold {
         let hold = match (held, found) {
-            (Some((ch, h)), Some((cf, f)))
-                if cf > ch && (f.cx - h.cx).abs().max((f.cy - h.cy).abs()) > apart =>
-            {
-                Hold::Wait(f)
-            }
+            (Some((ch, h)), Some((cf, f))) if cf > ch && f.centre_gap(&h) > apart => Hold::Wait(f),
             (Some((_, h)), _) => Hold::Jump(h),
             (None, Some((_, f))) => Hold::Wait(f),
             (None, None) => Hold::Nothing,

@@ -1046,17 +1046,17 @@ impl Tracker {
         let mut beat = None;
         let mut best: Option<(f32, Pose)> = None;
         for (x, y, v) in r.peaks(RIVALS + 1, sep_cells) {
-            if v < 0.5 * r.peak || (x - result.cx).abs().max((y - result.cy).abs()) < sep {
-                continue;
-            }
-            let floor = *beat.get_or_insert_with(|| {
-                self.confidence_at(result) + self.params.extensions.rival_margin
-            });
             let cand = Pose {
                 cx: x,
                 cy: y,
                 ..*result
             };
+            if v < 0.5 * r.peak || cand.centre_gap(result) < sep {
+                continue;
+            }
+            let floor = *beat.get_or_insert_with(|| {
+                self.confidence_at(result) + self.params.extensions.rival_margin
+            });
             let c = self.confidence_at(&cand);
             if c > floor && c >= threshold && best.is_none_or(|(b, _)| c > b) {
                 best = Some((c, cand));
