@@ -66,11 +66,18 @@ while read -r label setting; do
     [ -n "$label" ] && core "uav − $label" --preset uav --set "$setting"
 done <<'OPTIONS'
 camera-motion camera-motion=false
+camera-follow camera-follow=false
 correlation-filter cf-weight=0
 cf-proposal cf-proposal=0
-redetect redetect=false
+cf-position cf-position=0
 cf-relative-psr cf-relative-psr=0
+scale-filter scale-filter=false
+redetect redetect=false
+redetect-unsure redetect-unsure=0
+redetect-confirm redetect-confirm=false
+rival-margin rival-margin=0
 coasting coast-below=0
+exact-coding exact-coding=false
 OPTIONS
 if [ "$ABLATION" = all ]; then
     while read -r label setting; do
@@ -78,7 +85,6 @@ if [ "$ABLATION" = all ]; then
     done <<'OPTIONS'
 velocity velocity-gain=0
 size-relative-spread motion-translation-rel=0
-wide-particles wide-fraction=0
 position-prior position-prior=0
 scale-prior scale-prior=0
 freeze-when-lost freeze-when-lost=false
