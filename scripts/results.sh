@@ -6,7 +6,8 @@
 # (the default minus each added part, seeds 1-3, all sequences) with examples/track_core,
 # whose frames and boxes are the pipeline's (same decoder, same reporting).
 #
-#   scripts/results.sh                      # everything (about 1-2 hours on 2 idle cores)
+#   scripts/results.sh                      # everything (1-2 hours on 2 idle cores; 56 min with
+#                                           # PAPER_MODELS=A on 18 Dec 2026)
 #   PAPER_MODELS=A scripts/results.sh       # only Model A of the paper preset (quicker)
 #   ABLATION=new scripts/results.sh         # ablate only the parts added for issue 9
 #   SEEDS=1 scripts/results.sh              # one seed (no spread)
@@ -154,8 +155,8 @@ PLOTS
 
 Success AUC, mean over seeds $SEEDS, tracker core (\`examples/track_core\`: the pipeline's frames
 and box reporting, so the same numbers as the pipeline), the default preset minus one part per
-row. Removing the correlation filter also removes what rests on it (its proposal, the
-re-detection).
+row. Removing the correlation filter also removes what rests on it (its proposal, the centre
+towards its peak, the scale filter, re-detection, the second peak).
 
 $HEAD_ROW mean |
 $SEP_ROW---:|
