@@ -692,7 +692,10 @@ impl SparseTracker {
         out: &mut FrameOutcome,
     ) -> Option<TrackOutput> {
         let (w, h) = state.frame_size();
-        let params = settings.params();
+        let mut params = settings.params();
+        if let Some(k) = settings.stream_frame_interval(state.info.as_ref()) {
+            params.frame_interval = k;
+        }
         let refused = |state: &mut State, out: &mut FrameOutcome, reason: String| {
             let e = state.event(TrackerEventKind::InitRejected);
             self.reject(out, e, &req, &reason);
@@ -1852,6 +1855,12 @@ impl VideoFilterImpl for SparseTracker {
     ) -> Result<(), gst::LoggableError> {
         gst::debug!(CAT, imp = self, "caps {:?}", incaps);
         let (nw, nh) = (in_info.width(), in_info.height());
+        // read before the state's lock, which is never held while taking the settings'
+        let interval = self
+            .settings
+            .lock()
+            .unwrap()
+            .stream_frame_interval(Some(in_info));
         let mut event = None;
         {
             let mut guard = self.state.lock().unwrap();
@@ -1897,6 +1906,13 @@ impl VideoFilterImpl for SparseTracker {
                 event = Some(e);
             }
             state.info = Some(in_info.clone());
+            // tracks started from now on move as far as this stream's frame rate asks
+            if let (Some(k), Some(m)) = (interval, state.multi.as_mut()) {
+                m.targets.set_frame_interval(k);
+            }
+            if let Some(k) = interval {
+                gst::debug!(CAT, imp = self, "frame interval {k} (30 frames/s = 1)");
+            }
         }
         self.requests.lock().unwrap().frame_size = Some((nw, nh));
         if let Some(e) = event {

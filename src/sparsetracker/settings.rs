@@ -11,7 +11,7 @@ use gst::glib;
 use gst::prelude::*;
 
 use super::{EnumNick, SparseTrackerModel, SparseTrackerPreset, SparseTrackerState};
-use crate::tracking::params::{ParamDecl, ParamRange, ParamValue, PARAMS};
+use crate::tracking::params::{frame_interval_for, ParamDecl, ParamRange, ParamValue, PARAMS};
 use crate::tracking::targets::{TargetsConfig, MAX_TARGETS};
 use crate::tracking::{BBox, Preset, TrackerError, TrackerParams};
 
@@ -33,6 +33,9 @@ const DEFAULT_PROBATION_FRAMES: u32 = 5;
 const DEFAULT_LOST_TIMEOUT_NS: i64 = 5_000_000_000;
 const DEFAULT_MAX_MISSED_DETECTIONS: u32 = 0;
 const DEFAULT_MIN_DETECTION_CONFIDENCE: f64 = 0.0;
+
+/// The `tracker-params` field that the stream's frame rate sets unless the user does.
+pub(super) const FRAME_INTERVAL: &str = "frame-interval";
 
 /// Name of the `tracker-params` structure.
 pub(super) const TRACKER_PARAMS_NAME: &str = "params";
@@ -124,6 +127,26 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The `frame-interval` the stream's frame rate asks for (`info`'s rate, see
+    /// [`frame_interval_for`]), unless `tracker-params` sets it, the preset is `paper` (the
+    /// paper's tracker as printed, whatever the rate) or the rate is unknown (`None`: the
+    /// parameter as set).
+    pub(super) fn stream_frame_interval(&self, info: Option<&gst_video::VideoInfo>) -> Option<f32> {
+        if self.preset == SparseTrackerPreset::Paper
+            || self
+                .structure_fields
+                .iter()
+                .any(|(d, _)| d.name == FRAME_INTERVAL)
+        {
+            return None;
+        }
+        let fps = info?.fps();
+        if fps.denom() <= 0 {
+            return None;
+        }
+        frame_interval_for(f64::from(fps.numer()) / f64::from(fps.denom()))
+    }
+
     /// The preset, the named parameter properties over it, then the `tracker-params` fields.
     pub(super) fn params(&self) -> TrackerParams {
         let mut p = TrackerParams::preset(self.preset.into());

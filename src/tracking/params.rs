@@ -96,7 +96,35 @@ pub struct MotionParams {
     pub skew: f32,
 }
 
+/// The frame rate of the video the per-frame spreads were chosen for (the shared sequences,
+/// like most UAV and OTB video, are 30 frames/s).
+pub const TUNED_FRAME_RATE: f64 = 30.0;
+
+/// The [`TrackerParams::frame_interval`] for a stream of `fps` frames per second: the tuned
+/// rate over `fps`, never below 1 (a faster stream keeps the spreads it was tuned with, which
+/// are then wide enough), at most 100; `None` for an unknown or variable rate (0 or not a
+/// number), which keeps the parameter as set.
+pub fn frame_interval_for(fps: f64) -> Option<f32> {
+    (fps.is_finite() && fps > 0.0).then(|| (TUNED_FRAME_RATE / fps).clamp(1.0, 100.0) as f32)
+}
+
 impl MotionParams {
+    /// The spreads for `interval` frames between two tracked frames (see
+    /// [`TrackerParams::frame_interval`]): the shape's spreads (scale, aspect, rotation,
+    /// skew) grow in proportion, as a shape changing at a steady rate changes that much more
+    /// between frames; the translation's do not, as the velocity, the camera's motion and the
+    /// correlation filter already predict or find where the target moved.
+    pub fn over(&self, interval: f32) -> MotionParams {
+        let k = interval.max(0.0);
+        MotionParams {
+            scale: self.scale * k,
+            aspect: self.aspect * k,
+            rotation: self.rotation * k,
+            skew: self.skew * k,
+            ..*self
+        }
+    }
+
     /// Translation spread in pixels for a target of geometric size `size` = sqrt(w h).
     pub fn translation_sigma(&self, size: f32) -> f32 {
         self.translation.max(self.translation_rel * size)
@@ -152,8 +180,12 @@ pub struct TrackerParams {
     pub kappa: f32,
     /// Template side in pixels (q = side²).
     pub template_size: usize,
-    /// Spreads of the random walk, eq. 24.
+    /// Spreads of the random walk, eq. 24, per frame of the video they were chosen for.
     pub motion: MotionParams,
+    /// How many frames of that video (30 frames/s) pass between two frames given to the
+    /// tracker: 3 for a 10 frames/s stream. The shape's spreads, the scale prior and the scale
+    /// filter's per-frame limit grow with it (see [`MotionParams::over`]); 1 = as tuned.
+    pub frame_interval: f32,
     /// Seed of the tracker's random stream (particles and template sampling).
     pub seed: u64,
     /// Worker threads for particle scoring; 0 = rayon's global pool.
@@ -368,6 +400,7 @@ impl TrackerParams {
                 kappa: 0.7,
                 template_size: 32,
                 motion: MotionParams::default(),
+                frame_interval: 1.0,
                 seed: 0,
                 threads: 0,
                 apg_max_iters: 100,
@@ -769,6 +802,7 @@ declare_params! {
     "particles" => particles: usize [1, 100_000], "Candidate boxes scored per frame; more search better and cost time in proportion", "P, Table III";
     "threads" => threads: usize [0, 256], "Threads scoring the candidates; 0 = one per core, shared with other elements; results do not depend on it", "";
     "seed" => seed: u64 [0, u64::MAX], "Seed of the random numbers; the same seed on the same input gives the same boxes", "";
+    "frame-interval" => frame_interval: f32 [0.1, 100], "Frames of a 30 frames/s video between two frames given to the tracker (3 at 10 frames/s): the candidates' changes of size and shape, the scale prior and the scale filter's limit grow with it. With the uav preset the element sets it from the caps' frame rate (30 / fps, at least 1) unless given here", "";
     "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side²";
     "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
     "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";

@@ -691,7 +691,7 @@ impl Tracker {
         let widen = if lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
         self.particles.propagate(
-            &p.motion,
+            &p.motion.over(p.frame_interval),
             (cur.w * cur.h).sqrt(),
             widen,
             self.velocity(),
@@ -1129,6 +1129,9 @@ impl Tracker {
     fn scale_from_filter(&mut self, best: Pose, cur: BBox) -> Pose {
         let ext = &self.params.extensions;
         let (limit, margin) = (ext.scale_filter_limit, ext.scale_filter_margin);
+        // the limit is per frame of the tuned rate: over n of them it compounds
+        let n = self.params.frame_interval;
+        let limit = if n == 1.0 { limit } else { limit.powf(n) };
         // nothing to size while lost: the box is on background, and a size drifted there
         // slows the reacquisition
         if self.track_state == TrackState::Lost || cur.w.min(cur.h) < ext.scale_filter_min_size {
@@ -1215,7 +1218,7 @@ impl Tracker {
         let sigma = self.params.motion.translation_sigma((cur.w * cur.h).sqrt()) * e.position_prior;
         LogPrior {
             scale: self.state.scale,
-            scale_sigma: e.scale_prior,
+            scale_sigma: e.scale_prior * self.params.frame_interval,
             centre: self.predicted_centre(),
             position_sigma: sigma,
         }
@@ -1241,7 +1244,7 @@ impl Tracker {
             let mut s = centre;
             s.cx += sigma_t * self.rng.normal();
             s.cy += sigma_t * self.rng.normal();
-            s.scale *= (0.5 * p.motion.scale * self.rng.normal()).exp();
+            s.scale *= (0.5 * p.motion.over(p.frame_interval).scale * self.rng.normal()).exp();
             states.push(s);
         }
         let scored = self.score(&states, self.coding_options(occlusion));

@@ -523,6 +523,14 @@ impl Targets {
         &self.params
     }
 
+    /// Sets [`TrackerParams::frame_interval`] for the tracks started from now on (the stream's
+    /// frame rate became known or changed); running tracks keep theirs.
+    pub fn set_frame_interval(&mut self, interval: f32) {
+        if interval.is_finite() && interval > 0.0 {
+            self.params.frame_interval = interval;
+        }
+    }
+
     /// Live tracks (tentative, tracking, lost).
     pub fn len(&self) -> usize {
         self.tracks.len()

@@ -1,0 +1,194 @@
+// SPDX-License-Identifier: MIT OR Apache-2.0
+//! A stream slower than the 30 frames/s the motion spreads were chosen for: boat1 (its boat
+//! turns and shrinks from 155x319 to 100x260 px over its first 30 frames) taken every third
+//! frame, as a 10 frames/s camera would give it. The core keeps the boat with
+//! `frame-interval=3` and loses it with 1; the element takes the interval from the caps'
+//! frame rate unless `tracker-params` sets it. Skipped, with a message, when the shared
+//! sequences are absent; CI always has them.
+
+use std::path::PathBuf;
+
+use gst::prelude::*;
+use gstsparsetrack::eval::metrics::summarize;
+use gstsparsetrack::eval::otb::read_results_csv;
+use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::tracking::params::frame_interval_for;
+use gstsparsetrack::tracking::{BBox, TrackerParams};
+use rayon::prelude::*;
+
+mod common;
+use common::frames;
+
+/// boat1's frames 1, 4, 7, ... and their truth, or `None` (with a message) without the data.
+fn every_third(test: &str) -> Option<(Vec<PathBuf>, Vec<Option<BBox>>)> {
+    let Some(dir) = frames::sequences_dir() else {
+        println!("SKIPPED {test}: no shared sequences (../shared/data/sequences or $SPARSETRACK_SEQUENCES)");
+        return None;
+    };
+    let seq = Sequence::open(&dir.join("boat1")).unwrap_or_else(|e| panic!("{e}"));
+    let n = seq.len().min(seq.groundtruth.len());
+    let paths = (0..n).step_by(3).map(|i| seq.frames[i].clone()).collect();
+    let truth = (0..n).step_by(3).map(|i| seq.groundtruth[i]).collect();
+    Some((paths, truth))
+}
+
+#[test]
+fn the_frame_interval_follows_the_stream_rate() {
+    assert_eq!(frame_interval_for(10.0), Some(3.0));
+    assert_eq!(frame_interval_for(15.0), Some(2.0));
+    // a faster stream keeps the spreads it was tuned with
+    assert_eq!(frame_interval_for(30.0), Some(1.0));
+    assert_eq!(frame_interval_for(60.0), Some(1.0));
+    assert_eq!(frame_interval_for(0.01), Some(100.0));
+    for unknown in [0.0, -5.0, f64::NAN, f64::INFINITY] {
+        assert_eq!(frame_interval_for(unknown), None, "{unknown}");
+    }
+    let m = TrackerParams::default().motion;
+    let k = m.over(3.0);
+    assert_eq!(
+        (k.scale, k.aspect, k.rotation, k.skew),
+        (
+            3.0 * m.scale,
+            3.0 * m.aspect,
+            3.0 * m.rotation,
+            3.0 * m.skew
+        )
+    );
+    assert_eq!(
+        (k.translation, k.translation_rel),
+        (m.translation, m.translation_rel)
+    );
+    assert_eq!(m.over(1.0), m);
+}
+
+#[test]
+fn a_ten_frames_per_second_boat_is_kept_with_its_frame_interval() {
+    let Some((paths, truth)) =
+        every_third("a_ten_frames_per_second_boat_is_kept_with_its_frame_interval")
+    else {
+        return;
+    };
+    let grey = frames::load_grey(&paths);
+    let init = truth[0].expect("first box");
+    let jobs: Vec<(f32, u64)> = [3.0, 1.0]
+        .iter()
+        .flat_map(|&k| [1u64, 2, 3].map(|s| (k, s)))
+        .collect();
+    let auc: Vec<(f32, u64, f64)> = jobs
+        .par_iter()
+        .map(|&(k, seed)| {
+            let p = TrackerParams {
+                seed,
+                threads: 1,
+                frame_interval: k,
+                ..TrackerParams::default()
+            };
+            let run = frames::track_like_element(&p, &grey, &init);
+            (k, seed, summarize(&run.boxes, &truth).auc)
+        })
+        .collect();
+    let mean = |k: f32| auc.iter().filter(|a| a.0 == k).map(|a| a.2).sum::<f64>() / 3.0;
+    for (k, seed, a) in &auc {
+        println!("boat1 every third frame, frame-interval {k}, seed {seed}: AUC {a:.3}");
+    }
+    // measured 0.798 / 0.793 / 0.793 against 0.125 / 0.140 / 0.142: at 1 the box keeps its
+    // size while the boat shrinks, and the track is lost by the twelfth frame
+    assert!(mean(3.0) >= 0.70, "{auc:?}");
+    assert!(mean(1.0) <= 0.40, "{auc:?}");
+}
+
+/// Runs `paths` through `multifilesrc ! jpegdec ! sparsetracker` at `fps` from the first box
+/// of `truth`, with `extra` properties; the boxes of the results CSV.
+fn pipeline_boxes(
+    paths: &[PathBuf],
+    truth: &[Option<BBox>],
+    fps: u32,
+    extra: &str,
+) -> Vec<Option<BBox>> {
+    let dir = tempfile::tempdir().unwrap();
+    for (i, p) in paths.iter().enumerate() {
+        std::os::unix::fs::symlink(p, dir.path().join(format!("{:04}.jpg", i + 1))).unwrap();
+    }
+    let csv = dir.path().join("boat1.csv");
+    let b = frames::rounded_init(&truth[0].unwrap());
+    let launch = format!(
+        "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate={fps}/1 ! jpegdec \
+         ! sparsetracker init-box={},{},{},{} seed=1 results-location={} post-messages=false {extra} \
+         ! fakesink",
+        dir.path().display(),
+        b.x,
+        b.y,
+        b.w,
+        b.h,
+        csv.display()
+    );
+    run_to_eos(&launch);
+    let results = read_results_csv(&csv).unwrap();
+    assert_eq!(results.len(), paths.len());
+    results
+}
+
+fn pipeline_auc(paths: &[PathBuf], truth: &[Option<BBox>], fps: u32, extra: &str) -> f64 {
+    summarize(&pipeline_boxes(paths, truth, fps, extra), truth).auc
+}
+
+fn run_to_eos(launch: &str) {
+    let p = gst::parse::launch(launch).unwrap();
+    let bus = p.bus().unwrap();
+    p.set_state(gst::State::Playing).unwrap();
+    for m in bus.iter_timed(gst::ClockTime::from_seconds(300)) {
+        match m.view() {
+            gst::MessageView::Eos(_) => break,
+            gst::MessageView::Error(e) => panic!("{}", e.error()),
+            _ => (),
+        }
+    }
+    p.set_state(gst::State::Null).unwrap();
+}
+
+#[test]
+fn the_element_takes_the_frame_interval_from_the_caps() {
+    let Some((paths, truth)) = every_third("the_element_takes_the_frame_interval_from_the_caps")
+    else {
+        return;
+    };
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().unwrap();
+    let at_10 = pipeline_auc(&paths, &truth, 10, "");
+    // tracker-params wins over the caps
+    let forced = pipeline_auc(
+        &paths,
+        &truth,
+        10,
+        "tracker-params=\"params, frame-interval=(double)1\"",
+    );
+    let at_30 = pipeline_auc(&paths, &truth, 30, "");
+    println!("boat1 every third frame through the element: 10/1 {at_10:.3}, 10/1 with frame-interval=1 {forced:.3}, 30/1 {at_30:.3}");
+    assert!(at_10 >= 0.70, "{at_10}");
+    assert!(forced <= 0.40, "{forced}");
+    // the same frames announced at 30 frames/s are tracked as the tuned rate
+    assert!((at_30 - forced).abs() < 1e-9, "{at_30} {forced}");
+}
+
+#[test]
+fn the_paper_preset_ignores_the_frame_rate() {
+    let Some((paths, truth)) = every_third("the_paper_preset_ignores_the_frame_rate") else {
+        return;
+    };
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().unwrap();
+    // the paper's tracker as printed whatever the rate (fewer particles: CI time)
+    let (paths, truth) = (&paths[..20], &truth[..20]);
+    let paper = "preset=paper particles=100";
+    let at_10 = pipeline_boxes(paths, truth, 10, paper);
+    let at_30 = pipeline_boxes(paths, truth, 30, paper);
+    assert_eq!(at_10, at_30);
+    // and with the field set, the paper preset adapts too
+    let set = pipeline_boxes(
+        paths,
+        truth,
+        30,
+        &format!("{paper} tracker-params=\"params, frame-interval=(double)3\""),
+    );
+    assert_ne!(set, at_30);
+}
