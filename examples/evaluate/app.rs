@@ -178,6 +178,7 @@ pub fn run(opts: &Options) -> Result<Outcome, String> {
                         global_props: &opts.global_props,
                         roi_type: &opts.roi_type,
                         decoder,
+                        fps: opts.fps,
                     },
                     &bar,
                 )?;

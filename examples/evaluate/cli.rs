@@ -41,6 +41,9 @@ OPTIONS:
                           mean over seeds; cvtracker is deterministic and runs once
     --out DIR             output folder (default out/eval)
     --max-frames N        use only the first N frames of each sequence
+    --fps N               frame rate of the pipeline's caps and timestamps (default 30;
+                          sparsetracker adapts its motion to it, e.g. 10 for a
+                          sequence of every third frame)
     --roi-type NAME       ROI meta type to read (default object)
     --decoder NAME        JPEG decoder element (default: jpegdec; avdec_mjpeg for grey
                           JPEGs with subsampled luma, e.g. OTB Car4, which jpegdec 1.22
@@ -268,6 +271,8 @@ pub struct Options {
     pub seeds: Vec<u64>,
     pub out: PathBuf,
     pub max_frames: Option<usize>,
+    /// Frame rate given to the pipeline's caps and timestamps.
+    pub fps: u32,
     pub roi_type: String,
     pub decoder: Option<String>,
     pub profile: bool,
@@ -286,6 +291,7 @@ impl Default for Options {
             seeds: vec![1],
             out: PathBuf::from("out/eval"),
             max_frames: None,
+            fps: crate::app::pipeline::FPS_N as u32,
             roi_type: "object".into(),
             decoder: None,
             profile: false,
@@ -409,6 +415,13 @@ pub fn parse_args<I: IntoIterator<Item = String>>(args: I) -> Result<Command, Cl
                     return Err(CliError("--max-frames must be at least 2".into()));
                 }
                 o.max_frames = Some(n);
+            }
+            "--fps" => {
+                let v = take(&mut args)?;
+                o.fps = match v.parse::<u32>() {
+                    Ok(n) if (1..=1000).contains(&n) => n,
+                    _ => return Err(CliError(format!("bad --fps `{v}` (1-1000)"))),
+                };
             }
             "--roi-type" => o.roi_type = take(&mut args)?,
             "--decoder" => o.decoder = Some(take(&mut args)?),

@@ -203,8 +203,8 @@ struct Collected {
     frames: Vec<Option<Option<BBox>>>,
 }
 
-fn frame_duration() -> gst::ClockTime {
-    gst::ClockTime::SECOND / FPS_N as u64
+fn frame_duration(fps: u32) -> gst::ClockTime {
+    gst::ClockTime::SECOND / u64::from(fps.max(1))
 }
 
 /// Settings shared by every run on one sequence.
@@ -215,6 +215,8 @@ pub struct RunSettings<'a> {
     pub roi_type: &'a str,
     /// JPEG decoder element.
     pub decoder: &'a str,
+    /// Frame rate of the caps and timestamps (the element adapts its motion to it).
+    pub fps: u32,
 }
 
 /// Runs `spec` on the first `n` frames of `seq`.
@@ -230,6 +232,7 @@ pub fn run(
         global_props,
         roi_type,
         decoder,
+        fps,
     } = *settings;
     let init_rect = seq
         .init_box()
@@ -242,7 +245,7 @@ pub fn run(
     // on some files, e.g. OTB Car4: "Buffer passed to JPEG library is too small").
     let caps = gst::Caps::builder("image/jpeg")
         .field("parsed", true)
-        .field("framerate", gst::Fraction::new(FPS_N, 1))
+        .field("framerate", gst::Fraction::new(fps.max(1) as i32, 1))
         .build();
     let src = gst_app::AppSrc::builder()
         .caps(&caps)
@@ -268,7 +271,7 @@ pub fn run(
                     return Ok(gst::FlowSuccess::Ok);
                 };
                 let idx = buffer.pts().map(|pts| {
-                    (pts.nseconds() as f64 / frame_duration().nseconds() as f64).round() as usize
+                    (pts.nseconds() as f64 / frame_duration(fps).nseconds() as f64).round() as usize
                 });
                 let roi = buffer
                     .iter_meta::<gst_video::VideoRegionOfInterestMeta>()
@@ -307,8 +310,8 @@ pub fn run(
             let mut buf = gst::Buffer::from_mut_slice(data);
             {
                 let b = buf.get_mut().expect("new buffer is writable");
-                b.set_pts(frame_duration() * i as u64);
-                b.set_duration(frame_duration());
+                b.set_pts(frame_duration(fps) * i as u64);
+                b.set_duration(frame_duration(fps));
             }
             if src_thread.push_buffer(buf).is_err() {
                 // pipeline stopped (error or shutdown): the bus says why
