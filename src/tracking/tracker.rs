@@ -1238,13 +1238,14 @@ impl Tracker {
         let centre = self.particles.states[best];
         let cur = centre.to_box(self.w0, self.h0);
         let sigma_t = 0.25 * p.motion.translation_sigma((cur.w * cur.h).sqrt());
+        let sigma_s = 0.5 * p.motion.over(p.frame_interval).scale;
         let count = count.min(self.particles.len());
         let mut states = Vec::with_capacity(count);
         for _ in 0..count {
             let mut s = centre;
             s.cx += sigma_t * self.rng.normal();
             s.cy += sigma_t * self.rng.normal();
-            s.scale *= (0.5 * p.motion.over(p.frame_interval).scale * self.rng.normal()).exp();
+            s.scale *= (sigma_s * self.rng.normal()).exp();
             states.push(s);
         }
         let scored = self.score(&states, self.coding_options(occlusion));
