@@ -36,7 +36,12 @@ fn every_third(test: &str) -> Option<(Vec<PathBuf>, Vec<Option<BBox>>)> {
 fn the_frame_interval_follows_the_stream_rate() {
     assert_eq!(frame_interval_for(10.0), Some(3.0));
     assert_eq!(frame_interval_for(15.0), Some(2.0));
-    // a faster stream keeps the spreads it was tuned with
+    assert_eq!(frame_interval_for(20.0), Some(1.5));
+    // 24, 25 and 29.97 frames/s are tracked as 30, and a faster stream keeps the spreads it
+    // was tuned with
+    for fps in [21.0, 24.0, 25.0, 30_000.0 / 1001.0] {
+        assert_eq!(frame_interval_for(fps), Some(1.0), "{fps}");
+    }
     assert_eq!(frame_interval_for(30.0), Some(1.0));
     assert_eq!(frame_interval_for(60.0), Some(1.0));
     assert_eq!(frame_interval_for(0.01), Some(100.0));

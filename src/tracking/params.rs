@@ -100,12 +100,27 @@ pub struct MotionParams {
 /// like most UAV and OTB video, are 30 frames/s).
 pub const TUNED_FRAME_RATE: f64 = 30.0;
 
+/// Below this interval a stream keeps the tuned spreads: 24, 25 and 29.97 frames/s are
+/// tracked as 30. On the 30 frames/s sequences an interval of 1.2 (what 25 frames/s would get)
+/// measured 0.656 against 0.662 over nine seeds (person11 and S0601 lose a seed each to the
+/// wider search of shapes), so a change of 20 % between frames is left to the tuned spreads.
+pub const MIN_STREAM_INTERVAL: f64 = 1.5;
+
 /// The [`TrackerParams::frame_interval`] for a stream of `fps` frames per second: the tuned
-/// rate over `fps`, never below 1 (a faster stream keeps the spreads it was tuned with, which
-/// are then wide enough), at most 100; `None` for an unknown or variable rate (0 or not a
-/// number), which keeps the parameter as set.
+/// rate over `fps` (3 at 10 frames/s, 1.5 at 20), at most 100; 1 above 20 frames/s (below
+/// [`MIN_STREAM_INTERVAL`]; a faster stream keeps the spreads it was tuned with, which are then
+/// wide enough); `None` for an unknown or variable rate (0 or not a number), which keeps the
+/// parameter as set.
 pub fn frame_interval_for(fps: f64) -> Option<f32> {
-    (fps.is_finite() && fps > 0.0).then(|| (TUNED_FRAME_RATE / fps).clamp(1.0, 100.0) as f32)
+    if !(fps.is_finite() && fps > 0.0) {
+        return None;
+    }
+    let k = TUNED_FRAME_RATE / fps;
+    Some(if k < MIN_STREAM_INTERVAL {
+        1.0
+    } else {
+        k.min(100.0) as f32
+    })
 }
 
 impl MotionParams {
@@ -802,7 +817,7 @@ declare_params! {
     "particles" => particles: usize [1, 100_000], "Candidate boxes scored per frame; more search better and cost time in proportion", "P, Table III";
     "threads" => threads: usize [0, 256], "Threads scoring the candidates; 0 = one per core, shared with other elements; results do not depend on it", "";
     "seed" => seed: u64 [0, u64::MAX], "Seed of the random numbers; the same seed on the same input gives the same boxes", "";
-    "frame-interval" => frame_interval: f32 [0.1, 100], "Frames of a 30 frames/s video between two frames given to the tracker (3 at 10 frames/s): the candidates' changes of size and shape, the scale prior and the scale filter's limit grow with it. With the uav preset the element sets it from the caps' frame rate (30 / fps, at least 1) unless given here", "";
+    "frame-interval" => frame_interval: f32 [0.1, 100], "Frames of a 30 frames/s video between two frames given to the tracker (3 at 10 frames/s): the candidates' changes of size and shape, the scale prior and the scale filter's limit grow with it. With the uav preset the element sets it from the caps' frame rate (30 / fps at 20 frames/s or less, else 1) unless given here", "";
     "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side²";
     "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
     "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";
