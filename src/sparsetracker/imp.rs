@@ -1907,11 +1907,11 @@ impl VideoFilterImpl for SparseTracker {
             }
             state.info = Some(in_info.clone());
             // tracks started from now on move as far as this stream's frame rate asks
-            if let (Some(k), Some(m)) = (interval, state.multi.as_mut()) {
-                m.targets.set_frame_interval(k);
-            }
             if let Some(k) = interval {
                 gst::debug!(CAT, imp = self, "frame interval {k} (30 frames/s = 1)");
+                if let Some(m) = state.multi.as_mut() {
+                    m.targets.set_frame_interval(k);
+                }
             }
         }
         self.requests.lock().unwrap().frame_size = Some((nw, nh));

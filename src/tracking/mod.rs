@@ -45,5 +45,5 @@ mod update;
 pub use error::TrackerError;
 pub use geometry::{BBox, Pose};
 pub use image::{LumaData, LumaView};
-pub use params::{Extensions, Model, MotionParams, Preset, TrackerParams};
+pub use params::{Extensions, Model, MotionParams, PerFrame, Preset, TrackerParams};
 pub use tracker::{build_pool, StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};

@@ -123,6 +123,33 @@ pub fn frame_interval_for(fps: f64) -> Option<f32> {
     })
 }
 
+/// What [`TrackerParams::frame_interval`] changes, in one place: the random walk's spreads
+/// ([`MotionParams::over`]), the scale prior's spread (in proportion) and the scale filter's
+/// per-frame limit (compounded over the interval).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerFrame {
+    /// The random walk's spreads between two tracked frames.
+    pub motion: MotionParams,
+    /// The scale prior's spread of the log-scale change between two tracked frames.
+    pub scale_prior: f32,
+    /// The largest scale change between two tracked frames the scale filter may make.
+    pub scale_filter_limit: f32,
+}
+
+impl TrackerParams {
+    /// The per-frame spreads and limits for this [`frame_interval`](Self::frame_interval)
+    /// (at 1, the parameters' own values, bit for bit).
+    pub fn per_frame(&self) -> PerFrame {
+        let n = self.frame_interval;
+        let limit = self.extensions.scale_filter_limit;
+        PerFrame {
+            motion: self.motion.over(n),
+            scale_prior: self.extensions.scale_prior * n,
+            scale_filter_limit: if n == 1.0 { limit } else { limit.powf(n) },
+        }
+    }
+}
+
 impl MotionParams {
     /// The spreads for `interval` frames between two tracked frames (see
     /// [`TrackerParams::frame_interval`]): the shape's spreads (scale, aspect, rotation,
@@ -199,7 +226,7 @@ pub struct TrackerParams {
     pub motion: MotionParams,
     /// How many frames of that video (30 frames/s) pass between two frames given to the
     /// tracker: 3 for a 10 frames/s stream. The shape's spreads, the scale prior and the scale
-    /// filter's per-frame limit grow with it (see [`MotionParams::over`]); 1 = as tuned.
+    /// filter's per-frame limit grow with it (see [`TrackerParams::per_frame`]); 1 = as tuned.
     pub frame_interval: f32,
     /// Seed of the tracker's random stream (particles and template sampling).
     pub seed: u64,

@@ -691,7 +691,7 @@ impl Tracker {
         let widen = if lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
         self.particles.propagate(
-            &p.motion.over(p.frame_interval),
+            &p.per_frame().motion,
             (cur.w * cur.h).sqrt(),
             widen,
             self.velocity(),
@@ -1128,10 +1128,10 @@ impl Tracker {
     /// the box, scores lower).
     fn scale_from_filter(&mut self, best: Pose, cur: BBox) -> Pose {
         let ext = &self.params.extensions;
-        let (limit, margin) = (ext.scale_filter_limit, ext.scale_filter_margin);
-        // the limit is per frame of the tuned rate: over n of them it compounds
-        let n = self.params.frame_interval;
-        let limit = if n == 1.0 { limit } else { limit.powf(n) };
+        let (limit, margin) = (
+            self.params.per_frame().scale_filter_limit,
+            ext.scale_filter_margin,
+        );
         // nothing to size while lost: the box is on background, and a size drifted there
         // slows the reacquisition
         if self.track_state == TrackState::Lost || cur.w.min(cur.h) < ext.scale_filter_min_size {
@@ -1218,7 +1218,7 @@ impl Tracker {
         let sigma = self.params.motion.translation_sigma((cur.w * cur.h).sqrt()) * e.position_prior;
         LogPrior {
             scale: self.state.scale,
-            scale_sigma: e.scale_prior * self.params.frame_interval,
+            scale_sigma: self.params.per_frame().scale_prior,
             centre: self.predicted_centre(),
             position_sigma: sigma,
         }
@@ -1238,7 +1238,7 @@ impl Tracker {
         let centre = self.particles.states[best];
         let cur = centre.to_box(self.w0, self.h0);
         let sigma_t = 0.25 * p.motion.translation_sigma((cur.w * cur.h).sqrt());
-        let sigma_s = 0.5 * p.motion.over(p.frame_interval).scale;
+        let sigma_s = 0.5 * p.per_frame().motion.scale;
         let count = count.min(self.particles.len());
         let mut states = Vec::with_capacity(count);
         for _ in 0..count {
