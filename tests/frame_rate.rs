@@ -3,7 +3,8 @@
 //! turns and shrinks from 155x319 to 100x260 px over its first 30 frames) taken every third
 //! frame, as a 10 frames/s camera would give it. The core keeps the boat with
 //! `frame-interval=3` and loses it with 1; the element takes the interval from the caps'
-//! frame rate unless `tracker-params` sets it. Skipped, with a message, when the shared
+//! frame rate unless `tracker-params` sets it, and from the gap between two buffers'
+//! timestamps when frames were dropped upstream. Skipped, with a message, when the shared
 //! sequences are absent; CI always has them.
 
 use std::path::PathBuf;
@@ -12,7 +13,7 @@ use gst::prelude::*;
 use gstsparsetrack::eval::metrics::summarize;
 use gstsparsetrack::eval::otb::read_results_csv;
 use gstsparsetrack::eval::Sequence;
-use gstsparsetrack::tracking::params::frame_interval_for;
+use gstsparsetrack::tracking::params::{frame_interval_for, frame_interval_for_gap};
 use gstsparsetrack::tracking::{BBox, TrackerParams};
 use rayon::prelude::*;
 
@@ -64,6 +65,22 @@ fn the_frame_interval_follows_the_stream_rate() {
         (m.translation, m.translation_rel)
     );
     assert_eq!(m.over(1.0), m);
+}
+
+#[test]
+fn the_frame_interval_follows_the_gap_between_buffers() {
+    assert_eq!(frame_interval_for_gap(0.1), Some(3.0));
+    assert_eq!(frame_interval_for_gap(1.0 / 15.0), Some(2.0));
+    // a regular gap of a 25 or 30 frames/s stream, or jitter, is the tuned rate
+    for secs in [1.0 / 30.0, 0.04, 0.045] {
+        assert_eq!(frame_interval_for_gap(secs), Some(1.0), "{secs}");
+    }
+    assert_eq!(frame_interval_for_gap(0.05), Some(1.5));
+    // a stall is re-detection's work: at most MAX_GAP_INTERVAL
+    assert_eq!(frame_interval_for_gap(5.0), Some(10.0));
+    for bad in [0.0, -0.1, f64::NAN, f64::INFINITY] {
+        assert_eq!(frame_interval_for_gap(bad), None, "{bad}");
+    }
 }
 
 #[test]
@@ -138,7 +155,10 @@ fn pipeline_auc(paths: &[PathBuf], truth: &[Option<BBox>], fps: u32, extra: &str
 }
 
 fn run_to_eos(launch: &str) {
-    let p = gst::parse::launch(launch).unwrap();
+    run_pipeline_to_eos(gst::parse::launch(launch).unwrap());
+}
+
+fn run_pipeline_to_eos(p: gst::Element) {
     let bus = p.bus().unwrap();
     p.set_state(gst::State::Playing).unwrap();
     for m in bus.iter_timed(gst::ClockTime::from_seconds(300)) {
@@ -196,4 +216,82 @@ fn the_paper_preset_ignores_the_frame_rate() {
         &format!("{paper} tracker-params=\"params, frame-interval=(double)3\""),
     );
     assert_ne!(set, at_30);
+}
+
+#[test]
+fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
+    let Some((kept, truth)) =
+        every_third("dropped_frames_widen_the_frame_interval_from_the_timestamps")
+    else {
+        return;
+    };
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().unwrap();
+    // every frame of boat1 at 30 frames/s, two of every three dropped before the element (a
+    // live source that loses frames): the caps say 30/1, the timestamps 100 ms apart
+    let dir = frames::sequences_dir().unwrap();
+    let seq = Sequence::open(&dir.join("boat1")).unwrap();
+    let all = &seq.frames[..(3 * kept.len() - 2).min(seq.frames.len())];
+    // `corrupt`: the two frames are flagged CORRUPTED instead (a decoder's concealed frames,
+    // which the element skips), so the gap is between the buffers it tracked
+    let run = |extra: &str, corrupt: bool| {
+        let tmp = tempfile::tempdir().unwrap();
+        for (i, p) in all.iter().enumerate() {
+            std::os::unix::fs::symlink(p, tmp.path().join(format!("{:04}.jpg", i + 1))).unwrap();
+        }
+        let csv = tmp.path().join("boat1.csv");
+        let b = frames::rounded_init(&truth[0].unwrap());
+        let launch = format!(
+            "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec \
+             ! identity name=drop ! sparsetracker init-box={},{},{},{} seed=1 \
+             results-location={} post-messages=false {extra} ! fakesink",
+            tmp.path().display(),
+            b.x,
+            b.y,
+            b.w,
+            b.h,
+            csv.display()
+        );
+        let p = gst::parse::launch(&launch).unwrap();
+        let bin = p.clone().downcast::<gst::Bin>().unwrap();
+        let pad = bin.by_name("drop").unwrap().static_pad("src").unwrap();
+        let n = std::sync::atomic::AtomicU64::new(0);
+        pad.add_probe(gst::PadProbeType::BUFFER, move |_, info| {
+            if n.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                .is_multiple_of(3)
+            {
+                gst::PadProbeReturn::Ok
+            } else if corrupt {
+                if let Some(buf) = info.buffer_mut() {
+                    buf.make_mut().set_flags(gst::BufferFlags::CORRUPTED);
+                }
+                gst::PadProbeReturn::Ok
+            } else {
+                gst::PadProbeReturn::Drop
+            }
+        });
+        run_pipeline_to_eos(p);
+        let boxes = read_results_csv(&csv).unwrap();
+        // a skipped buffer has its row too: the tracked ones are every third
+        let boxes: Vec<_> = if corrupt {
+            assert_eq!(boxes.len(), all.len());
+            boxes.into_iter().step_by(3).collect()
+        } else {
+            boxes
+        };
+        assert_eq!(boxes.len(), kept.len());
+        boxes
+    };
+    let dropped = run("", false);
+    let ignored = run("tracker-params=\"params, frame-interval=(double)1\"", false);
+    let auc = summarize(&dropped, &truth).auc;
+    let auc_ignored = summarize(&ignored, &truth).auc;
+    println!("boat1 with two of three frames dropped at 30/1: {auc:.3}; with frame-interval=1 {auc_ignored:.3}");
+    // as the same frames announced at 10/1 (0.796 in the test above), and lost without
+    assert!(auc >= 0.70, "{auc}");
+    assert!(auc_ignored <= 0.40, "{auc_ignored}");
+    // the timestamps say what the 10/1 caps say: the same boxes
+    assert_eq!(dropped, pipeline_boxes(&kept, &truth, 10, ""));
+    // and frames the element skips itself count as dropped
+    assert_eq!(run("", true), dropped);
 }

@@ -181,6 +181,9 @@ struct State {
     /// A request that arrived on a skipped buffer, kept for the first tracked one.
     deferred: Option<Request>,
     frame: u64,
+    /// The timestamp of the last buffer given to the tracker, for the gap to the next one
+    /// (`None` after a flush, a new segment or a discontinuity).
+    last_pts: Option<gst::ClockTime>,
     stream_id: Option<String>,
     scratch: frame::Scratch,
     results: Option<ResultsWriter>,
@@ -210,6 +213,7 @@ impl State {
             reinit: None,
             deferred: None,
             frame: 0,
+            last_pts: None,
             stream_id: None,
             scratch: frame::Scratch::default(),
             results: None,
@@ -598,6 +602,8 @@ impl SparseTracker {
             out.report.skipped = Some(reason);
             return Ok(out);
         }
+        // the time since the last tracked buffer sets how far the target's shape may move
+        let interval = self.buffer_interval(state, settings, buf);
 
         let vframe =
             gst_video::VideoFrameRef::from_buffer_ref_readable(buf, &info).map_err(|_| {
@@ -615,6 +621,9 @@ impl SparseTracker {
             gst::FlowError::Error
         })?;
 
+        if let (Some(k), Some(m)) = (interval, state.multi.as_mut()) {
+            m.targets.set_frame_interval(k);
+        }
         if state.multi.is_some() {
             self.track_multi(state, settings, buf, &luma, request, times, &mut out);
             drop(vframe);
@@ -646,6 +655,9 @@ impl SparseTracker {
         if output.is_none() {
             // no new target (or a refused one: the current track goes on)
             if let Some(t) = state.tracker.as_mut() {
+                if let Some(k) = interval {
+                    t.set_frame_interval(k);
+                }
                 let fault = self.fault_injected(settings, state.frame);
                 match guarded(|| {
                     fault();
@@ -667,6 +679,36 @@ impl SparseTracker {
             out.report.analytics = single_track_analytics(state, &out.report, times, settings);
         }
         Ok(out)
+    }
+
+    /// The `frame-interval` for this buffer from the gap to the last tracked buffer's
+    /// timestamp, or the caps' rate (see [`Settings::buffer_frame_interval`]); remembers this
+    /// buffer's timestamp for the next.
+    fn buffer_interval(
+        &self,
+        state: &mut State,
+        settings: &Settings,
+        buf: &gst::BufferRef,
+    ) -> Option<f32> {
+        let pts = buf.pts();
+        let last = std::mem::replace(&mut state.last_pts, pts);
+        let gap = match (pts, last) {
+            _ if buf.flags().contains(gst::BufferFlags::DISCONT) => None,
+            (Some(now), Some(before)) if now > before => Some((now - before).seconds_f64()),
+            _ => None,
+        };
+        let k = settings.buffer_frame_interval(state.info.as_ref(), gap);
+        if let (Some(k), Some(gap)) = (k, gap) {
+            if k > 1.0 {
+                gst::log!(
+                    CAT,
+                    imp = self,
+                    "{:.0} ms since the last frame: interval {k:.2}",
+                    gap * 1e3
+                );
+            }
+        }
+        k
     }
 
     /// A caps change left the tracker in the old geometry: re-initialise at the scaled box.
@@ -1736,9 +1778,16 @@ impl BaseTransformImpl for SparseTracker {
     fn sink_event(&self, event: gst::Event) -> bool {
         let mut reset = None;
         match event.view() {
+            gst::EventView::Segment(_) => {
+                // timestamps of a new segment are not comparable with the last one's
+                if let Some(state) = self.state.lock().unwrap().as_mut() {
+                    state.last_pts = None;
+                }
+            }
             gst::EventView::FlushStop(_) => {
                 let init_box = self.settings.lock().unwrap().init_box;
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
+                    state.last_pts = None;
                     // policy: re-initialise from the last reported box (same track id), or from
                     // init-box when there is none; no motion prior crosses the flush
                     let multi_tracks = state.multi.as_ref().map(|m| !m.targets.is_empty());
@@ -1770,6 +1819,7 @@ impl BaseTransformImpl for SparseTracker {
                         state.reinit =
                             init_box.map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
                         state.upstream = Upstream::Unknown;
+                        state.last_pts = None;
                     }
                     state.stream_id = Some(id);
                 }

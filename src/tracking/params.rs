@@ -123,6 +123,24 @@ pub fn frame_interval_for(fps: f64) -> Option<f32> {
     })
 }
 
+/// The longest gap between two buffers, in 30 frames/s frames, that
+/// [`frame_interval_for_gap`] follows: past a third of a second (a stalled live source, a
+/// paused capture) the target may be anywhere, which is re-detection's work, and shape spreads
+/// ten times the tuned ones would only scatter the candidates.
+pub const MAX_GAP_INTERVAL: f32 = 10.0;
+
+/// The [`TrackerParams::frame_interval`] for one frame that follows the previous one by
+/// `secs` seconds of stream time (two buffers' timestamps): as [`frame_interval_for`] at the
+/// rate `1 / secs`, at most [`MAX_GAP_INTERVAL`]. A 30 frames/s stream that dropped two frames
+/// (a gap of 100 ms) gives 3 for that frame; a regular gap gives what the caps' rate gives.
+/// `None` for a gap that is not positive and finite (timestamps out of order).
+pub fn frame_interval_for_gap(secs: f64) -> Option<f32> {
+    if !(secs.is_finite() && secs > 0.0) {
+        return None;
+    }
+    frame_interval_for(1.0 / secs).map(|k| k.min(MAX_GAP_INTERVAL))
+}
+
 /// What [`TrackerParams::frame_interval`] changes, in one place: the random walk's spreads
 /// ([`MotionParams::over`]), the scale prior's spread (in proportion) and the scale filter's
 /// per-frame limit (compounded over the interval).
@@ -844,7 +862,7 @@ declare_params! {
     "particles" => particles: usize [1, 100_000], "Candidate boxes scored per frame; more search better and cost time in proportion", "P, Table III";
     "threads" => threads: usize [0, 256], "Threads scoring the candidates; 0 = one per core, shared with other elements; results do not depend on it", "";
     "seed" => seed: u64 [0, u64::MAX], "Seed of the random numbers; the same seed on the same input gives the same boxes", "";
-    "frame-interval" => frame_interval: f32 [0.1, 100], "Frames of a 30 frames/s video between two frames given to the tracker (3 at 10 frames/s): the candidates' changes of size and shape, the scale prior and the scale filter's limit grow with it. With the uav preset the element sets it from the caps' frame rate (30 / fps at 20 frames/s or less, else 1) unless given here", "";
+    "frame-interval" => frame_interval: f32 [0.1, 100], "Frames of a 30 frames/s video between two frames given to the tracker (3 at 10 frames/s): the candidates' changes of size and shape, the scale prior and the scale filter's limit grow with it. With the uav preset the element sets it for each buffer from the gap to the last tracked buffer's timestamp, or the caps' frame rate (30 / fps at 20 frames/s or less, else 1), unless given here", "";
     "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side²";
     "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
     "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";

@@ -566,6 +566,23 @@ impl Tracker {
         }
     }
 
+    /// Sets [`TrackerParams::frame_interval`] for the frames from the next one on: the
+    /// time since the previous frame, in 30 frames/s frames (see
+    /// [`frame_interval_for_gap`](super::params::frame_interval_for_gap)). A value outside
+    /// the parameter's range [0.1, 100] (or not a number) is ignored and returns false.
+    pub fn set_frame_interval(&mut self, interval: f32) -> bool {
+        let ok = Self::valid_frame_interval(interval);
+        if ok {
+            self.params.frame_interval = interval;
+        }
+        ok
+    }
+
+    /// True for a [`TrackerParams::frame_interval`] in the parameter's range.
+    pub fn valid_frame_interval(interval: f32) -> bool {
+        (0.1..=100.0).contains(&interval)
+    }
+
     /// Tracks the target into `frame` (Algorithm 3, lines 4-16).
     ///
     /// A frame smaller than [`MIN_FRAME_SIDE`] on either side is not searched: the output

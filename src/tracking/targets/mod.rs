@@ -523,11 +523,16 @@ impl Targets {
         &self.params
     }
 
-    /// Sets [`TrackerParams::frame_interval`] for the tracks started from now on (the stream's
-    /// frame rate became known or changed); running tracks keep theirs.
+    /// Sets [`TrackerParams::frame_interval`] for every track, running or started from now
+    /// on (the stream's frame rate became known or changed, or the gap since the last buffer
+    /// says frames were dropped); a value out of the parameter's range is ignored.
     pub fn set_frame_interval(&mut self, interval: f32) {
-        if interval.is_finite() && interval > 0.0 {
-            self.params.frame_interval = interval;
+        if !Tracker::valid_frame_interval(interval) {
+            return;
+        }
+        self.params.frame_interval = interval;
+        for t in self.tracks.iter_mut().filter_map(|t| t.tracker.as_mut()) {
+            t.set_frame_interval(interval);
         }
     }
 
@@ -1223,6 +1228,47 @@ mod tests {
             },
         ] {
             assert!(matches!(bad.validate(), Err(TargetsError::Config { .. })));
+        }
+    }
+
+    #[test]
+    fn the_frame_interval_reaches_running_tracks() {
+        // a textured square on a flat frame, one track started on it
+        let (w, h) = (96usize, 96usize);
+        let px: Vec<u8> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                if (32..64).contains(&x) && (32..64).contains(&y) {
+                    (40 + (x * 7 + y * 13) % 160) as u8
+                } else {
+                    100
+                }
+            })
+            .collect();
+        let frame = LumaView::from_u8(&px, w, h, w).unwrap();
+        let params = TrackerParams {
+            particles: 50,
+            threads: 1,
+            ..TrackerParams::default()
+        };
+        let mut t = Targets::new(params, TargetsConfig::default()).unwrap();
+        t.add_target(BBox::new(32.0, 32.0, 32.0, 32.0)).unwrap();
+        t.update(&frame, &[], FrameTimes::default());
+        let intervals = |t: &Targets| -> Vec<f32> {
+            t.tracks
+                .iter()
+                .filter_map(|k| k.tracker.as_ref())
+                .map(|k| k.params().frame_interval)
+                .collect()
+        };
+        assert_eq!(intervals(&t), vec![1.0]);
+        t.set_frame_interval(3.0);
+        assert_eq!(intervals(&t), vec![3.0]);
+        assert_eq!(t.params().frame_interval, 3.0);
+        // out of the parameter's range: nothing changes
+        for bad in [0.0, f32::NAN, 1000.0] {
+            t.set_frame_interval(bad);
+            assert_eq!(intervals(&t), vec![3.0], "{bad}");
         }
     }
 }
