@@ -119,6 +119,17 @@ fn a_ten_frames_per_second_boat_is_kept_with_its_frame_interval() {
     assert!(mean(1.0) <= 0.40, "{auc:?}");
 }
 
+/// What happens to two of every three buffers between the decoder and the element.
+#[derive(Clone, Copy, PartialEq)]
+enum Thinning {
+    /// Every buffer reaches the element.
+    None,
+    /// Dropped (a live source that loses frames).
+    Drop,
+    /// Flagged CORRUPTED (a decoder's concealed frames, which the element skips).
+    Corrupt,
+}
+
 /// Runs `paths` through `multifilesrc ! jpegdec ! sparsetracker` at `fps` from the first box
 /// of `truth`, with `extra` properties; the boxes of the results CSV.
 fn pipeline_boxes(
@@ -126,6 +137,18 @@ fn pipeline_boxes(
     truth: &[Option<BBox>],
     fps: u32,
     extra: &str,
+) -> Vec<Option<BBox>> {
+    thinned_pipeline_boxes(paths, truth, fps, extra, Thinning::None)
+}
+
+/// As [`pipeline_boxes`], with two of every three buffers (the first kept) thinned out before
+/// the element as `thinning` says; the CSV's rows of the buffers the element tracked.
+fn thinned_pipeline_boxes(
+    paths: &[PathBuf],
+    truth: &[Option<BBox>],
+    fps: u32,
+    extra: &str,
+    thinning: Thinning,
 ) -> Vec<Option<BBox>> {
     let dir = tempfile::tempdir().unwrap();
     for (i, p) in paths.iter().enumerate() {
@@ -135,8 +158,8 @@ fn pipeline_boxes(
     let b = frames::rounded_init(&truth[0].unwrap());
     let launch = format!(
         "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate={fps}/1 ! jpegdec \
-         ! sparsetracker init-box={},{},{},{} seed=1 results-location={} post-messages=false {extra} \
-         ! fakesink",
+         ! identity name=thin ! sparsetracker init-box={},{},{},{} seed=1 results-location={} \
+         post-messages=false {extra} ! fakesink",
         dir.path().display(),
         b.x,
         b.y,
@@ -144,18 +167,43 @@ fn pipeline_boxes(
         b.h,
         csv.display()
     );
-    run_to_eos(&launch);
+    let p = gst::parse::launch(&launch).unwrap();
+    if thinning != Thinning::None {
+        let bin = p.clone().downcast::<gst::Bin>().unwrap();
+        let pad = bin.by_name("thin").unwrap().static_pad("src").unwrap();
+        let n = std::sync::atomic::AtomicU64::new(0);
+        pad.add_probe(gst::PadProbeType::BUFFER, move |_, info| {
+            let kept = n
+                .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+                .is_multiple_of(3);
+            match thinning {
+                _ if kept => gst::PadProbeReturn::Ok,
+                Thinning::Drop => gst::PadProbeReturn::Drop,
+                _ => {
+                    if let Some(buf) = info.buffer_mut() {
+                        buf.make_mut().set_flags(gst::BufferFlags::CORRUPTED);
+                    }
+                    gst::PadProbeReturn::Ok
+                }
+            }
+        });
+    }
+    run_pipeline_to_eos(p);
     let results = read_results_csv(&csv).unwrap();
-    assert_eq!(results.len(), paths.len());
-    results
+    // a dropped buffer has no row, a skipped one has its row
+    let rows = match thinning {
+        Thinning::Drop => paths.len().div_ceil(3),
+        _ => paths.len(),
+    };
+    assert_eq!(results.len(), rows);
+    match thinning {
+        Thinning::Corrupt => results.into_iter().step_by(3).collect(),
+        _ => results,
+    }
 }
 
 fn pipeline_auc(paths: &[PathBuf], truth: &[Option<BBox>], fps: u32, extra: &str) -> f64 {
     summarize(&pipeline_boxes(paths, truth, fps, extra), truth).auc
-}
-
-fn run_to_eos(launch: &str) {
-    run_pipeline_to_eos(gst::parse::launch(launch).unwrap());
 }
 
 fn run_pipeline_to_eos(p: gst::Element) {
@@ -232,58 +280,12 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     let dir = frames::sequences_dir().unwrap();
     let seq = Sequence::open(&dir.join("boat1")).unwrap();
     let all = &seq.frames[..(3 * kept.len() - 2).min(seq.frames.len())];
-    // `corrupt`: the two frames are flagged CORRUPTED instead (a decoder's concealed frames,
-    // which the element skips), so the gap is between the buffers it tracked
-    let run = |extra: &str, corrupt: bool| {
-        let tmp = tempfile::tempdir().unwrap();
-        for (i, p) in all.iter().enumerate() {
-            std::os::unix::fs::symlink(p, tmp.path().join(format!("{:04}.jpg", i + 1))).unwrap();
-        }
-        let csv = tmp.path().join("boat1.csv");
-        let b = frames::rounded_init(&truth[0].unwrap());
-        let launch = format!(
-            "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate=30/1 ! jpegdec \
-             ! identity name=drop ! sparsetracker init-box={},{},{},{} seed=1 \
-             results-location={} post-messages=false {extra} ! fakesink",
-            tmp.path().display(),
-            b.x,
-            b.y,
-            b.w,
-            b.h,
-            csv.display()
-        );
-        let p = gst::parse::launch(&launch).unwrap();
-        let bin = p.clone().downcast::<gst::Bin>().unwrap();
-        let pad = bin.by_name("drop").unwrap().static_pad("src").unwrap();
-        let n = std::sync::atomic::AtomicU64::new(0);
-        pad.add_probe(gst::PadProbeType::BUFFER, move |_, info| {
-            if n.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-                .is_multiple_of(3)
-            {
-                gst::PadProbeReturn::Ok
-            } else if corrupt {
-                if let Some(buf) = info.buffer_mut() {
-                    buf.make_mut().set_flags(gst::BufferFlags::CORRUPTED);
-                }
-                gst::PadProbeReturn::Ok
-            } else {
-                gst::PadProbeReturn::Drop
-            }
-        });
-        run_pipeline_to_eos(p);
-        let boxes = read_results_csv(&csv).unwrap();
-        // a skipped buffer has its row too: the tracked ones are every third
-        let boxes: Vec<_> = if corrupt {
-            assert_eq!(boxes.len(), all.len());
-            boxes.into_iter().step_by(3).collect()
-        } else {
-            boxes
-        };
-        assert_eq!(boxes.len(), kept.len());
-        boxes
-    };
-    let dropped = run("", false);
-    let ignored = run("tracker-params=\"params, frame-interval=(double)1\"", false);
+    let run = |extra: &str, thinning| thinned_pipeline_boxes(all, &truth, 30, extra, thinning);
+    let dropped = run("", Thinning::Drop);
+    let ignored = run(
+        "tracker-params=\"params, frame-interval=(double)1\"",
+        Thinning::Drop,
+    );
     let auc = summarize(&dropped, &truth).auc;
     let auc_ignored = summarize(&ignored, &truth).auc;
     println!("boat1 with two of three frames dropped at 30/1: {auc:.3}; with frame-interval=1 {auc_ignored:.3}");
@@ -292,6 +294,6 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     assert!(auc_ignored <= 0.40, "{auc_ignored}");
     // the timestamps say what the 10/1 caps say: the same boxes
     assert_eq!(dropped, pipeline_boxes(&kept, &truth, 10, ""));
-    // and frames the element skips itself count as dropped
-    assert_eq!(run("", true), dropped);
+    // and frames the element skips itself (flagged CORRUPTED) count as dropped
+    assert_eq!(run("", Thinning::Corrupt), dropped);
 }
