@@ -1905,12 +1905,6 @@ impl VideoFilterImpl for SparseTracker {
     ) -> Result<(), gst::LoggableError> {
         gst::debug!(CAT, imp = self, "caps {:?}", incaps);
         let (nw, nh) = (in_info.width(), in_info.height());
-        // read before the state's lock, which is never held while taking the settings'
-        let interval = self
-            .settings
-            .lock()
-            .unwrap()
-            .stream_frame_interval(Some(in_info));
         let mut event = None;
         {
             let mut guard = self.state.lock().unwrap();
@@ -1955,14 +1949,9 @@ impl VideoFilterImpl for SparseTracker {
                 e.old_frame_size = Some((ow, oh));
                 event = Some(e);
             }
+            // the frame interval of the new rate is set with the next buffer
+            // (`buffer_interval`)
             state.info = Some(in_info.clone());
-            // tracks started from now on move as far as this stream's frame rate asks
-            if let Some(k) = interval {
-                gst::debug!(CAT, imp = self, "frame interval {k} (30 frames/s = 1)");
-                if let Some(m) = state.multi.as_mut() {
-                    m.targets.set_frame_interval(k);
-                }
-            }
         }
         self.requests.lock().unwrap().frame_size = Some((nw, nh));
         if let Some(e) = event {
