@@ -141,8 +141,23 @@ fn pipeline_boxes(
     thinned_pipeline_boxes(paths, truth, fps, extra, Thinning::None)
 }
 
+/// Track 1's boxes from a MOT Challenge CSV (`max-targets` > 1) of `frames` frames, `None` on
+/// a frame without its row.
+fn mot_track_one(csv: &std::path::Path, frames: usize) -> Vec<Option<BBox>> {
+    let mut boxes = vec![None; frames];
+    for line in std::fs::read_to_string(csv).unwrap().lines() {
+        let f: Vec<f32> = line.split(',').map(|v| v.parse().unwrap()).collect();
+        let frame = f[0] as usize;
+        if f[1] == 1.0 && (1..=frames).contains(&frame) {
+            boxes[frame - 1] = Some(BBox::new(f[2], f[3], f[4], f[5]));
+        }
+    }
+    boxes
+}
+
 /// As [`pipeline_boxes`], with two of every three buffers (the first kept) thinned out before
-/// the element as `thinning` says; the CSV's rows of the buffers the element tracked.
+/// the element as `thinning` says; the CSV's rows of the buffers the element tracked (with
+/// `max-targets` in `extra`, track 1's rows of the MOT CSV).
 fn thinned_pipeline_boxes(
     paths: &[PathBuf],
     truth: &[Option<BBox>],
@@ -189,12 +204,15 @@ fn thinned_pipeline_boxes(
         });
     }
     run_pipeline_to_eos(p);
-    let results = read_results_csv(&csv).unwrap();
     // a dropped buffer has no row, a skipped one has its row
     let rows = match thinning {
         Thinning::Drop => paths.len().div_ceil(3),
         _ => paths.len(),
     };
+    if extra.contains("max-targets") {
+        return mot_track_one(&csv, rows);
+    }
+    let results = read_results_csv(&csv).unwrap();
     assert_eq!(results.len(), rows);
     match thinning {
         Thinning::Corrupt => results.into_iter().step_by(3).collect(),
@@ -296,4 +314,17 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     assert_eq!(dropped, pipeline_boxes(&kept, &truth, 10, ""));
     // and frames the element skips itself (flagged CORRUPTED) count as dropped
     assert_eq!(run("", Thinning::Corrupt), dropped);
+    // the multi-target manager's running track takes the gap too
+    let multi = summarize(&run("max-targets=2", Thinning::Drop), &truth).auc;
+    let multi_ignored = summarize(
+        &run(
+            "max-targets=2 tracker-params=\"params, frame-interval=(double)1\"",
+            Thinning::Drop,
+        ),
+        &truth,
+    )
+    .auc;
+    println!("the same with max-targets=2, track 1: {multi:.3}; with frame-interval=1 {multi_ignored:.3}");
+    assert!(multi >= 0.70, "{multi}");
+    assert!(multi_ignored <= 0.40, "{multi_ignored}");
 }
