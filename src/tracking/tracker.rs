@@ -16,7 +16,7 @@ use super::features::Pyramid;
 use super::follow::MotionSelect;
 use super::geometry::{BBox, Pose};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
-use super::params::TrackerParams;
+use super::params::{ParamDecl, ParamValue, TrackerParams};
 use super::particles::{log_likelihood, ParticleSet};
 use super::per_thread::PerThread;
 use super::redetect::{Hold, Redetector, CANDIDATES, FACTOR};
@@ -569,7 +569,7 @@ impl Tracker {
     /// Sets [`TrackerParams::frame_interval`] for the frames from the next one on: the
     /// time since the previous frame, in 30 frames/s frames (see
     /// [`frame_interval_for_gap`](super::params::frame_interval_for_gap)). A value outside
-    /// the parameter's range [0.1, 100] (or not a number) is ignored and returns false.
+    /// the parameter's range (or not a number) is ignored and returns false.
     pub fn set_frame_interval(&mut self, interval: f32) -> bool {
         let ok = Self::valid_frame_interval(interval);
         if ok {
@@ -578,9 +578,11 @@ impl Tracker {
         ok
     }
 
-    /// True for a [`TrackerParams::frame_interval`] in the parameter's range.
+    /// True for a [`TrackerParams::frame_interval`] in the range `frame-interval` is declared
+    /// with (the one `validate` checks).
     pub fn valid_frame_interval(interval: f32) -> bool {
-        (0.1..=100.0).contains(&interval)
+        ParamDecl::find("frame-interval")
+            .is_some_and(|d| d.range.contains(ParamValue::Float(f64::from(interval))))
     }
 
     /// Tracks the target into `frame` (Algorithm 3, lines 4-16).
