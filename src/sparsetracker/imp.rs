@@ -650,7 +650,7 @@ impl SparseTracker {
         });
         let mut output = None;
         if let Some(req) = request {
-            output = self.start_track(state, settings, &luma, req, &mut out);
+            output = self.start_track(state, settings, &luma, req, interval, &mut out);
         }
         if output.is_none() {
             // no new target (or a refused one: the current track goes on)
@@ -725,17 +725,19 @@ impl SparseTracker {
     }
 
     /// Initialises a tracker for `req`, or refuses the box; the initial output when it starts.
+    /// `interval` is this buffer's frame interval (`buffer_interval`), if the element sets it.
     fn start_track(
         &self,
         state: &mut State,
         settings: &Settings,
         luma: &crate::tracking::LumaView<'_>,
         req: Request,
+        interval: Option<f32>,
         out: &mut FrameOutcome,
     ) -> Option<TrackOutput> {
         let (w, h) = state.frame_size();
         let mut params = settings.params();
-        if let Some(k) = settings.stream_frame_interval(state.info.as_ref()) {
+        if let Some(k) = interval {
             params.frame_interval = k;
         }
         let refused = |state: &mut State, out: &mut FrameOutcome, reason: String| {

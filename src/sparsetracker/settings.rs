@@ -143,7 +143,7 @@ impl Settings {
     /// [`frame_interval_for`]), unless `tracker-params` sets it, the preset is `paper` (the
     /// paper's tracker as printed, whatever the rate) or the rate is unknown (`None`: the
     /// parameter as set).
-    pub(super) fn stream_frame_interval(&self, info: Option<&gst_video::VideoInfo>) -> Option<f32> {
+    fn stream_frame_interval(&self, info: Option<&gst_video::VideoInfo>) -> Option<f32> {
         if !self.adapts_frame_interval() {
             return None;
         }
