@@ -344,6 +344,43 @@ fn the_element_with_an_init_box_writes_one_tracking_mtd_per_buffer() {
 }
 
 #[test]
+fn a_gap_buffer_repeats_the_last_tracking_mtd() {
+    let (tx, ty) = target_at(0);
+    let mut r = rig(
+        VideoFormat::Gray8,
+        EW,
+        EH,
+        &[("init-box", format!("{tx},{ty},{TS},{TS}").to_value())],
+    );
+    let mut last = Vec::new();
+    for i in 0..4 {
+        let (buf, _) = scene_buffer(&r.info, i, false);
+        r.h.push(buf).unwrap();
+        last = read_tracks(&r.h.pull().unwrap());
+    }
+    // frame 3's picture again, flagged GAP as videorate does, at frame 4's time: the same
+    // track, seen last on frame 3, with an ODMtd of its own where frame 3's was
+    let (mut buf, _) = scene_buffer(&r.info, 3, false);
+    {
+        let b = buf.get_mut().unwrap();
+        b.set_flags(gst::BufferFlags::GAP);
+        b.set_pts(gst::ClockTime::from_mseconds(4 * 33));
+    }
+    r.h.push(buf).unwrap();
+    let repeated = read_tracks(&r.h.pull().unwrap());
+    assert_eq!(repeated.len(), 1);
+    let (t, before) = (&repeated[0], &last[0]);
+    assert_eq!(
+        (t.id, t.lost, t.first_seen, t.last_seen),
+        (before.id, before.lost, before.first_seen, running_time(3))
+    );
+    let (od, before_od) = (t.od.unwrap(), before.od.unwrap());
+    assert_eq!((od.1, od.2, od.3), (before_od.1, before_od.2, before_od.3));
+    let c = drain(&r.bus);
+    assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
+}
+
+#[test]
 fn an_idle_element_is_seeded_by_the_most_confident_object_of_the_classes() {
     let mut r = rig(
         VideoFormat::Gray8,

@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Stream events while tracking and while lost: caps renegotiation (size up and down, every
 //! format change), flushing seeks, segment seeks, reverse playback, a new STREAM_START, GAP,
-//! buffers without PTS or with DISCONT, CORRUPTED buffers, EOS before any box.
+//! buffers without PTS or with DISCONT, CORRUPTED buffers, GAP buffers (videorate's repeats),
+//! EOS before any box.
 
 mod element_support;
 
@@ -189,6 +190,66 @@ fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
     let last = c.frames.last().unwrap();
     assert_eq!(last.state, SparseTrackerState::Tracking);
     assert!(centre_err(last, 7) < 5.0, "{last:?}");
+}
+
+/// The scene of frame `i` flagged GAP, as `videorate` repeats a picture, at frame `at`'s PTS.
+fn repeat_of(r: &Rig, i: u32, at: u64) -> gst::Buffer {
+    let (tx, ty) = target_at(i);
+    let mut b = buffer(&r.info, &scene(W, H, tx, ty, TS), at);
+    b.get_mut().unwrap().set_flags(gst::BufferFlags::GAP);
+    b
+}
+
+#[test]
+fn gap_buffers_repeat_the_last_boxes_untracked() {
+    for max_targets in [1u32, 2] {
+        let mut r = rig(
+            VideoFormat::Gray8,
+            W,
+            H,
+            &[
+                ("init-box", boxed(&init_box_for(0))),
+                ("draw", true.to_value()),
+                ("max-targets", max_targets.to_value()),
+            ],
+        );
+        // before any target there is nothing to repeat, and init-box waits for a real frame
+        r.h.push(repeat_of(&r, 0, 0)).unwrap();
+        assert!(rois(&r.h.pull().unwrap(), W, H).is_empty());
+        r.push_scene(0);
+        let tracked = r.push_scene(1);
+        // frame 1's picture again (videorate's duplicate), then frame 3 two frames later
+        r.h.push(repeat_of(&r, 1, 2)).unwrap();
+        let repeated = r.h.pull().unwrap();
+        let last = r.push_scene(3);
+        let c = drain(&r.bus);
+        assert_eq!(c.errors.len(), 0);
+        let (first, before, gap, after) = (&c.frames[0], &c.frames[2], &c.frames[3], &c.frames[4]);
+        assert_eq!(first.skipped, Some(SkipReason::Gap));
+        assert_eq!((first.state, first.bbox), (SparseTrackerState::Idle, None));
+        // the repeat carries the boxes, metas and drawing of the picture it repeats
+        assert_eq!(
+            gap.skipped,
+            Some(SkipReason::Gap),
+            "max-targets {max_targets}"
+        );
+        assert_eq!((gap.bbox, gap.state), (before.bbox, before.state));
+        assert!(gap.bbox.is_some());
+        assert_eq!(gap.targets, before.targets);
+        let roi = rois(&repeated, W, H);
+        assert_eq!(roi.len(), 1);
+        assert_eq!(roi, rois(&tracked, W, H));
+        assert_eq!(
+            repeated.map_readable().unwrap().as_slice(),
+            tracked.map_readable().unwrap().as_slice(),
+            "the same box drawn"
+        );
+        // and the next picture is tracked, two frames on
+        assert_eq!(after.skipped, None);
+        assert!(centre_err(after, 3) < 5.0, "{after:?}");
+        assert_eq!(rois(&last, W, H).len(), 1);
+        assert!(c.events_of(TrackerEventKind::Lost).is_empty());
+    }
 }
 
 #[test]

@@ -119,15 +119,18 @@ fn a_ten_frames_per_second_boat_is_kept_with_its_frame_interval() {
     assert!(mean(1.0) <= 0.40, "{auc:?}");
 }
 
-/// What happens to two of every three buffers between the decoder and the element.
+/// What happens to the stream between the decoder and the element.
 #[derive(Clone, Copy, PartialEq)]
 enum Thinning {
     /// Every buffer reaches the element.
     None,
-    /// Dropped (a live source that loses frames).
+    /// Two of every three buffers dropped (a live source that loses frames).
     Drop,
-    /// Flagged CORRUPTED (a decoder's concealed frames, which the element skips).
+    /// Two of every three buffers flagged CORRUPTED (a decoder's concealed frames, which the
+    /// element skips).
     Corrupt,
+    /// `videorate` brings the stream to 30 frames/s by repeating pictures, which it flags GAP.
+    Videorate,
 }
 
 /// Runs `paths` through `multifilesrc ! jpegdec ! sparsetracker` at `fps` from the first box
@@ -155,9 +158,11 @@ fn mot_track_one(csv: &std::path::Path, frames: usize) -> Vec<Option<BBox>> {
     boxes
 }
 
-/// As [`pipeline_boxes`], with two of every three buffers (the first kept) thinned out before
-/// the element as `thinning` says; the CSV's rows of the buffers the element tracked (with
-/// `max-targets` in `extra`, track 1's rows of the MOT CSV).
+/// As [`pipeline_boxes`], with the stream thinned out (the first of every three buffers kept)
+/// or repeated before the element as `thinning` says; the CSV's rows of the buffers that hold
+/// a picture of `paths` for the first time (with `max-targets` in `extra`, track 1's rows of
+/// the MOT CSV). With `videorate`, checks that every repeated picture carries the boxes of the
+/// row before it.
 fn thinned_pipeline_boxes(
     paths: &[PathBuf],
     truth: &[Option<BBox>],
@@ -173,9 +178,13 @@ fn thinned_pipeline_boxes(
     let b = frames::rounded_init(&truth[0].unwrap());
     let launch = format!(
         "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate={fps}/1 ! jpegdec \
-         ! identity name=thin ! sparsetracker init-box={},{},{},{} seed=1 results-location={} \
-         post-messages=false {extra} ! fakesink",
+         {} ! identity name=thin ! sparsetracker init-box={},{},{},{} seed=1 \
+         results-location={} post-messages=false {extra} ! fakesink",
         dir.path().display(),
+        match thinning {
+            Thinning::Videorate => "! videorate ! video/x-raw,framerate=30/1",
+            _ => "",
+        },
         b.x,
         b.y,
         b.w,
@@ -183,40 +192,66 @@ fn thinned_pipeline_boxes(
         csv.display()
     );
     let p = gst::parse::launch(&launch).unwrap();
+    // the buffers (from 0) that are not repeats, as the element's rows
+    let fresh = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     if thinning != Thinning::None {
         let bin = p.clone().downcast::<gst::Bin>().unwrap();
         let pad = bin.by_name("thin").unwrap().static_pad("src").unwrap();
-        let n = std::sync::atomic::AtomicU64::new(0);
+        let n = std::sync::atomic::AtomicUsize::new(0);
+        let fresh = fresh.clone();
         pad.add_probe(gst::PadProbeType::BUFFER, move |_, info| {
-            let kept = n
-                .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
-                .is_multiple_of(3);
+            let i = n.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(buf) = info.buffer_mut() else {
+                return gst::PadProbeReturn::Ok;
+            };
             match thinning {
-                _ if kept => gst::PadProbeReturn::Ok,
+                Thinning::Videorate => {
+                    if !buf.flags().contains(gst::BufferFlags::GAP) {
+                        fresh.lock().unwrap().push(i);
+                    }
+                    gst::PadProbeReturn::Ok
+                }
+                _ if i.is_multiple_of(3) => gst::PadProbeReturn::Ok,
                 Thinning::Drop => gst::PadProbeReturn::Drop,
                 _ => {
-                    if let Some(buf) = info.buffer_mut() {
-                        buf.make_mut().set_flags(gst::BufferFlags::CORRUPTED);
-                    }
+                    buf.make_mut().set_flags(gst::BufferFlags::CORRUPTED);
                     gst::PadProbeReturn::Ok
                 }
             }
         });
     }
     run_pipeline_to_eos(p);
+    let fresh = std::mem::take(&mut *fresh.lock().unwrap());
     // a dropped buffer has no row, a skipped one has its row
     let rows = match thinning {
         Thinning::Drop => paths.len().div_ceil(3),
+        Thinning::Videorate => {
+            assert_eq!(fresh.len(), paths.len(), "{fresh:?}");
+            fresh.last().unwrap() + 1
+        }
         _ => paths.len(),
     };
-    if extra.contains("max-targets") {
-        return mot_track_one(&csv, rows);
-    }
-    let results = read_results_csv(&csv).unwrap();
-    assert_eq!(results.len(), rows);
+    let all = if extra.contains("max-targets") {
+        mot_track_one(&csv, rows)
+    } else {
+        read_results_csv(&csv).unwrap()
+    };
+    assert!(all.len() >= rows, "{} rows, {rows} expected", all.len());
     match thinning {
-        Thinning::Corrupt => results.into_iter().step_by(3).collect(),
-        _ => results,
+        Thinning::Corrupt => all.into_iter().step_by(3).collect(),
+        Thinning::Videorate => {
+            // a repeated picture is where the last boxes were found
+            for (i, b) in all.iter().enumerate().skip(1) {
+                if !fresh.contains(&i) {
+                    assert_eq!(*b, all[i - 1], "row {}", i + 1);
+                }
+            }
+            fresh.iter().map(|&i| all[i]).collect()
+        }
+        _ => {
+            assert_eq!(all.len(), rows);
+            all
+        }
     }
 }
 
@@ -327,4 +362,28 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     println!("the same with max-targets=2, track 1: {multi:.3}; with frame-interval=1 {multi_ignored:.3}");
     assert!(multi >= 0.70, "{multi}");
     assert!(multi_ignored <= 0.40, "{multi_ignored}");
+}
+
+#[test]
+fn videorate_repeats_carry_the_last_boxes_and_widen_the_frame_interval() {
+    let Some((paths, truth)) =
+        every_third("videorate_repeats_carry_the_last_boxes_and_widen_the_frame_interval")
+    else {
+        return;
+    };
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().unwrap();
+    // boat1's frames at 10/1 brought to 30/1 by videorate, which repeats each picture two or
+    // three times and flags the repeats GAP: the element skips them (so the next picture's
+    // gap counts them) and gives them the boxes of the picture they repeat (checked row by
+    // row in thinned_pipeline_boxes)
+    let repeated = thinned_pipeline_boxes(&paths, &truth, 10, "", Thinning::Videorate);
+    let auc = summarize(&repeated, &truth).auc;
+    let at_10 = pipeline_auc(&paths, &truth, 10, "");
+    println!("boat1 at 10/1 through videorate to 30/1: {auc:.3} ({at_10:.3} without videorate)");
+    // videorate shows the second picture a frame early (the first gap is 2 frames, then 3):
+    // not bit for bit the 10/1 boxes (measured 0.793 against 0.796), but as good. Tracking
+    // the repeats as frames instead gives 0.808 here, but 0.490 against 0.524 over ten
+    // sequences (docs/RESULTS.md, update 16): truck2 loses its truck on all three seeds
+    assert!(auc >= 0.70 && (auc - at_10).abs() <= 0.03, "{auc} {at_10}");
 }

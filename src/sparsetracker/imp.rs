@@ -180,6 +180,9 @@ struct State {
     reinit: Option<Request>,
     /// A request that arrived on a skipped buffer, kept for the first tracked one.
     deferred: Option<Request>,
+    /// The report of the last tracked buffer, repeated on GAP buffers (`videorate`'s
+    /// duplicates); `None` after a reset or a size change.
+    last_report: Option<FrameReport>,
     frame: u64,
     /// The timestamp of the last buffer given to the tracker, for the gap to the next one
     /// (`None` after a flush, a new segment or a discontinuity).
@@ -212,6 +215,7 @@ impl State {
             last_box: None,
             reinit: None,
             deferred: None,
+            last_report: None,
             frame: 0,
             last_pts: None,
             stream_id: None,
@@ -238,6 +242,7 @@ impl State {
         self.last_box = None;
         self.reinit = None;
         self.deferred = None;
+        self.last_report = None;
     }
 
     /// The element's pool for `threads` workers (0 = rayon's global pool), built once and
@@ -312,6 +317,7 @@ struct BufferTimes {
 }
 
 /// The result for one buffer, decided under the state lock and acted on after it.
+#[derive(Clone)]
 struct FrameReport {
     bbox: Option<BBox>,
     /// The last tracked box while lost, drawn dashed.
@@ -348,6 +354,18 @@ impl FrameReport {
             #[cfg(feature = "analytics")]
             analytics: Vec::new(),
         }
+    }
+
+    /// This report for a buffer that repeats its picture: the same boxes and states, related
+    /// to no upstream object (those of the earlier buffer are not in this one's meta).
+    fn repeated(&self) -> Self {
+        #[cfg_attr(not(feature = "analytics"), allow(unused_mut))]
+        let mut r = self.clone();
+        #[cfg(feature = "analytics")]
+        for t in &mut r.analytics {
+            t.upstream_od = None;
+        }
+        r
     }
 
     /// The `targets` list of the frame message.
@@ -576,10 +594,14 @@ impl SparseTracker {
         self.follow_resize(state, &info);
 
         let request = pending.or(state.deferred.take()).or(state.reinit.take());
-        // nothing of a skipped buffer (a decoder's concealed frame, or too late on a live
-        // source) reaches the tracker; a request that lands on it waits for the next one
+        // nothing of a skipped buffer (a decoder's concealed frame, a repeated one, or too
+        // late on a live source) reaches the tracker; a request that lands on it waits for
+        // the next one. A repeat is skipped because tracking it would show the motion model
+        // a target that stops, then jumps; the next frame's gap counts it instead.
         let skipped = if buf.flags().contains(gst::BufferFlags::CORRUPTED) {
             Some(SkipReason::Corrupted)
+        } else if buf.flags().contains(gst::BufferFlags::GAP) {
+            Some(SkipReason::Gap)
         } else if late {
             Some(SkipReason::Late)
         } else {
@@ -593,12 +615,19 @@ impl SparseTracker {
                 state.frame,
                 reason
             );
+            out.report = match (&state.last_report, &request) {
+                // the picture the last boxes were found in, shown again
+                (Some(last), None) if reason.repeats_last() => last.repeated(),
+                _ => {
+                    let mut r = FrameReport::of(state);
+                    if let Some(m) = &state.multi {
+                        // the tracks stay as they were: their state, nothing tracked
+                        r.targets = Some(multi_outs_untracked(m));
+                    }
+                    r
+                }
+            };
             state.deferred = request;
-            out.report = FrameReport::of(state);
-            if let Some(m) = &state.multi {
-                // the tracks stay as they were: reported with their state, nothing tracked
-                out.report.targets = Some(multi_outs_untracked(m));
-            }
             out.report.skipped = Some(reason);
             return Ok(out);
         }
@@ -1277,8 +1306,9 @@ impl SparseTracker {
             }
         }
         if let Some(targets) = &report.targets {
-            // a skipped buffer was not tracked: no ROI, nothing drawn (as with one target)
-            if report.skipped.is_none() {
+            // a skipped buffer was not tracked: no ROI, nothing drawn (as with one target),
+            // unless it repeats the last picture
+            if report.skipped.is_none_or(SkipReason::repeats_last) {
                 self.annotate_targets(buf, info, settings, targets, drag);
             }
             return;
@@ -1411,7 +1441,8 @@ impl SparseTracker {
         let r = &out.report;
         let written = match &r.targets {
             // MOT layout: a row per tracked target, none for a frame without one or skipped
-            Some(_) if r.skipped.is_some() => Ok(()),
+            // (a repeated picture has the rows of the last one)
+            Some(_) if r.skipped.is_some_and(|s| !s.repeats_last()) => Ok(()),
             Some(targets) => targets
                 .iter()
                 .filter(|t| t.status == SparseTrackerState::Tracking)
@@ -1887,6 +1918,9 @@ impl BaseTransformImpl for SparseTracker {
             let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
             let mut outcome =
                 self.track_buffer(state, &settings, buf, pending, reset, late, &times)?;
+            if outcome.report.skipped.is_none() {
+                state.last_report = Some(outcome.report.clone());
+            }
             self.write_results(state, &settings, &times, &mut outcome);
             let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
             (outcome, info, state.frame)
@@ -1954,6 +1988,10 @@ impl VideoFilterImpl for SparseTracker {
             // the frame interval of the new rate is set with the next buffer
             // (`buffer_interval`)
             state.info = Some(in_info.clone());
+            if old != (nw, nh) {
+                // its boxes are in the old geometry: nothing to repeat on a GAP buffer
+                state.last_report = None;
+            }
         }
         self.requests.lock().unwrap().frame_size = Some((nw, nh));
         if let Some(e) = event {

@@ -58,8 +58,9 @@
  *   width, height, confidence, occlusion=(double), parent-id=(int) }
  * ]|
  * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
- * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer) or `late` (see below);
- * `frame` counts buffers from 1 since the element started.
+ * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
+ * frame `videorate` repeated, which carries the last tracked buffer's boxes) or `late` (see
+ * below); `frame` counts buffers from 1 since the element started.
  *
  * Always, on each change of state, with the timestamps of the buffer they are posted for:
  * |[
@@ -86,8 +87,10 @@
  * A size change rescales the box and re-initialises the tracker there on the next frame (same
  * track id). FLUSH_STOP (flushing seek) re-initialises from the last reported box (same track
  * id; from `init-box` when there was none). A STREAM_START with a new stream id resets the
- * element to idle, then `init-box` applies again. EOS before any target is fine. GAP and
- * DISCONT are passed on; the tracker simply searches the next frame it gets.
+ * element to idle, then `init-box` applies again. EOS before any target is fine. GAP events
+ * and DISCONT buffers are passed on; the tracker simply searches the next frame it gets. A
+ * buffer flagged GAP (a picture `videorate` repeats) is not tracked: it carries the last
+ * tracked buffer's boxes (`skipped=gap`), and the next picture's gap in time counts it.
  *
  * The `qos` property defaults to FALSE: a tracker needs every frame, and a dropped frame is a
  * larger jump for the motion model. On a live source, a buffer more than `max-lateness` late
@@ -559,6 +562,11 @@ pub enum SkipReason {
     )]
     Corrupted,
     #[enum_value(
+        name = "The buffer is flagged GAP (a frame videorate repeated, or filler): the boxes of the last tracked buffer are repeated",
+        nick = "gap"
+    )]
+    Gap,
+    #[enum_value(
         name = "The buffer arrived later than max-lateness on a live source",
         nick = "late"
     )]
@@ -568,6 +576,14 @@ pub enum SkipReason {
         nick = "tracker-failed"
     )]
     TrackerFailed,
+}
+
+impl SkipReason {
+    /// The buffer carries the last tracked buffer's boxes (ROI metas, drawing, results rows):
+    /// a repeated picture is where the target was.
+    pub fn repeats_last(self) -> bool {
+        self == SkipReason::Gap
+    }
 }
 
 /// A state-change message (always posted, whatever `post-messages` says).
