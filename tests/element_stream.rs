@@ -2,7 +2,7 @@
 //! Stream events while tracking and while lost: caps renegotiation (size up and down, every
 //! format change), flushing seeks, segment seeks, reverse playback, a new STREAM_START, GAP,
 //! buffers without PTS or with DISCONT, CORRUPTED buffers, GAP buffers (videorate's repeats),
-//! EOS before any box.
+//! interlaced caps, EOS before any box.
 
 mod element_support;
 
@@ -135,6 +135,37 @@ fn gap_discont_and_missing_timestamps_are_tolerated() {
         (last.timestamp, last.running_time, last.duration),
         (None, None, None)
     );
+}
+
+#[test]
+fn interlaced_caps_are_tracked_with_one_warning() {
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", boxed(&init_box_for(0)))],
+    );
+    r.push_scene(0);
+    assert!(drain(&r.bus).warnings.is_empty());
+    // an analogue thermal camera's capture card: both fields woven in each buffer
+    r.info = gst_video::VideoInfo::builder(VideoFormat::Gray8, W, H)
+        .interlace_mode(gst_video::VideoInterlaceMode::Interleaved)
+        .build()
+        .unwrap();
+    r.h.set_src_caps(r.info.to_caps().unwrap());
+    for i in 1..6 {
+        assert_eq!(rois(&r.push_scene(i), W, H).len(), 1, "frame {i}");
+    }
+    let c = drain(&r.bus);
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+    assert!(
+        c.warnings[0].contains("interlace-mode=interleaved")
+            && c.warnings[0].contains("deinterlace"),
+        "{:?}",
+        c.warnings
+    );
+    assert!(c.errors.is_empty());
+    assert!(centre_err(c.frames.last().unwrap(), 5) < 5.0);
 }
 
 #[test]

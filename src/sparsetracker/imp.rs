@@ -1942,12 +1942,14 @@ impl VideoFilterImpl for SparseTracker {
         gst::debug!(CAT, imp = self, "caps {:?}", incaps);
         let (nw, nh) = (in_info.width(), in_info.height());
         let mut event = None;
+        let was_interlaced;
         {
             let mut guard = self.state.lock().unwrap();
             let state = guard
                 .as_mut()
                 .ok_or_else(|| gst::loggable_error!(CAT, "set_info before start"))?;
             let old = state.frame_size();
+            was_interlaced = state.info.as_ref().is_some_and(|i| i.is_interlaced());
             let multi_tracks = state.multi.as_ref().is_some_and(|m| !m.targets.is_empty());
             if state.info.is_some() && old != (nw, nh) && multi_tracks {
                 let (ow, oh) = old;
@@ -1996,6 +1998,18 @@ impl VideoFilterImpl for SparseTracker {
         self.requests.lock().unwrap().frame_size = Some((nw, nh));
         if let Some(e) = event {
             self.post_event(e);
+        }
+        if in_info.is_interlaced() && !was_interlaced {
+            // tracked as is (it is a picture), but the user should know why boxes may wobble
+            let mode = in_info.interlace_mode().to_str();
+            self.post(self.warning(
+                gst::StreamError::Format,
+                &format!(
+                    "interlaced video (interlace-mode={mode}): each frame is tracked as one \
+                     picture, so a moving target's two fields comb it; put deinterlace before \
+                     sparsetracker"
+                ),
+            ));
         }
         self.parent_set_info(incaps, in_info, outcaps, out_info)
     }
