@@ -12,7 +12,7 @@
 //! the other sequences are measured by `scripts/results.sh`, not here (CI time).
 
 use gstsparsetrack::eval::{summarize, Sequence, Summary};
-use gstsparsetrack::tracking::{Preset, TrackerParams};
+use gstsparsetrack::tracking::{LumaView, Preset, TrackerParams};
 use rayon::prelude::*;
 
 mod common;
@@ -148,4 +148,43 @@ fn accuracy_on_shared_sequences() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// A radiometric thermal camera's raw output is a narrow band of counts in a 16-bit word (a
+/// 14-bit core sees a few hundred counts across a scene). The core takes them as they are,
+/// without a stretch to the full range: horse (thermal) as counts 7000 + 2·v, a 510-count
+/// band, keeps its rider. Measured 0.757 / 0.757 / 0.767 against 0.699 / 0.702 / 0.709 for the
+/// same frames as v·257 (docs/RESULTS.md, update 16; not the same boxes: the unit-norm
+/// patches keep the offset, which flattens the sparse term against the filter's).
+#[test]
+fn raw_sixteen_bit_counts_are_tracked_without_a_stretch() {
+    let Some(dir) = frames::sequences_dir() else {
+        println!("SKIPPED raw_sixteen_bit_counts_are_tracked_without_a_stretch: no shared sequences (../shared/data/sequences or $SPARSETRACK_SEQUENCES)");
+        return;
+    };
+    let seq = Sequence::open(&dir.join("horse")).unwrap_or_else(|e| panic!("{e}"));
+    let grey = frames::load_grey(&seq.frames);
+    let raw: Vec<Vec<u16>> = grey
+        .iter()
+        .map(|g| g.data.iter().map(|&v| 7000 + 2 * v as u16).collect())
+        .collect();
+    let (w, h) = (grey[0].width, grey[0].height);
+    let init = seq.init_box().expect("first box");
+    let auc: Vec<f64> = SEEDS
+        .par_iter()
+        .map(|&seed| {
+            let p = TrackerParams {
+                seed,
+                threads: 1,
+                ..TrackerParams::default()
+            };
+            let view = |i: usize| LumaView::from_u16(&raw[i], w, h, w).expect("packed frame");
+            let run = frames::track_views_like_element(&p, raw.len(), view, &init);
+            summarize(&run.boxes, &seq.groundtruth).auc
+        })
+        .collect();
+    println!("horse as raw counts 7000 + 2v, seeds 1-3: AUC {auc:.3?}");
+    let mean = auc.iter().sum::<f64>() / auc.len() as f64;
+    // the floor of the 8-bit frames (SEQUENCES)
+    assert!(mean >= 0.65, "{auc:?}");
 }

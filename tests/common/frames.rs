@@ -217,32 +217,38 @@ pub struct CoreRun {
 /// does (rounded, clamped, none while lost or below the minimum size, the previous box kept
 /// by the evaluate tool), so its scores equal the pipeline's.
 pub fn track_like_element(params: &TrackerParams, frames: &[GreyFrame], init: &BBox) -> CoreRun {
+    track_views_like_element(params, frames.len(), |i| frames[i].view(), init)
+}
+
+/// [`track_like_element`] over `count` frames given as views (16-bit ones, say).
+pub fn track_views_like_element<'a>(
+    params: &TrackerParams,
+    count: usize,
+    view: impl Fn(usize) -> LumaView<'a>,
+    init: &BBox,
+) -> CoreRun {
     let init = rounded_init(init);
-    let first = &frames[0];
-    let mut t = Tracker::new(params.clone(), &first.view(), init).expect("init");
+    let first = view(0);
+    let (w, h) = (first.width(), first.height());
+    let mut t = Tracker::new(params.clone(), &first, init).expect("init");
     let min = params.min_box_size;
-    let mut last = roi_rect(
-        &t.initial_output()
-            .bbox
-            .clamp_to(first.width as f32, first.height as f32),
-        first.width,
-        first.height,
-    );
+    let mut last = roi_rect(&t.initial_output().bbox.clamp_to(w as f32, h as f32), w, h);
     let mut boxes = vec![Some(last)];
     let mut failures = 0;
-    let mut outputs = Vec::with_capacity(frames.len());
+    let mut outputs = Vec::with_capacity(count);
     outputs.push(t.initial_output());
     let t0 = std::time::Instant::now();
-    for f in &frames[1..] {
-        let out = t.step(&f.view());
-        let b = out.bbox.clamp_to(f.width as f32, f.height as f32);
+    for i in 1..count {
+        let f = view(i);
+        let out = t.step(&f);
+        let b = out.bbox.clamp_to(f.width() as f32, f.height() as f32);
         let sane = out.track_state == TrackState::Tracking
             && b.is_finite()
             && b.w >= min
             && b.h >= min
             && out.confidence.is_finite();
         if sane {
-            last = roi_rect(&b, f.width, f.height);
+            last = roi_rect(&b, f.width(), f.height());
         } else {
             failures += 1;
         }
