@@ -269,17 +269,33 @@ fn draw_writes_the_box_in_every_format() {
         let stride = vf.plane_stride()[0] as usize;
         let ps = finfo.pixel_stride()[0] as usize;
         let data = vf.plane_data(0).unwrap();
-        let px = |x: usize, y: usize| data[y * stride + x * ps + finfo.poffset()[0] as usize];
-        let orig = gst_video::VideoFrameRef::from_buffer_ref_readable(
+        // the top 8 bits of component 0 at (x, y): a byte, or a 10- to 16-bit sample in a word
+        let sample = |data: &[u8], x: usize, y: usize| {
+            let o = y * stride + x * ps + finfo.poffset()[0] as usize;
+            if finfo.depth()[0] > 8 {
+                let b = [data[o], data[o + 1]];
+                let w = if finfo.is_le() {
+                    u16::from_le_bytes(b)
+                } else {
+                    u16::from_be_bytes(b)
+                };
+                ((w >> finfo.shift()[0]) >> (finfo.depth()[0] - 8)) as u8
+            } else {
+                data[o]
+            }
+        };
+        let px = |x: usize, y: usize| sample(data, x, y);
+        let orig_frame = gst_video::VideoFrameRef::from_buffer_ref_readable(
             gst::Buffer::from_slice(before.clone()).as_ref(),
             &r.info,
         )
         .unwrap()
         .plane_data(0)
-        .unwrap()[(H as usize - 1) * stride + (W as usize - 1) * ps + finfo.poffset()[0] as usize];
+        .unwrap()
+        .to_vec();
         assert_eq!(
             px(W as usize - 1, H as usize - 1),
-            orig,
+            sample(&orig_frame, W as usize - 1, H as usize - 1),
             "{format:?}: corner changed"
         );
         let edge = px(40, 24);

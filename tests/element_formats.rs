@@ -55,6 +55,8 @@ fn every_format_matches_gray8_within_a_pixel() {
         VideoFormat::I420,
         VideoFormat::Nv12,
         VideoFormat::Gray16Le,
+        VideoFormat::I42010le,
+        VideoFormat::P01010be,
         VideoFormat::Rgb,
         VideoFormat::Bgrx,
     ] {

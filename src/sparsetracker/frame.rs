@@ -1,10 +1,12 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Mapped video frame -> the core's grey [`LumaView`], for every format the element accepts.
 //!
-//! YUV and GRAY8 frames hand plane 0 over directly (stride kept, no copy). GRAY16 samples are
-//! byte-swapped as needed into a reusable buffer, and packed RGB is turned into grey there
-//! exactly as videoconvert computes Y (see [`RgbLuma`]), so the same picture gives the same
-//! grey, and the same boxes, in every format.
+//! YUV and GRAY8 frames hand plane 0 over directly (stride kept, no copy). GRAY16 samples, and
+//! the luma of 10-, 12- and 16-bit YUV (what decoders give for HDR and 10-bit H.265 footage),
+//! are byte-swapped as needed and scaled to the full 16-bit range into a reusable buffer (see
+//! [`to_sixteen_bits`]), and packed RGB is turned into grey there exactly as videoconvert
+//! computes Y (see [`RgbLuma`]), so the same picture gives the same grey, and the same boxes,
+//! in every format.
 
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
@@ -22,6 +24,26 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Gray8,
     VideoFormat::Gray16Le,
     VideoFormat::Gray16Be,
+    VideoFormat::I42010le,
+    VideoFormat::I42010be,
+    VideoFormat::I42012le,
+    VideoFormat::I42012be,
+    VideoFormat::I42210le,
+    VideoFormat::I42210be,
+    VideoFormat::I42212le,
+    VideoFormat::I42212be,
+    VideoFormat::Y44410le,
+    VideoFormat::Y44410be,
+    VideoFormat::Y44412le,
+    VideoFormat::Y44412be,
+    VideoFormat::Y44416le,
+    VideoFormat::Y44416be,
+    VideoFormat::P01010le,
+    VideoFormat::P01010be,
+    VideoFormat::P012Le,
+    VideoFormat::P012Be,
+    VideoFormat::P016Le,
+    VideoFormat::P016Be,
     VideoFormat::Rgb,
     VideoFormat::Bgr,
     VideoFormat::Rgbx,
@@ -103,20 +125,23 @@ pub fn luma_view<'a>(
             let data = frame.plane_data(0).map_err(|e| err(&e))?;
             LumaView::from_u8(data, width, height, stride).map_err(|e| err(&e))
         }
-        VideoFormat::Gray16Le | VideoFormat::Gray16Be => {
+        // GRAY16 and the high-bit-depth YUV formats: luma in plane 0, one 16-bit word a sample
+        _ if !finfo.is_rgb() && finfo.depth()[0] > 8 && finfo.pixel_stride()[0] == 2 => {
             let stride = frame.plane_stride()[0] as usize;
             let data = frame.plane_data(0).map_err(|e| err(&e))?;
             let le = finfo.is_le();
+            let (depth, shift) = (finfo.depth()[0], finfo.shift()[0]);
             scratch.grey16.clear();
             scratch.grey16.reserve(width * height);
             for row in data.chunks(stride).take(height) {
                 let row = row.get(..width * 2).ok_or_else(|| err(&"short row"))?;
                 scratch.grey16.extend(row.chunks_exact(2).map(|b| {
-                    if le {
+                    let word = if le {
                         u16::from_le_bytes([b[0], b[1]])
                     } else {
                         u16::from_be_bytes([b[0], b[1]])
-                    }
+                    };
+                    to_sixteen_bits(word, depth, shift)
                 }));
             }
             if scratch.grey16.len() != width * height {
@@ -148,9 +173,50 @@ pub fn luma_view<'a>(
     }
 }
 
+/// A `depth`-bit sample stored `shift` bits up in a 16-bit word (P010: 10 bits, 6 up; I420_10:
+/// 10 bits, 0 up), scaled to 16 bits by repeating its top bits below it, so that full scale
+/// stays full scale (1023 -> 65535) as GRAY16's 16 bits do. Bits outside the sample (invalid
+/// data) are ignored. `depth` is 8 to 16 (clamped).
+#[inline]
+pub fn to_sixteen_bits(word: u16, depth: u32, shift: u32) -> u16 {
+    let depth = depth.clamp(8, 16);
+    let v = (u32::from(word) >> shift.min(15)) & ((1u32 << depth) - 1);
+    // v < 2^depth, so both parts fit in 16 bits; at depth 16 it is v itself
+    ((v << (16 - depth)) | (v >> (2 * depth - 16))) as u16
+}
+
 #[cfg(test)]
 mod tests {
-    use super::RgbLuma;
+    use super::{to_sixteen_bits, RgbLuma};
+
+    #[test]
+    fn samples_are_scaled_to_sixteen_bits_with_full_scale_kept() {
+        assert_eq!(to_sixteen_bits(0xabcd, 16, 0), 0xabcd);
+        // I420_10LE: 10 bits at the bottom
+        assert_eq!(to_sixteen_bits(1023, 10, 0), 65535);
+        assert_eq!(to_sixteen_bits(0, 10, 0), 0);
+        assert_eq!(to_sixteen_bits(512, 10, 0), 0x8020);
+        // P010: 10 bits at the top, the bottom six ignored
+        assert_eq!(to_sixteen_bits(1023 << 6 | 0x3f, 10, 6), 65535);
+        assert_eq!(to_sixteen_bits(512 << 6, 10, 6), 0x8020);
+        // 12 bits: the top four repeated below
+        assert_eq!(to_sixteen_bits(0xfff, 12, 0), 65535);
+        assert_eq!(to_sixteen_bits(0x800, 12, 0), 0x8008);
+        // garbage above a low-aligned sample is ignored
+        assert_eq!(
+            to_sixteen_bits(0xfc00 | 5, 10, 0),
+            to_sixteen_bits(5, 10, 0)
+        );
+        // every 10-bit value: monotone, and within one 10-bit step of v * 65535 / 1023
+        let mut last = 0;
+        for v in 0..1024u16 {
+            let s = to_sixteen_bits(v, 10, 0);
+            assert!(s >= last);
+            last = s;
+            let exact = f64::from(v) * 65535.0 / 1023.0;
+            assert!((f64::from(s) - exact).abs() < 64.0, "{v}: {s} vs {exact}");
+        }
+    }
 
     #[test]
     fn rgb_luma_is_limited_range_and_follows_the_frame_height() {

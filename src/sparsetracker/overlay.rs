@@ -176,6 +176,15 @@ pub fn fill_rect(
         let (ws, hs) = (finfo.w_sub()[c], finfo.h_sub()[c]);
         let wide = finfo.depth()[c] > 8;
         let value = component_value(&finfo, c, colour);
+        // a 16-bit word: the 8-bit colour scaled to the component's depth, at its shift, in
+        // the format's byte order (GRAY16: v * 257; I420_10: v * 1023 / 255; P010: that << 6)
+        let depth = finfo.depth()[c].clamp(9, 16);
+        let word = ((u32::from(value) * 257) >> (16 - depth) << finfo.shift()[c].min(15)) as u16;
+        let word = if finfo.is_le() {
+            word.to_le_bytes()
+        } else {
+            word.to_be_bytes()
+        };
         let stride = strides[plane as usize] as usize;
         // component-space bounds, rounding outwards so thin lines survive subsampling
         let cx0 = (r.x0 >> ws) as usize;
@@ -190,9 +199,7 @@ pub fn fill_rect(
                 let o = y * stride + x * ps + poff;
                 if wide {
                     if let Some(px) = data.get_mut(o..o + 2) {
-                        // 8-bit colour scaled to 16 bits; both bytes equal, so no endianness
-                        px[0] = value;
-                        px[1] = value;
+                        px.copy_from_slice(&word);
                     }
                 } else if let Some(px) = data.get_mut(o) {
                     *px = value;

@@ -37,6 +37,26 @@ pub const ALL_FORMATS: &[VideoFormat] = &[
     VideoFormat::Gray8,
     VideoFormat::Gray16Le,
     VideoFormat::Gray16Be,
+    VideoFormat::I42010le,
+    VideoFormat::I42010be,
+    VideoFormat::I42012le,
+    VideoFormat::I42012be,
+    VideoFormat::I42210le,
+    VideoFormat::I42210be,
+    VideoFormat::I42212le,
+    VideoFormat::I42212be,
+    VideoFormat::Y44410le,
+    VideoFormat::Y44410be,
+    VideoFormat::Y44412le,
+    VideoFormat::Y44412be,
+    VideoFormat::Y44416le,
+    VideoFormat::Y44416be,
+    VideoFormat::P01010le,
+    VideoFormat::P01010be,
+    VideoFormat::P012Le,
+    VideoFormat::P012Be,
+    VideoFormat::P016Le,
+    VideoFormat::P016Be,
     VideoFormat::Rgb,
     VideoFormat::Bgr,
     VideoFormat::Rgbx,
@@ -80,8 +100,9 @@ pub fn scene(w: u32, h: u32, tx: u32, ty: u32, ts: u32) -> Vec<u8> {
 }
 
 /// Writes the grey picture `g` (w*h, values 16-235) into a mapped frame of any format: luma
-/// = g, chroma 128, alpha 255, 16-bit grey = g * 257, and for RGB the grey R=G=B whose
-/// limited-range luma (what the element computes, as videoconvert does) is g.
+/// = g, chroma 128, alpha 255, 16-bit grey = g * 257 (10 and 12 bits: its top bits), and for
+/// RGB the grey R=G=B whose limited-range luma (what the element computes, as videoconvert
+/// does) is g.
 pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
     let finfo = vf.format_info();
     let (w, h) = (vf.width() as usize, vf.height() as usize);
@@ -95,6 +116,7 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
         let ch = (h + (1 << hs) - 1) >> hs;
         let stride = strides[plane as usize] as usize;
         let wide = finfo.depth()[c] > 8;
+        let (depth, shift) = (finfo.depth()[c], finfo.shift()[c]);
         let le = finfo.is_le();
         let data = vf.plane_data_mut(plane).unwrap();
         for y in 0..ch {
@@ -111,7 +133,8 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
                 };
                 let o = y * stride + x * ps + poff;
                 if wide {
-                    let v16 = v as u16 * 257;
+                    // v * 257 at 16 bits, the top `depth` bits of it at `shift`
+                    let v16 = ((v as u32 * 257) >> (16 - depth) << shift) as u16;
                     let b = if le {
                         v16.to_le_bytes()
                     } else {
