@@ -3,7 +3,7 @@
 //! through a whole gst-launch style pipeline: CSV complete, every box inside the frame, and the
 //! car followed (scored against the bundled ground truth); then the same clip as a 10-bit
 //! H.265 file (as HDR and D-Log drone footage is recorded) through `decodebin`, tracked in the
-//! 10-bit formats decoders give.
+//! 10-bit formats decoders give, and as the packed YUV of capture cards.
 
 use gst::prelude::*;
 use gstsparsetrack::eval::metrics::summarize;
@@ -69,6 +69,18 @@ fn bundled_clip_is_followed() {
     assert!(s.failures <= 8, "{s:?}");
     assert!(s.mean_centre_error < 10.0, "{s:?}");
     assert!(s.success_50 > 0.8, "{s:?}");
+}
+
+#[test]
+fn a_capture_cards_packed_yuv_gives_the_boxes_of_the_decoded_jpegs() {
+    // USB and HDMI capture cards deliver YUY2 or UYVY (v4l2src): the same luma, so the same
+    // boxes, with no videoconvert before the element
+    let (planar, _) = track(&jpegs(), "i420");
+    for format in ["YUY2", "UYVY"] {
+        let source = format!("{} ! videoconvert ! video/x-raw,format={format}", jpegs());
+        let (packed, _) = track(&source, format);
+        assert_eq!(packed, planar, "{format}");
+    }
 }
 
 #[test]

@@ -57,6 +57,8 @@ fn every_format_matches_gray8_within_a_pixel() {
         VideoFormat::Gray16Le,
         VideoFormat::I42010le,
         VideoFormat::P01010be,
+        VideoFormat::Yuy2,
+        VideoFormat::Ayuv,
         VideoFormat::Rgb,
         VideoFormat::Bgrx,
     ] {

@@ -1,12 +1,13 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Mapped video frame -> the core's grey [`LumaView`], for every format the element accepts.
 //!
-//! YUV and GRAY8 frames hand plane 0 over directly (stride kept, no copy). GRAY16 samples, and
-//! the luma of 10-, 12- and 16-bit YUV (what decoders give for HDR and 10-bit H.265 footage),
-//! are byte-swapped as needed and scaled to the full 16-bit range into a reusable buffer (see
-//! [`to_sixteen_bits`]), and packed RGB is turned into grey there exactly as videoconvert
-//! computes Y (see [`RgbLuma`]), so the same picture gives the same grey, and the same boxes,
-//! in every format.
+//! YUV and GRAY8 frames with a luma plane hand plane 0 over directly (stride kept, no copy);
+//! packed 4:2:2 and AYUV frames (capture cards) have their luma gathered into a reusable
+//! buffer. GRAY16 samples, and the luma of 10-, 12- and 16-bit YUV (what decoders give for HDR
+//! and 10-bit H.265 footage), are byte-swapped as needed and scaled to the full 16-bit range
+//! there (see [`to_sixteen_bits`]), and packed RGB is turned into grey there exactly as
+//! videoconvert computes Y (see [`RgbLuma`]), so the same picture gives the same grey, and the
+//! same boxes, in every format.
 
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
@@ -21,6 +22,16 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Nv21,
     VideoFormat::Y42b,
     VideoFormat::Y444,
+    VideoFormat::Y41b,
+    VideoFormat::A420,
+    VideoFormat::Nv16,
+    VideoFormat::Nv61,
+    VideoFormat::Nv24,
+    VideoFormat::Yuy2,
+    VideoFormat::Uyvy,
+    VideoFormat::Yvyu,
+    VideoFormat::Vyuy,
+    VideoFormat::Ayuv,
     VideoFormat::Gray8,
     VideoFormat::Gray16Le,
     VideoFormat::Gray16Be,
@@ -113,17 +124,35 @@ pub fn luma_view<'a>(
     let finfo = frame.format_info();
     let format = frame.format();
     let err = |e: &dyn std::fmt::Display| format!("{format:?} {width}x{height}: {e}");
+    let (depth, ps0, off0) = (
+        finfo.depth()[0],
+        finfo.pixel_stride()[0] as usize,
+        finfo.poffset()[0] as usize,
+    );
     match format {
-        VideoFormat::I420
-        | VideoFormat::Yv12
-        | VideoFormat::Nv12
-        | VideoFormat::Nv21
-        | VideoFormat::Y42b
-        | VideoFormat::Y444
-        | VideoFormat::Gray8 => {
+        // 8-bit luma in a plane of its own (planar and semi-planar YUV, GRAY8): borrowed
+        _ if !finfo.is_rgb() && depth == 8 && ps0 == 1 && off0 == 0 => {
             let stride = frame.plane_stride()[0] as usize;
             let data = frame.plane_data(0).map_err(|e| err(&e))?;
             LumaView::from_u8(data, width, height, stride).map_err(|e| err(&e))
+        }
+        // 8-bit luma interleaved with chroma (YUY2, UYVY, ... from capture cards; AYUV):
+        // gathered into the buffer
+        _ if !finfo.is_rgb() && depth == 8 && ps0 > 1 => {
+            let stride = frame.plane_stride()[0] as usize;
+            let data = frame.plane_data(0).map_err(|e| err(&e))?;
+            scratch.grey8.clear();
+            scratch.grey8.reserve(width * height);
+            for row in data.chunks(stride).take(height) {
+                let row = row
+                    .get(off0..(width * ps0).max(off0))
+                    .ok_or_else(|| err(&"short row"))?;
+                scratch.grey8.extend(row.iter().step_by(ps0).take(width));
+            }
+            if scratch.grey8.len() != width * height {
+                return Err(err(&"short plane"));
+            }
+            LumaView::from_u8(&scratch.grey8, width, height, width).map_err(|e| err(&e))
         }
         // GRAY16 and the high-bit-depth YUV formats: luma in plane 0, one 16-bit word a sample
         _ if !finfo.is_rgb() && finfo.depth()[0] > 8 && finfo.pixel_stride()[0] == 2 => {
