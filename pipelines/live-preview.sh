@@ -16,4 +16,6 @@ if [ -z "${SINK:-}" ]; then
   SINK=autovideosink
 fi
 # shellcheck disable=SC2086  # SOURCE and SINK are element descriptions with properties
-launch $SOURCE ! videoconvert ! video/x-raw,format=I420 ! sparsetracker draw=true ! videoconvert ! $SINK
+# a camera's YUY2, UYVY, NV12 or I420 reaches the tracker as it is (videoconvert passes it
+# through); videoconvert converts only what the element does not take
+launch $SOURCE ! videoconvert ! sparsetracker draw=true ! videoconvert ! $SINK
