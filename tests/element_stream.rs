@@ -137,35 +137,101 @@ fn gap_discont_and_missing_timestamps_are_tolerated() {
     );
 }
 
-#[test]
-fn interlaced_caps_are_tracked_with_one_warning() {
+/// The scene of frame `i` woven with that of frame `i + 3` on the odd lines (a target that
+/// moved between the two fields), or, `doubled`, its even lines (frame `i`) each twice.
+fn woven(i: u32, doubled: bool) -> Vec<u8> {
+    let (tx, ty) = target_at(i);
+    let (nx, ny) = target_at(i + 3);
+    let (top, bottom) = (scene(W, H, tx, ty, TS), scene(W, H, nx, ny, TS));
+    let w = W as usize;
+    (0..H as usize)
+        .flat_map(|y| {
+            let (src, row) = match (y % 2, doubled) {
+                (0, _) => (&top, y),
+                (_, true) => (&top, y - 1),
+                _ => (&bottom, y),
+            };
+            src[row * w..(row + 1) * w].to_vec()
+        })
+        .collect()
+}
+
+/// One ROI meta as `rois` reads it.
+type Roi = (u32, u32, u32, u32, i32, i32, String);
+
+fn interlaced_info(mode: gst_video::VideoInterlaceMode) -> gst_video::VideoInfo {
+    init();
+    gst_video::VideoInfo::builder(VideoFormat::Gray8, W, H)
+        .interlace_mode(mode)
+        .build()
+        .unwrap()
+}
+
+/// The ROIs of `frames` through a rig whose caps are `info` (progressive when `None`); every
+/// buffer flagged INTERLACED when `flag`.
+fn rois_of(
+    info: Option<gst_video::VideoInfo>,
+    frames: &[Vec<u8>],
+    flag: bool,
+) -> (Vec<Vec<Roi>>, Collected) {
     let mut r = rig(
         VideoFormat::Gray8,
         W,
         H,
         &[("init-box", boxed(&init_box_for(0)))],
     );
-    r.push_scene(0);
-    assert!(drain(&r.bus).warnings.is_empty());
-    // an analogue thermal camera's capture card: both fields woven in each buffer
-    r.info = gst_video::VideoInfo::builder(VideoFormat::Gray8, W, H)
-        .interlace_mode(gst_video::VideoInterlaceMode::Interleaved)
-        .build()
-        .unwrap();
-    r.h.set_src_caps(r.info.to_caps().unwrap());
-    for i in 1..6 {
-        assert_eq!(rois(&r.push_scene(i), W, H).len(), 1, "frame {i}");
+    if let Some(info) = info {
+        r.info = info;
+        r.h.set_src_caps(r.info.to_caps().unwrap());
     }
-    let c = drain(&r.bus);
+    let out = frames
+        .iter()
+        .enumerate()
+        .map(|(i, g)| {
+            let mut b = buffer(&r.info, g, i as u64);
+            if flag {
+                let interlaced = gst_video::VideoBufferFlags::INTERLACED.bits();
+                b.get_mut()
+                    .unwrap()
+                    .set_flags(gst::BufferFlags::from_bits_retain(interlaced));
+            }
+            r.h.push(b).unwrap();
+            rois(&r.h.pull().unwrap(), W, H)
+        })
+        .collect();
+    (out, drain(&r.bus))
+}
+
+#[test]
+fn interlaced_frames_are_tracked_on_their_top_field_with_one_warning() {
+    // an analogue thermal camera's capture card: both fields woven in each buffer, the target
+    // moved between them
+    let woven_frames: Vec<Vec<u8>> = (0..8).map(|i| woven(i, false)).collect();
+    let doubled: Vec<Vec<u8>> = (0..8).map(|i| woven(i, true)).collect();
+    let interleaved = interlaced_info(gst_video::VideoInterlaceMode::Interleaved);
+    let (got, c) = rois_of(Some(interleaved), &woven_frames, false);
+    // the boxes of the progressive frames made of the top field, lines doubled
+    let (expected, _) = rois_of(None, &doubled, false);
+    assert_eq!(got, expected);
+    assert!(got.iter().all(|r| r.len() == 1));
     assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
     assert!(
         c.warnings[0].contains("interlace-mode=interleaved")
+            && c.warnings[0].contains("top field")
             && c.warnings[0].contains("deinterlace"),
         "{:?}",
         c.warnings
     );
     assert!(c.errors.is_empty());
-    assert!(centre_err(c.frames.last().unwrap(), 5) < 5.0);
+    assert!(centre_err(c.frames.last().unwrap(), 7) < 5.0);
+    // mixed caps: a buffer flagged INTERLACED is a woven frame, an unflagged one a picture
+    let mixed = interlaced_info(gst_video::VideoInterlaceMode::Mixed);
+    assert_eq!(
+        rois_of(Some(mixed.clone()), &woven_frames, true).0,
+        expected
+    );
+    let (as_is, _) = rois_of(None, &woven_frames, false);
+    assert_eq!(rois_of(Some(mixed), &woven_frames, false).0, as_is);
 }
 
 #[test]

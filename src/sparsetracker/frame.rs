@@ -12,7 +12,7 @@
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
 
-use crate::tracking::LumaView;
+use crate::tracking::{LumaData, LumaView};
 
 /// Formats the element accepts, in caps order.
 pub const FORMATS: &[VideoFormat] = &[
@@ -111,13 +111,73 @@ impl RgbLuma {
 pub struct Scratch {
     grey8: Vec<u8>,
     grey16: Vec<u16>,
+    field8: Vec<u8>,
+    field16: Vec<u16>,
 }
 
 /// A grey view of `frame`: borrowed from plane 0 when the format has a luma plane, otherwise
-/// converted into `scratch`.
+/// converted into `scratch`. An interlaced frame (interleaved caps, or mixed caps with the
+/// buffer flagged INTERLACED) gives its top field with the lines doubled ([`top_field`]).
 pub fn luma_view<'a>(
     frame: &'a gst_video::VideoFrameRef<&gst::BufferRef>,
     scratch: &'a mut Scratch,
+) -> Result<LumaView<'a>, String> {
+    let Scratch {
+        grey8,
+        grey16,
+        field8,
+        field16,
+    } = scratch;
+    let view = frame_luma(frame, grey8, grey16)?;
+    if !frame.is_interlaced() {
+        return Ok(view);
+    }
+    top_field(&view, field8, field16).map_err(|e| {
+        format!(
+            "{:?} {}x{}: {e}",
+            frame.format(),
+            view.width(),
+            view.height()
+        )
+    })
+}
+
+/// The top field of `v` with each of its lines doubled: the picture of one instant, where the
+/// woven frame shows a moving target twice, a field apart (combed). The geometry stays the
+/// frame's, so no box is converted. (On truck2's frames woven with the next frame's odd lines,
+/// seeds 1-3: 0.706 against 0.208 woven, 0.747 progressive; docs/RESULTS.md, update 16.)
+pub fn top_field<'a>(
+    v: &LumaView<'_>,
+    out8: &'a mut Vec<u8>,
+    out16: &'a mut Vec<u16>,
+) -> Result<LumaView<'a>, String> {
+    let (w, h, stride) = (v.width(), v.height(), v.stride());
+    // row y & !1 starts at most (h - 1) * stride, and a view holds (h - 1) * stride + w
+    // samples, so every row read is inside; checked anyway, as a short row is an error
+    let row = |y: usize| (y & !1) * stride..(y & !1) * stride + w;
+    match v.data() {
+        LumaData::U8(d) => {
+            out8.clear();
+            for y in 0..h {
+                out8.extend_from_slice(d.get(row(y)).ok_or("short row")?);
+            }
+            LumaView::from_u8(out8, w, h, w).map_err(|e| e.to_string())
+        }
+        LumaData::U16(d) => {
+            out16.clear();
+            for y in 0..h {
+                out16.extend_from_slice(d.get(row(y)).ok_or("short row")?);
+            }
+            LumaView::from_u16(out16, w, h, w).map_err(|e| e.to_string())
+        }
+    }
+}
+
+/// The luma of `frame` as it is: plane 0 borrowed, or converted into `grey8` / `grey16`.
+fn frame_luma<'a>(
+    frame: &'a gst_video::VideoFrameRef<&gst::BufferRef>,
+    grey8: &'a mut Vec<u8>,
+    grey16: &'a mut Vec<u16>,
 ) -> Result<LumaView<'a>, String> {
     let width = frame.width() as usize;
     let height = frame.height() as usize;
@@ -141,18 +201,18 @@ pub fn luma_view<'a>(
         _ if !finfo.is_rgb() && depth == 8 && ps0 > 1 => {
             let stride = frame.plane_stride()[0] as usize;
             let data = frame.plane_data(0).map_err(|e| err(&e))?;
-            scratch.grey8.clear();
-            scratch.grey8.reserve(width * height);
+            grey8.clear();
+            grey8.reserve(width * height);
             for row in data.chunks(stride).take(height) {
                 let row = row
                     .get(off0..(width * ps0).max(off0))
                     .ok_or_else(|| err(&"short row"))?;
-                scratch.grey8.extend(row.iter().step_by(ps0).take(width));
+                grey8.extend(row.iter().step_by(ps0).take(width));
             }
-            if scratch.grey8.len() != width * height {
+            if grey8.len() != width * height {
                 return Err(err(&"short plane"));
             }
-            LumaView::from_u8(&scratch.grey8, width, height, width).map_err(|e| err(&e))
+            LumaView::from_u8(&grey8[..], width, height, width).map_err(|e| err(&e))
         }
         // GRAY16 and the high-bit-depth YUV formats: luma in plane 0, one 16-bit word a sample
         _ if !finfo.is_rgb() && finfo.depth()[0] > 8 && finfo.pixel_stride()[0] == 2 => {
@@ -160,11 +220,11 @@ pub fn luma_view<'a>(
             let data = frame.plane_data(0).map_err(|e| err(&e))?;
             let le = finfo.is_le();
             let (depth, shift) = (finfo.depth()[0], finfo.shift()[0]);
-            scratch.grey16.clear();
-            scratch.grey16.reserve(width * height);
+            grey16.clear();
+            grey16.reserve(width * height);
             for row in data.chunks(stride).take(height) {
                 let row = row.get(..width * 2).ok_or_else(|| err(&"short row"))?;
-                scratch.grey16.extend(row.chunks_exact(2).map(|b| {
+                grey16.extend(row.chunks_exact(2).map(|b| {
                     let word = if le {
                         u16::from_le_bytes([b[0], b[1]])
                     } else {
@@ -173,10 +233,10 @@ pub fn luma_view<'a>(
                     to_sixteen_bits(word, depth, shift)
                 }));
             }
-            if scratch.grey16.len() != width * height {
+            if grey16.len() != width * height {
                 return Err(err(&"short plane"));
             }
-            LumaView::from_u16(&scratch.grey16, width, height, width).map_err(|e| err(&e))
+            LumaView::from_u16(&grey16[..], width, height, width).map_err(|e| err(&e))
         }
         _ if finfo.is_rgb() => {
             let stride = frame.plane_stride()[0] as usize;
@@ -185,18 +245,16 @@ pub fn luma_view<'a>(
             let off = finfo.poffset();
             let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
             let m = RgbLuma::for_height(height);
-            scratch.grey8.clear();
-            scratch.grey8.reserve(width * height);
+            grey8.clear();
+            grey8.reserve(width * height);
             for row in data.chunks(stride).take(height) {
                 let row = row.get(..width * ps).ok_or_else(|| err(&"short row"))?;
-                scratch
-                    .grey8
-                    .extend(row.chunks_exact(ps).map(|p| m.luma(p[r], p[g], p[b])));
+                grey8.extend(row.chunks_exact(ps).map(|p| m.luma(p[r], p[g], p[b])));
             }
-            if scratch.grey8.len() != width * height {
+            if grey8.len() != width * height {
                 return Err(err(&"short plane"));
             }
-            LumaView::from_u8(&scratch.grey8, width, height, width).map_err(|e| err(&e))
+            LumaView::from_u8(&grey8[..], width, height, width).map_err(|e| err(&e))
         }
         _ => Err(err(&"unsupported format")),
     }

@@ -2000,14 +2000,15 @@ impl VideoFilterImpl for SparseTracker {
             self.post_event(e);
         }
         if in_info.is_interlaced() && !was_interlaced {
-            // tracked as is (it is a picture), but the user should know why boxes may wobble
+            // tracked on one field (frame::top_field), which halves the vertical detail:
+            // the user should know, and that a real deinterlacer does better
             let mode = in_info.interlace_mode().to_str();
             self.post(self.warning(
                 gst::StreamError::Format,
                 &format!(
-                    "interlaced video (interlace-mode={mode}): each frame is tracked as one \
-                     picture, so a moving target's two fields comb it; put deinterlace before \
-                     sparsetracker"
+                    "interlaced video (interlace-mode={mode}): each interlaced frame is tracked \
+                     on its top field, lines doubled, as a moving target's two fields comb the \
+                     frame; put deinterlace before sparsetracker for the full picture"
                 ),
             ));
         }

@@ -91,8 +91,9 @@
  * and DISCONT buffers are passed on; the tracker simply searches the next frame it gets. A
  * buffer flagged GAP (a picture `videorate` repeats) is not tracked: it carries the last
  * tracked buffer's boxes (`skipped=gap`), and the next picture's gap in time counts it.
- * Interlaced caps (interleaved or mixed) are tracked frame by frame, with one warning when the
- * caps turn interlaced: put `deinterlace` before the element.
+ * An interlaced frame (interleaved caps, or mixed caps with the buffer flagged INTERLACED) is
+ * tracked on its top field with the lines doubled, with one warning when the caps turn
+ * interlaced: `deinterlace` before the element gives the full picture.
  *
  * The `qos` property defaults to FALSE: a tracker needs every frame, and a dropped frame is a
  * larger jump for the motion model. On a live source, a buffer more than `max-lateness` late
