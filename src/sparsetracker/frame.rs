@@ -274,7 +274,30 @@ pub fn to_sixteen_bits(word: u16, depth: u32, shift: u32) -> u16 {
 
 #[cfg(test)]
 mod tests {
-    use super::{to_sixteen_bits, RgbLuma};
+    use super::{to_sixteen_bits, top_field, RgbLuma};
+    use crate::tracking::{LumaData, LumaView};
+
+    #[test]
+    fn the_top_field_doubles_the_even_lines_of_any_stride() {
+        // 3 samples a row, 5 rows, rows 4 apart; the padding is never read
+        let d8: Vec<u8> = (0..20).map(|i| if i % 4 == 3 { 99 } else { i }).collect();
+        let d16: Vec<u16> = d8.iter().map(|&v| u16::from(v) * 1000).collect();
+        let (mut o8, mut o16) = (Vec::new(), Vec::new());
+        let v8 = LumaView::from_u8(&d8, 3, 5, 4).unwrap();
+        let f = top_field(&v8, &mut o8, &mut o16).unwrap();
+        assert_eq!((f.width(), f.height(), f.stride()), (3, 5, 3));
+        let rows = [0, 0, 2, 2, 4];
+        let expected: Vec<u8> = rows
+            .iter()
+            .flat_map(|&r| (0..3).map(move |x| r * 4 + x))
+            .collect();
+        assert!(matches!(f.data(), LumaData::U8(d) if d == expected.as_slice()));
+        let v16 = LumaView::from_u16(&d16, 3, 5, 4).unwrap();
+        let (mut o8, mut o16) = (Vec::new(), Vec::new());
+        let f = top_field(&v16, &mut o8, &mut o16).unwrap();
+        let expected: Vec<u16> = expected.iter().map(|&v| u16::from(v) * 1000).collect();
+        assert!(matches!(f.data(), LumaData::U16(d) if d == expected.as_slice()));
+    }
 
     #[test]
     fn samples_are_scaled_to_sixteen_bits_with_full_scale_kept() {
