@@ -109,6 +109,7 @@ use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
 mod frame;
+pub use frame::FORMATS;
 mod imp;
 mod meta;
 mod overlay;
