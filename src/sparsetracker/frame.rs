@@ -144,8 +144,9 @@ pub fn luma_view<'a>(
 
 /// The top field of `v` with each of its lines doubled: the picture of one instant, where the
 /// woven frame shows a moving target twice, a field apart (combed). The geometry stays the
-/// frame's, so no box is converted. (On truck2's frames woven with the next frame's odd lines,
-/// seeds 1-3: 0.706 against 0.208 woven, 0.747 progressive; docs/RESULTS.md, update 16.)
+/// frame's, so no box is converted. (The shared sequences woven into 15 frames/s of two
+/// fields, seeds 1-3: 0.497 against 0.460 for the woven frames, which lose three sequences on
+/// every seed; docs/RESULTS.md, update 16.)
 pub fn top_field<'a>(
     v: &LumaView<'_>,
     out8: &'a mut Vec<u8>,
