@@ -129,46 +129,32 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// True when the element chooses `frame-interval` from the stream: the `uav` preset, and
-    /// `tracker-params` does not set it.
-    fn adapts_frame_interval(&self) -> bool {
-        self.preset != SparseTrackerPreset::Paper
-            && !self
-                .structure_fields
-                .iter()
-                .any(|(d, _)| d.name == FRAME_INTERVAL)
-    }
-
-    /// The `frame-interval` the stream's frame rate asks for (`info`'s rate, see
-    /// [`frame_interval_for`]), unless `tracker-params` sets it, the preset is `paper` (the
-    /// paper's tracker as printed, whatever the rate) or the rate is unknown (`None`: the
-    /// parameter as set).
-    fn stream_frame_interval(&self, info: Option<&gst_video::VideoInfo>) -> Option<f32> {
-        if !self.adapts_frame_interval() {
-            return None;
-        }
-        let fps = info?.fps();
-        if fps.denom() <= 0 {
-            return None;
-        }
-        frame_interval_for(f64::from(fps.numer()) / f64::from(fps.denom()))
-    }
-
     /// The `frame-interval` for a buffer that follows the last tracked one by `gap` seconds
     /// of its timestamps ([`frame_interval_for_gap`]: frames dropped upstream, or skipped here
-    /// as late or corrupted, widen it), or the caps' when there is no usable gap (no
-    /// timestamps, a discontinuity, the first buffer of a segment); `None` under the same
-    /// conditions as [`Self::stream_frame_interval`].
+    /// as late, corrupted or repeated, widen it), or the caps' frame rate's
+    /// ([`frame_interval_for`]) when there is no usable gap (no timestamps, a discontinuity,
+    /// the first buffer of a segment). `None` (the parameter as set) when `tracker-params`
+    /// sets it, the preset is `paper` (the paper's tracker as printed, whatever the rate), or
+    /// neither gap nor rate is known.
     pub(super) fn buffer_frame_interval(
         &self,
         info: Option<&gst_video::VideoInfo>,
         gap: Option<f64>,
     ) -> Option<f32> {
-        if !self.adapts_frame_interval() {
+        let set_by_hand = self
+            .structure_fields
+            .iter()
+            .any(|(d, _)| d.name == FRAME_INTERVAL);
+        if self.preset == SparseTrackerPreset::Paper || set_by_hand {
             return None;
         }
-        gap.and_then(frame_interval_for_gap)
-            .or_else(|| self.stream_frame_interval(info))
+        gap.and_then(frame_interval_for_gap).or_else(|| {
+            let fps = info?.fps();
+            if fps.denom() <= 0 {
+                return None;
+            }
+            frame_interval_for(f64::from(fps.numer()) / f64::from(fps.denom()))
+        })
     }
 
     /// The preset, the named parameter properties over it, then the `tracker-params` fields.
