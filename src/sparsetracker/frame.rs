@@ -153,25 +153,34 @@ pub fn top_field<'a>(
     out16: &'a mut Vec<u16>,
 ) -> Result<LumaView<'a>, String> {
     let (w, h, stride) = (v.width(), v.height(), v.stride());
-    // row y & !1 starts at most (h - 1) * stride, and a view holds (h - 1) * stride + w
-    // samples, so every row read is inside; checked anyway, as a short row is an error
-    let row = |y: usize| (y & !1) * stride..(y & !1) * stride + w;
     match v.data() {
         LumaData::U8(d) => {
-            out8.clear();
-            for y in 0..h {
-                out8.extend_from_slice(d.get(row(y)).ok_or("short row")?);
-            }
+            double_even_rows(d, w, h, stride, out8)?;
             LumaView::from_u8(out8, w, h, w).map_err(|e| e.to_string())
         }
         LumaData::U16(d) => {
-            out16.clear();
-            for y in 0..h {
-                out16.extend_from_slice(d.get(row(y)).ok_or("short row")?);
-            }
+            double_even_rows(d, w, h, stride, out16)?;
             LumaView::from_u16(out16, w, h, w).map_err(|e| e.to_string())
         }
     }
+}
+
+/// Rows 0, 0, 2, 2, 4, ... of `h` rows of `w` samples, `stride` apart, packed into `out`.
+fn double_even_rows<T: Copy>(
+    d: &[T],
+    w: usize,
+    h: usize,
+    stride: usize,
+    out: &mut Vec<T>,
+) -> Result<(), String> {
+    out.clear();
+    for y in 0..h {
+        // row y & !1 starts at most (h - 1) * stride, and a view holds (h - 1) * stride + w
+        // samples, so every row read is inside; checked anyway, as a short row is an error
+        let start = (y & !1) * stride;
+        out.extend_from_slice(d.get(start..start + w).ok_or("short row")?);
+    }
+    Ok(())
 }
 
 /// The luma of `frame` as it is: plane 0 borrowed, or converted into `grey8` / `grey16`.
@@ -185,80 +194,71 @@ fn frame_luma<'a>(
     let finfo = frame.format_info();
     let format = frame.format();
     let err = |e: &dyn std::fmt::Display| format!("{format:?} {width}x{height}: {e}");
-    let (depth, ps0, off0) = (
+    let (depth, ps, off0) = (
         finfo.depth()[0],
         finfo.pixel_stride()[0] as usize,
         finfo.poffset()[0] as usize,
     );
-    match format {
+    let stride = frame.plane_stride()[0] as usize;
+    let data = frame.plane_data(0).map_err(|e| err(&e))?;
+    let (w, h) = (width, height);
+    if finfo.is_rgb() {
+        let off = finfo.poffset();
+        let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
+        let m = RgbLuma::for_height(height);
+        gather(data, stride, w, h, ps, grey8, |p| m.luma(p[r], p[g], p[b])).map_err(|e| err(&e))?;
+        return LumaView::from_u8(&grey8[..], w, h, w).map_err(|e| err(&e));
+    }
+    match depth {
         // 8-bit luma in a plane of its own (planar and semi-planar YUV, GRAY8): borrowed
-        _ if !finfo.is_rgb() && depth == 8 && ps0 == 1 && off0 == 0 => {
-            let stride = frame.plane_stride()[0] as usize;
-            let data = frame.plane_data(0).map_err(|e| err(&e))?;
-            LumaView::from_u8(data, width, height, stride).map_err(|e| err(&e))
+        8 if ps == 1 && off0 == 0 => LumaView::from_u8(data, w, h, stride).map_err(|e| err(&e)),
+        // 8-bit luma interleaved with chroma (YUY2, UYVY, ... from capture cards; AYUV)
+        8 if off0 < ps => {
+            gather(data, stride, w, h, ps, grey8, |p| p[off0]).map_err(|e| err(&e))?;
+            LumaView::from_u8(&grey8[..], w, h, w).map_err(|e| err(&e))
         }
-        // 8-bit luma interleaved with chroma (YUY2, UYVY, ... from capture cards; AYUV):
-        // gathered into the buffer
-        _ if !finfo.is_rgb() && depth == 8 && ps0 > 1 => {
-            let stride = frame.plane_stride()[0] as usize;
-            let data = frame.plane_data(0).map_err(|e| err(&e))?;
-            grey8.clear();
-            grey8.reserve(width * height);
-            for row in data.chunks(stride).take(height) {
-                let row = row
-                    .get(off0..(width * ps0).max(off0))
-                    .ok_or_else(|| err(&"short row"))?;
-                grey8.extend(row.iter().step_by(ps0).take(width));
-            }
-            if grey8.len() != width * height {
-                return Err(err(&"short plane"));
-            }
-            LumaView::from_u8(&grey8[..], width, height, width).map_err(|e| err(&e))
-        }
-        // GRAY16 and the high-bit-depth YUV formats: luma in plane 0, one 16-bit word a sample
-        _ if !finfo.is_rgb() && finfo.depth()[0] > 8 && finfo.pixel_stride()[0] == 2 => {
-            let stride = frame.plane_stride()[0] as usize;
-            let data = frame.plane_data(0).map_err(|e| err(&e))?;
-            let le = finfo.is_le();
-            let (depth, shift) = (finfo.depth()[0], finfo.shift()[0]);
-            grey16.clear();
-            grey16.reserve(width * height);
-            for row in data.chunks(stride).take(height) {
-                let row = row.get(..width * 2).ok_or_else(|| err(&"short row"))?;
-                grey16.extend(row.chunks_exact(2).map(|b| {
-                    let word = if le {
-                        u16::from_le_bytes([b[0], b[1]])
-                    } else {
-                        u16::from_be_bytes([b[0], b[1]])
-                    };
-                    to_sixteen_bits(word, depth, shift)
-                }));
-            }
-            if grey16.len() != width * height {
-                return Err(err(&"short plane"));
-            }
-            LumaView::from_u16(&grey16[..], width, height, width).map_err(|e| err(&e))
-        }
-        _ if finfo.is_rgb() => {
-            let stride = frame.plane_stride()[0] as usize;
-            let data = frame.plane_data(0).map_err(|e| err(&e))?;
-            let ps = finfo.pixel_stride()[0] as usize;
-            let off = finfo.poffset();
-            let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
-            let m = RgbLuma::for_height(height);
-            grey8.clear();
-            grey8.reserve(width * height);
-            for row in data.chunks(stride).take(height) {
-                let row = row.get(..width * ps).ok_or_else(|| err(&"short row"))?;
-                grey8.extend(row.chunks_exact(ps).map(|p| m.luma(p[r], p[g], p[b])));
-            }
-            if grey8.len() != width * height {
-                return Err(err(&"short plane"));
-            }
-            LumaView::from_u8(&grey8[..], width, height, width).map_err(|e| err(&e))
+        // GRAY16 and the high-bit-depth YUV formats: one 16-bit word a sample
+        9..=16 if ps == 2 && off0 == 0 => {
+            let (le, shift) = (finfo.is_le(), finfo.shift()[0]);
+            gather(data, stride, w, h, ps, grey16, |b| {
+                let word = if le {
+                    u16::from_le_bytes([b[0], b[1]])
+                } else {
+                    u16::from_be_bytes([b[0], b[1]])
+                };
+                to_sixteen_bits(word, depth, shift)
+            })
+            .map_err(|e| err(&e))?;
+            LumaView::from_u16(&grey16[..], w, h, w).map_err(|e| err(&e))
         }
         _ => Err(err(&"unsupported format")),
     }
+}
+
+/// One sample per pixel of a plane into `out`, rows packed: `h` rows `stride` bytes apart, each
+/// `w` pixels of `ps` bytes, `sample` reading a pixel's bytes (a slice of exactly `ps`).
+fn gather<T>(
+    data: &[u8],
+    stride: usize,
+    w: usize,
+    h: usize,
+    ps: usize,
+    out: &mut Vec<T>,
+    sample: impl Fn(&[u8]) -> T,
+) -> Result<(), &'static str> {
+    if ps == 0 || stride == 0 {
+        return Err("no pixel stride");
+    }
+    out.clear();
+    out.reserve(w * h);
+    for row in data.chunks(stride).take(h) {
+        let row = row.get(..w * ps).ok_or("short row")?;
+        out.extend(row.chunks_exact(ps).map(&sample));
+    }
+    if out.len() != w * h {
+        return Err("short plane");
+    }
+    Ok(())
 }
 
 /// A `depth`-bit sample stored `shift` bits up in a 16-bit word (P010: 10 bits, 6 up; I420_10:
