@@ -1812,7 +1812,9 @@ impl BaseTransformImpl for SparseTracker {
         let mut reset = None;
         match event.view() {
             gst::EventView::Segment(_) => {
-                // timestamps of a new segment are not comparable with the last one's
+                // timestamps of a new segment are not comparable with the last one's; a
+                // segment follows every FLUSH_STOP and STREAM_START before any buffer, so
+                // this one reset covers flushes, seeks and new streams
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
                     state.last_pts = None;
                 }
@@ -1820,7 +1822,6 @@ impl BaseTransformImpl for SparseTracker {
             gst::EventView::FlushStop(_) => {
                 let init_box = self.settings.lock().unwrap().init_box;
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
-                    state.last_pts = None;
                     // policy: re-initialise from the last reported box (same track id), or from
                     // init-box when there is none; no motion prior crosses the flush
                     let multi_tracks = state.multi.as_ref().map(|m| !m.targets.is_empty());
@@ -1852,7 +1853,6 @@ impl BaseTransformImpl for SparseTracker {
                         state.reinit =
                             init_box.map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
                         state.upstream = Upstream::Unknown;
-                        state.last_pts = None;
                     }
                     state.stream_id = Some(id);
                 }
