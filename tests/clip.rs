@@ -125,3 +125,28 @@ fn a_ten_bit_hevc_file_through_decodebin_is_followed() {
         );
     }
 }
+
+#[test]
+fn an_sdi_cards_v210_and_planar_rgb_are_followed() {
+    // SDI capture cards deliver v210 (10-bit 4:2:2 in 32-bit words), RGB-coded streams decode
+    // to planar GBR: both are read through GStreamer's own unpacking, with no videoconvert
+    // before the element
+    let (eight, truth) = track(&jpegs(), "eight-sdi");
+    let eight = summarize(&eight, &truth);
+    for format in ["v210", "Y210", "GBR", "GBR_10LE", "r210"] {
+        let source = format!("{} ! videoconvert ! video/x-raw,format={format}", jpegs());
+        let (results, truth) = track(&source, format);
+        let s = summarize(&results, &truth);
+        println!(
+            "{format}: AUC {:.3}, success@0.5 {:.3}; the JPEGs: AUC {:.3}",
+            s.auc, s.success_50, eight.auc
+        );
+        assert!(s.failures <= 8, "{format}: {s:?}");
+        assert!(s.success_50 > 0.8, "{format}: {s:?}");
+        // the same picture: the luma is the JPEGs' (v210), or converted twice (RGB)
+        assert!(
+            (s.auc - eight.auc).abs() < 0.03,
+            "{format}: {s:?} against {eight:?}"
+        );
+    }
+}

@@ -243,6 +243,34 @@ fn idle_frames_pass_untouched_and_report_nothing() {
     assert_eq!(c.frames[0].track_id, 0);
 }
 
+/// The top 8 bits of the four components (A, Y, U, V or A, R, G, B) of pixel (x, y), as
+/// GStreamer unpacks the frame's row.
+fn unpacked(vf: &gst_video::VideoFrameRef<&gst::BufferRef>, x: usize, y: usize) -> [u8; 4] {
+    let finfo = vf.format_info();
+    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
+    let ps = if wide { 8 } else { 4 };
+    let n = finfo.n_planes();
+    let planes: Vec<&[u8]> = (0..n).map(|p| vf.plane_data(p).unwrap()).collect();
+    let mut line = vec![0u8; vf.width() as usize * ps];
+    finfo.unpack(
+        gst_video::VideoPackFlags::empty(),
+        &mut line,
+        &planes,
+        &vf.plane_stride()[..n as usize],
+        0,
+        y as i32,
+        vf.width() as i32,
+    );
+    std::array::from_fn(|k| {
+        if wide {
+            let o = x * 8 + 2 * k;
+            (u16::from_ne_bytes([line[o], line[o + 1]]) >> 8) as u8
+        } else {
+            line[x * 4 + k]
+        }
+    })
+}
+
 #[test]
 fn draw_writes_the_box_in_every_format() {
     for &format in ALL_FORMATS {
@@ -266,6 +294,27 @@ fn draw_writes_the_box_in_every_format() {
         // the box edge is drawn, the far corner of the frame is untouched
         let vf = gst_video::VideoFrameRef::from_buffer_ref_readable(out.as_ref(), &r.info).unwrap();
         let finfo = vf.format_info();
+        if !gstsparsetrack::sparsetracker::is_direct(&finfo) {
+            // v210 and the like: the pixels as GStreamer unpacks them
+            let orig = gst::Buffer::from_slice(before.clone());
+            let orig =
+                gst_video::VideoFrameRef::from_buffer_ref_readable(orig.as_ref(), &r.info).unwrap();
+            let (x, y) = (W as usize - 1, H as usize - 1);
+            assert_eq!(
+                unpacked(&vf, x, y),
+                unpacked(&orig, x, y),
+                "{format:?}: corner changed"
+            );
+            let edge = unpacked(&vf, 40, 24);
+            if finfo.is_rgb() {
+                assert_eq!(edge[2], 255, "{format:?}: {edge:?}");
+            } else {
+                assert_eq!(edge[1], 149, "{format:?}: {edge:?}");
+            }
+            // the pixels inside the box are the picture's
+            assert_eq!(unpacked(&vf, 42, 30), unpacked(&orig, 42, 30), "{format:?}");
+            continue;
+        }
         let stride = vf.plane_stride()[0] as usize;
         let ps = finfo.pixel_stride()[0] as usize;
         let data = vf.plane_data(0).unwrap();

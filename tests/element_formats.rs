@@ -1,5 +1,6 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! Every accepted format gives the same boxes as GRAY8 (harness, synthetic grey picture), and
+//! Every accepted format gives the same boxes as GRAY8 (harness, synthetic grey picture; the
+//! formats without a fixed place per sample, v210 and the like, written by GStreamer's pack), and
 //! the packed RGB formats give the boxes of the YUV formats on the same videotestsrc frames
 //! converted by videoconvert.
 
@@ -61,6 +62,8 @@ fn every_format_matches_gray8_within_a_pixel() {
         VideoFormat::Ayuv,
         VideoFormat::Rgb,
         VideoFormat::Bgrx,
+        VideoFormat::V210,
+        VideoFormat::Gbr10le,
     ] {
         cases.push((f, true));
     }

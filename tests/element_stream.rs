@@ -439,8 +439,11 @@ fn caps_renegotiation_while_lost_and_through_every_format() {
     }
     // while tracking, through every format at the same size: tracking goes on, no resize
     r.elem.set_property("init-box", init_box_for(30));
+    // the target goes right and back (frames 30 to 75 of the clip), so it stays in the picture
+    // through all the formats
+    let frame_of = |k: usize| 30 + (k % 90).min(90 - k % 90) as u32;
     for (k, &format) in ALL_FORMATS.iter().enumerate() {
-        let i = 30 + k as u32;
+        let i = frame_of(k);
         let info = info_of(format, W, H);
         r.h.set_src_caps(info.to_caps().unwrap());
         let (tx, ty) = target_at(i);
@@ -454,7 +457,7 @@ fn caps_renegotiation_while_lost_and_through_every_format() {
     assert!(!c.events.iter().any(|e| e.kind == TrackerEventKind::Resized));
     let last = c.frames.last().unwrap();
     assert!(
-        centre_err(last, 30 + ALL_FORMATS.len() as u32 - 1) < 5.0,
+        centre_err(last, frame_of(ALL_FORMATS.len() - 1)) < 5.0,
         "{last:?}"
     );
 }

@@ -7,7 +7,9 @@
 //! and 10-bit H.265 footage), are byte-swapped as needed and scaled to the full 16-bit range
 //! there (see [`to_sixteen_bits`]), and packed RGB is turned into grey there exactly as
 //! videoconvert computes Y (see [`RgbLuma`]), so the same picture gives the same grey, and the
-//! same boxes, in every format.
+//! same boxes, in every format. The formats whose samples are not one per pixel at a fixed
+//! place (v210 from SDI cards, 10-bit NV16, planar GBR, 10-bit RGB, ...) are read
+//! row by row through GStreamer's own unpacking ([`is_direct`], [`Rows::unpack`]).
 
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
@@ -65,7 +67,200 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Bgra,
     VideoFormat::Argb,
     VideoFormat::Abgr,
+    // luma plane or packed 8-bit luma, read as above
+    VideoFormat::Yuv9,
+    VideoFormat::Yvu9,
+    VideoFormat::Av12,
+    VideoFormat::A42010le,
+    VideoFormat::A42010be,
+    VideoFormat::A42210le,
+    VideoFormat::A42210be,
+    VideoFormat::A44410le,
+    VideoFormat::A44410be,
+    VideoFormat::V308,
+    VideoFormat::Iyu2,
+    VideoFormat::Vuya,
+    // read and drawn through GStreamer's unpack and pack (see `is_direct`); not the 4:2:0
+    // NV12_10LE32 and NV12_10LE40: gstreamer-video 0.25's `unpack` and `pack` check the
+    // chroma plane against the luma row and panic on their lower half
+    VideoFormat::V210,
+    VideoFormat::V216,
+    VideoFormat::Uyvp,
+    VideoFormat::Iyu1,
+    VideoFormat::Y210,
+    VideoFormat::Y212Le,
+    VideoFormat::Y212Be,
+    VideoFormat::Y410,
+    VideoFormat::Y412Le,
+    VideoFormat::Y412Be,
+    VideoFormat::Ayuv64,
+    VideoFormat::Nv1610le32,
+    VideoFormat::Gbr,
+    VideoFormat::Gbr10le,
+    VideoFormat::Gbr10be,
+    VideoFormat::Gbr12le,
+    VideoFormat::Gbr12be,
+    VideoFormat::Gbra,
+    VideoFormat::Gbra10le,
+    VideoFormat::Gbra10be,
+    VideoFormat::Gbra12le,
+    VideoFormat::Gbra12be,
+    VideoFormat::Rgbp,
+    VideoFormat::Bgrp,
+    VideoFormat::R210,
+    VideoFormat::Rgb10a2Le,
+    VideoFormat::Bgr10a2Le,
+    VideoFormat::Argb64,
+    VideoFormat::Argb64Le,
+    VideoFormat::Argb64Be,
+    VideoFormat::Rgba64Le,
+    VideoFormat::Rgba64Be,
+    VideoFormat::Bgra64Le,
+    VideoFormat::Bgra64Be,
+    VideoFormat::Abgr64Le,
+    VideoFormat::Abgr64Be,
 ];
+
+/// Whether frames of `finfo` are read (and drawn) in place, one sample per pixel at a fixed
+/// byte offset: planar and semi-planar YUV, packed 8-bit YUV, 9- to 16-bit samples in 16-bit
+/// words, and packed 8-bit RGB. The others (v210's 10-bit triplets in 32-bit words, the
+/// packed NV16_10LE32, planar GBR, 10-bit RGB, AYUV64, ...) go through GStreamer's own
+/// unpack and pack functions a row at a time ([`Rows::unpack`], [`Rows::pack`]): those formats
+/// have no fixed place per sample, and GStreamer's functions are what videoconvert uses.
+pub fn is_direct(finfo: &gst_video::VideoFormatInfo) -> bool {
+    let (depth, ps, off0) = (
+        finfo.depth()[0],
+        finfo.pixel_stride()[0],
+        finfo.poffset()[0],
+    );
+    if finfo.is_complex() || finfo.is_tiled() || ps <= 0 {
+        return false;
+    }
+    if finfo.is_rgb() {
+        return finfo.n_planes() == 1 && depth == 8 && (ps == 3 || ps == 4);
+    }
+    match depth {
+        8 => off0 < ps as u32,
+        9..=16 => ps == 2 && off0 == 0,
+        _ => false,
+    }
+}
+
+/// The rows of one frame for [`Rows::unpack`] and [`Rows::pack`], GStreamer's unpack and pack
+/// functions, with their bounds checked first: gstreamer-video's wrappers assert only what a
+/// fixed pixel stride implies (and panic when it fails), so for v210 and the like, whose pixel
+/// stride is 0, a short plane would be read past its end.
+pub struct Rows<'f> {
+    finfo: &'f gst_video::VideoFormatInfo,
+    width: u32,
+    strides: Vec<i32>,
+    /// Bytes a row of each plane needs: its pixels, or for the formats without a pixel
+    /// stride the stride GStreamer itself gives a frame of this width.
+    need: Vec<i64>,
+    /// Bytes of an unpacked row.
+    line: usize,
+}
+
+impl<'f> Rows<'f> {
+    pub fn new(
+        finfo: &'f gst_video::VideoFormatInfo,
+        width: u32,
+        strides: &[i32],
+    ) -> Result<Self, String> {
+        let n = finfo.n_planes() as usize;
+        let strides = strides.get(..n).ok_or("too few strides")?.to_vec();
+        let unpack_ps =
+            gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).pixel_stride()[0];
+        if unpack_ps <= 0 {
+            return Err("no unpack format".into());
+        }
+        let packed = gst_video::VideoInfo::builder(finfo.format(), width.max(1), 2)
+            .build()
+            .map_err(|e| e.to_string())?;
+        let need: Vec<i64> = (0..n)
+            .map(|p| {
+                let ps = i64::from(finfo.pixel_stride()[p]);
+                let pixels = i64::from(finfo.scale_width(p as u8, width)) * ps;
+                if ps > 0 {
+                    pixels
+                } else {
+                    pixels.max(i64::from(packed.stride()[p]))
+                }
+            })
+            .collect();
+        if let Some(p) = (0..n).find(|&p| i64::from(strides[p]) < need[p]) {
+            return Err(format!("stride {} of plane {p} below its row", strides[p]));
+        }
+        Ok(Rows {
+            finfo,
+            width,
+            strides,
+            need,
+            line: unpack_ps as usize * width as usize,
+        })
+    }
+
+    /// Every plane holds row `y` (y rows of stride before it, as the wrappers count it even
+    /// for subsampled planes), and `line` holds an unpacked row.
+    fn check(&self, lens: &[usize], y: u32, line: usize) -> Result<(), String> {
+        if lens.len() != self.strides.len() {
+            return Err(format!(
+                "{} planes, {} expected",
+                lens.len(),
+                self.strides.len()
+            ));
+        }
+        if line < self.line {
+            return Err("short line".into());
+        }
+        for (p, &len) in lens.iter().enumerate() {
+            if (len as i64) < i64::from(y) * i64::from(self.strides[p]) + self.need[p] {
+                return Err(format!("plane {p} too small for row {y}"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Row `y` of `planes`, unpacked into `line` in the format's unpack format (AYUV, AYUV64,
+    /// ARGB or ARGB64, native endian).
+    pub fn unpack(&self, planes: &[&[u8]], y: u32, line: &mut [u8]) -> Result<(), String> {
+        let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
+        self.check(&lens, y, line.len())?;
+        self.finfo.unpack(
+            gst_video::VideoPackFlags::empty(),
+            line,
+            planes,
+            &self.strides,
+            0,
+            y as i32,
+            self.width as i32,
+        );
+        Ok(())
+    }
+
+    /// [`Rows::unpack`]'s inverse: `line` packed into row `y` of `planes`.
+    pub fn pack(
+        &self,
+        line: &[u8],
+        planes: &mut [&mut [u8]],
+        site: gst_video::VideoChromaSite,
+        y: u32,
+    ) -> Result<(), String> {
+        let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
+        self.check(&lens, y, line.len())?;
+        self.finfo.pack(
+            gst_video::VideoPackFlags::empty(),
+            line,
+            line.len() as i32,
+            planes,
+            &self.strides,
+            site,
+            y as i32,
+            self.width as i32,
+        );
+        Ok(())
+    }
+}
 
 /// The luma videoconvert (GStreamer 1.22) writes when it converts RGB to a YUV format whose
 /// caps leave the colorimetry to it: limited range (16-235), the BT.601 matrix up to 576 lines
@@ -113,6 +308,8 @@ pub struct Scratch {
     grey16: Vec<u16>,
     field8: Vec<u8>,
     field16: Vec<u16>,
+    /// One unpacked row, for the formats read through [`Rows::unpack`].
+    line: Vec<u8>,
 }
 
 /// A grey view of `frame`: borrowed from plane 0 when the format has a luma plane, otherwise
@@ -127,8 +324,9 @@ pub fn luma_view<'a>(
         grey16,
         field8,
         field16,
+        line,
     } = scratch;
-    let view = frame_luma(frame, grey8, grey16)?;
+    let view = frame_luma(frame, grey8, grey16, line)?;
     if !frame.is_interlaced() {
         return Ok(view);
     }
@@ -188,6 +386,7 @@ fn frame_luma<'a>(
     frame: &'a gst_video::VideoFrameRef<&gst::BufferRef>,
     grey8: &'a mut Vec<u8>,
     grey16: &'a mut Vec<u16>,
+    line: &mut Vec<u8>,
 ) -> Result<LumaView<'a>, String> {
     let width = frame.width() as usize;
     let height = frame.height() as usize;
@@ -202,6 +401,9 @@ fn frame_luma<'a>(
     let stride = frame.plane_stride()[0] as usize;
     let data = frame.plane_data(0).map_err(|e| err(&e))?;
     let (w, h) = (width, height);
+    if !is_direct(&finfo) {
+        return unpacked_luma(frame, grey8, grey16, line).map_err(|e| err(&e));
+    }
     if finfo.is_rgb() {
         let off = finfo.poffset();
         let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
@@ -232,6 +434,71 @@ fn frame_luma<'a>(
             LumaView::from_u16(&grey16[..], w, h, w).map_err(|e| err(&e))
         }
         _ => Err(err(&"unsupported format")),
+    }
+}
+
+/// The luma of a frame read through [`Rows::unpack`]: Y of the unpacked AYUV (8-bit) or
+/// AYUV64 (16-bit, kept so); for RGB formats the grey of the unpacked ARGB or of ARGB64's
+/// top bytes, by [`RgbLuma`] as for packed RGB.
+fn unpacked_luma<'a>(
+    frame: &gst_video::VideoFrameRef<&gst::BufferRef>,
+    grey8: &'a mut Vec<u8>,
+    grey16: &'a mut Vec<u16>,
+    line: &mut Vec<u8>,
+) -> Result<LumaView<'a>, String> {
+    let finfo = frame.format_info();
+    let (width, height) = (frame.width(), frame.height());
+    let (w, h) = (width as usize, height as usize);
+    let wide = finfo.unpack_format() == VideoFormat::Ayuv64
+        || finfo.unpack_format() == VideoFormat::Argb64;
+    let ps = if wide { 8 } else { 4 };
+    line.resize(w * ps, 0);
+    let n = finfo.n_planes();
+    let planes = (0..n)
+        .map(|p| frame.plane_data(p).map_err(|e| e.to_string()))
+        .collect::<Result<Vec<&[u8]>, String>>()?;
+    let rows = Rows::new(&finfo, width, frame.plane_stride())?;
+    let rgb = finfo.is_rgb();
+    let m = RgbLuma::for_height(h);
+    // component k of pixel x in the unpacked row: a byte, or a native-endian 16-bit word
+    let at = |line: &[u8], x: usize, k: usize| -> u16 {
+        if wide {
+            u16::from_ne_bytes([line[x * 8 + 2 * k], line[x * 8 + 2 * k + 1]])
+        } else {
+            u16::from(line[x * 4 + k])
+        }
+    };
+    if rgb || !wide {
+        grey8.clear();
+        grey8.reserve(w * h);
+    } else {
+        grey16.clear();
+        grey16.reserve(w * h);
+    }
+    for y in 0..height {
+        rows.unpack(&planes, y, line)?;
+        // x < w and k < 4, so every index is below w * ps = line.len()
+        for x in 0..w {
+            if rgb {
+                let top = |k| {
+                    if wide {
+                        (at(line, x, k) >> 8) as u8
+                    } else {
+                        at(line, x, k) as u8
+                    }
+                };
+                grey8.push(m.luma(top(1), top(2), top(3)));
+            } else if wide {
+                grey16.push(at(line, x, 1));
+            } else {
+                grey8.push(at(line, x, 1) as u8);
+            }
+        }
+    }
+    if rgb || !wide {
+        LumaView::from_u8(&grey8[..], w, h, w).map_err(|e| e.to_string())
+    } else {
+        LumaView::from_u16(&grey16[..], w, h, w).map_err(|e| e.to_string())
     }
 }
 
@@ -275,8 +542,64 @@ pub fn to_sixteen_bits(word: u16, depth: u32, shift: u32) -> u16 {
 
 #[cfg(test)]
 mod tests {
-    use super::{to_sixteen_bits, top_field, RgbLuma};
+    use super::{is_direct, to_sixteen_bits, top_field, RgbLuma, Rows, FORMATS};
     use crate::tracking::{LumaData, LumaView};
+
+    #[test]
+    fn a_plane_too_small_for_the_row_is_an_error_not_a_panic() {
+        gst::init().unwrap();
+        let finfo = gst_video::VideoFormatInfo::from_format(gst_video::VideoFormat::V210);
+        assert!(!is_direct(&finfo));
+        // 12 pixels of v210: two 16-byte groups a row, rows 128 bytes apart
+        let plane = vec![0u8; 128 * 3];
+        let mut line = vec![0u8; 12 * 8];
+        let rows = Rows::new(&finfo, 12, &[128]).unwrap();
+        assert!(rows.unpack(&[&plane], 2, &mut line).is_ok());
+        assert!(rows.unpack(&[&plane], 3, &mut line).is_err());
+        assert!(rows
+            .unpack(&[&plane[..128 * 2 + 20]], 2, &mut line)
+            .is_err());
+        assert!(rows.unpack(&[&plane, &plane], 0, &mut line).is_err());
+        assert!(rows.unpack(&[&plane], 0, &mut line[..8]).is_err());
+        // a stride below v210's 128-byte row
+        assert!(Rows::new(&finfo, 12, &[32]).is_err());
+    }
+
+    #[test]
+    fn the_formats_read_in_place_are_those_of_the_direct_paths() {
+        gst::init().unwrap();
+        let direct = |f| is_direct(&gst_video::VideoFormatInfo::from_format(f));
+        use gst_video::VideoFormat as F;
+        for f in [
+            F::I420,
+            F::Nv12,
+            F::Yuy2,
+            F::Uyvy,
+            F::Ayuv,
+            F::Gray16Le,
+            F::P01010le,
+            F::Bgrx,
+        ] {
+            assert!(direct(f), "{f:?}");
+        }
+        for f in [
+            F::V210,
+            F::Y210,
+            F::Y410,
+            F::Gbr,
+            F::R210,
+            F::Argb64,
+            F::Iyu1,
+            F::V216,
+        ] {
+            assert!(!direct(f), "{f:?}");
+        }
+        // every format is either read in place or has an unpack format
+        for &f in FORMATS {
+            let finfo = gst_video::VideoFormatInfo::from_format(f);
+            assert!(direct(f) || finfo.unpack_format() != F::Unknown, "{f:?}");
+        }
+    }
 
     #[test]
     fn the_top_field_doubles_the_even_lines_of_any_stride() {

@@ -409,6 +409,8 @@ pub struct SparseTracker {
     requests: Mutex<PendingRequests>,
     published: Mutex<PublishedStatus>,
     state: Mutex<Option<State>>,
+    /// The unpacked frame drawn on for formats not drawn in place (streaming thread only).
+    canvas: Mutex<overlay::Canvas>,
     /// Messages that could not be posted yet (no bus: e.g. properties set on a gst-launch
     /// line), posted when the element starts.
     undelivered: Mutex<Vec<gst::Message>>,
@@ -1336,31 +1338,43 @@ impl SparseTracker {
             gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
             return;
         };
-        let t = overlay::thickness(fw, fh);
-        let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * (t / 2).max(1) - t).max(0));
-        if let Some(b) = report.bbox {
-            let r = Rect::covering(&b, fw, fh);
-            for c in &report.mask_cells {
-                overlay::fill_rect(&mut vf, Rect::covering(c, fw, fh), &overlay::OCCLUSION);
+        let canvas = &mut self.canvas.lock().unwrap();
+        let drawn = overlay::draw_on(&mut vf, canvas, |vf| {
+            let t = overlay::thickness(fw, fh);
+            let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * (t / 2).max(1) - t).max(0));
+            if let Some(b) = report.bbox {
+                let r = Rect::covering(&b, fw, fh);
+                for c in &report.mask_cells {
+                    overlay::fill_rect(vf, Rect::covering(c, fw, fh), &overlay::OCCLUSION);
+                }
+                overlay::draw_target(vf, r, settings.draw_mask.then_some(report.occlusion));
+                if settings.draw_label {
+                    let (x, y) = label_at(&r);
+                    let text = format!("#{} {:.2}", report.track_id, report.confidence);
+                    overlay::text(vf, x, y, (t / 2).max(1), &text, &overlay::BOX);
+                }
+            } else if let Some(b) = report.lost_box {
+                let r = Rect::covering(&b, fw, fh);
+                overlay::dashed_outline(vf, r, t, 4 * t, &overlay::LOST);
+                if settings.draw_label {
+                    let (x, y) = label_at(&r);
+                    let text = format!("#{} lost", report.track_id);
+                    overlay::text(vf, x, y, (t / 2).max(1), &text, &overlay::LOST);
+                }
             }
-            overlay::draw_target(&mut vf, r, settings.draw_mask.then_some(report.occlusion));
-            if settings.draw_label {
-                let (x, y) = label_at(&r);
-                let text = format!("#{} {:.2}", report.track_id, report.confidence);
-                overlay::text(&mut vf, x, y, (t / 2).max(1), &text, &overlay::BOX);
+            if let Some(d) = drag {
+                let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
+                overlay::outline(vf, r, 1, &overlay::SELECTION);
             }
-        } else if let Some(b) = report.lost_box {
-            let r = Rect::covering(&b, fw, fh);
-            overlay::dashed_outline(&mut vf, r, t, 4 * t, &overlay::LOST);
-            if settings.draw_label {
-                let (x, y) = label_at(&r);
-                let text = format!("#{} lost", report.track_id);
-                overlay::text(&mut vf, x, y, (t / 2).max(1), &text, &overlay::LOST);
-            }
-        }
-        if let Some(d) = drag {
-            let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
-            overlay::outline(&mut vf, r, 1, &overlay::SELECTION);
+        });
+        if let Err(e) = drawn {
+            gst::warning!(
+                CAT,
+                imp = self,
+                "cannot draw on a {:?} frame: {}",
+                info.format(),
+                e
+            );
         }
     }
 
@@ -1399,26 +1413,38 @@ impl SparseTracker {
             gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
             return;
         };
-        let t = overlay::thickness(fw, fh);
-        let scale = (t / 2).max(1);
-        for target in targets {
-            let r = Rect::covering(&target.bbox, fw, fh);
-            let colour = overlay::track_colour(target.id);
-            let text = if target.status == SparseTrackerState::Tracking {
-                overlay::outline(&mut vf, r, t, &colour);
-                format!("#{} {:.2}", target.id, target.confidence)
-            } else {
-                overlay::dashed_outline(&mut vf, r, t, 4 * t, &colour);
-                format!("#{} lost", target.id)
-            };
-            if settings.draw_label {
-                let (x, y) = (r.x0, (r.y0 - 10 * scale - t).max(0));
-                overlay::text(&mut vf, x, y, scale, &text, &colour);
+        let canvas = &mut self.canvas.lock().unwrap();
+        let drawn = overlay::draw_on(&mut vf, canvas, |vf| {
+            let t = overlay::thickness(fw, fh);
+            let scale = (t / 2).max(1);
+            for target in targets {
+                let r = Rect::covering(&target.bbox, fw, fh);
+                let colour = overlay::track_colour(target.id);
+                let text = if target.status == SparseTrackerState::Tracking {
+                    overlay::outline(vf, r, t, &colour);
+                    format!("#{} {:.2}", target.id, target.confidence)
+                } else {
+                    overlay::dashed_outline(vf, r, t, 4 * t, &colour);
+                    format!("#{} lost", target.id)
+                };
+                if settings.draw_label {
+                    let (x, y) = (r.x0, (r.y0 - 10 * scale - t).max(0));
+                    overlay::text(vf, x, y, scale, &text, &colour);
+                }
             }
-        }
-        if let Some(d) = drag {
-            let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
-            overlay::outline(&mut vf, r, 1, &overlay::SELECTION);
+            if let Some(d) = drag {
+                let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
+                overlay::outline(vf, r, 1, &overlay::SELECTION);
+            }
+        });
+        if let Err(e) = drawn {
+            gst::warning!(
+                CAT,
+                imp = self,
+                "cannot draw on a {:?} frame: {}",
+                info.format(),
+                e
+            );
         }
     }
 

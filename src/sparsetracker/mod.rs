@@ -109,7 +109,7 @@ use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
 mod frame;
-pub use frame::FORMATS;
+pub use frame::{is_direct, FORMATS};
 mod imp;
 mod meta;
 mod overlay;

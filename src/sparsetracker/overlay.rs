@@ -1,11 +1,114 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Drawing into a writable frame of any accepted format: the box outline and an occlusion
 //! gauge. One routine walks every component through the format description (plane, offset,
-//! pixel stride, subsampling, depth), so there is no per-format kernel.
+//! pixel stride, subsampling, depth), so there is no per-format kernel. Formats without a
+//! fixed place per sample (v210, ...) are drawn on an unpacked copy ([`draw_on`]).
 
 use gst_video::prelude::*;
 
+use super::frame;
 use crate::tracking::BBox;
+
+/// What the drawing routines draw on: a frame written in place, or a list of filled
+/// rectangles that [`draw_on`] paints row by row into the formats that are not.
+pub enum Surface<'a, 'b> {
+    Frame(&'a mut gst_video::VideoFrameRef<&'b mut gst::BufferRef>),
+    List {
+        width: u32,
+        height: u32,
+        rects: &'a mut Vec<(Rect, Colour)>,
+    },
+}
+
+impl Surface<'_, '_> {
+    pub fn width(&self) -> u32 {
+        match self {
+            Surface::Frame(f) => f.width(),
+            Surface::List { width, .. } => *width,
+        }
+    }
+
+    pub fn height(&self) -> u32 {
+        match self {
+            Surface::Frame(f) => f.height(),
+            Surface::List { height, .. } => *height,
+        }
+    }
+}
+
+/// What [`draw_on`] keeps between frames so drawing does not allocate each time.
+#[derive(Debug, Default)]
+pub struct Canvas {
+    rects: Vec<(Rect, Colour)>,
+    line: Vec<u8>,
+}
+
+/// Runs `draw` on `frame`: in place for the formats [`frame::is_direct`] accepts; otherwise
+/// the rectangles it fills are collected, and each row they cover is unpacked by GStreamer's
+/// own function (to AYUV, AYUV64, ARGB or ARGB64, as videoconvert does), painted, and packed
+/// back, so the rows and pixels not drawn are left as they are.
+pub fn draw_on(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    canvas: &mut Canvas,
+    draw: impl FnOnce(&mut Surface),
+) -> Result<(), String> {
+    let finfo = frame.format_info();
+    if frame::is_direct(&finfo) {
+        draw(&mut Surface::Frame(frame));
+        return Ok(());
+    }
+    let (w, h) = (frame.width(), frame.height());
+    canvas.rects.clear();
+    draw(&mut Surface::List {
+        width: w,
+        height: h,
+        rects: &mut canvas.rects,
+    });
+    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
+    let ps = if wide { 8 } else { 4 };
+    canvas.line.resize(w as usize * ps, 0);
+    let n = finfo.n_planes() as usize;
+    let strides = frame.plane_stride().to_vec();
+    let rows = frame::Rows::new(&finfo, w, &strides)?;
+    let site = frame.info().chroma_site();
+    let rgb = finfo.is_rgb();
+    let (y0, y1) = canvas
+        .rects
+        .iter()
+        .fold((i64::MAX, i64::MIN), |(a, b), (r, _)| {
+            (a.min(r.y0), b.max(r.y1))
+        });
+    for y in y0.max(0)..y1.min(i64::from(h)) {
+        let spans = canvas.rects.iter().filter(|(r, _)| r.y0 <= y && y < r.y1);
+        if spans.clone().next().is_none() {
+            continue;
+        }
+        {
+            let planes = (0..n as u32)
+                .map(|p| frame.plane_data(p).map_err(|e| e.to_string()))
+                .collect::<Result<Vec<&[u8]>, String>>()?;
+            rows.unpack(&planes, y as u32, &mut canvas.line)?;
+        }
+        for (r, colour) in spans {
+            let c = if rgb { colour.rgb } else { colour.yuv };
+            let argb = [255, c[0], c[1], c[2]];
+            // the rectangles are clipped to the frame, so x < w and every index is in the line
+            for x in r.x0.max(0) as usize..r.x1.min(i64::from(w)).max(0) as usize {
+                let px = &mut canvas.line[x * ps..(x + 1) * ps];
+                for (k, &v) in argb.iter().enumerate() {
+                    if wide {
+                        px[2 * k..2 * k + 2].copy_from_slice(&(u16::from(v) * 257).to_ne_bytes());
+                    } else {
+                        px[k] = v;
+                    }
+                }
+            }
+        }
+        let mut planes: Vec<&mut [u8]> = frame.planes_data_mut().into_iter().take(n).collect();
+        rows.pack(&canvas.line, &mut planes, site, y as u32)?;
+    }
+    Ok(())
+}
 
 /// A colour given per colour model; alpha is always opaque.
 #[derive(Debug, Clone, Copy)]
@@ -152,12 +255,8 @@ fn component_value(finfo: &gst_video::VideoFormatInfo, c: usize, colour: &Colour
 }
 
 /// Fills `r` (clipped to the frame) with `colour`.
-pub fn fill_rect(
-    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
-    r: Rect,
-    colour: &Colour,
-) {
-    let (fw, fh) = (frame.width() as i64, frame.height() as i64);
+pub fn fill_rect(s: &mut Surface, r: Rect, colour: &Colour) {
+    let (fw, fh) = (i64::from(s.width()), i64::from(s.height()));
     let r = Rect {
         x0: r.x0.clamp(0, fw),
         y0: r.y0.clamp(0, fh),
@@ -167,6 +266,18 @@ pub fn fill_rect(
     if r.x1 <= r.x0 || r.y1 <= r.y0 {
         return;
     }
+    match s {
+        Surface::Frame(frame) => fill_frame_rect(frame, r, colour),
+        Surface::List { rects, .. } => rects.push((r, *colour)),
+    }
+}
+
+/// [`fill_rect`] in place: every component through the format description.
+fn fill_frame_rect(
+    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
+    r: Rect,
+    colour: &Colour,
+) {
     let finfo = frame.format_info();
     let strides: Vec<i32> = frame.plane_stride().to_vec();
     for c in 0..finfo.n_components() as usize {
@@ -210,12 +321,7 @@ pub fn fill_rect(
 }
 
 /// Outline of `r`, `t` pixels thick, inside `r`.
-pub fn outline(
-    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
-    r: Rect,
-    t: i64,
-    colour: &Colour,
-) {
+pub fn outline(frame: &mut Surface, r: Rect, t: i64, colour: &Colour) {
     let t = t.max(1);
     let sides = [
         Rect { y1: r.y0 + t, ..r },
@@ -229,13 +335,7 @@ pub fn outline(
 }
 
 /// Outline of `r` in dashes of `dash` pixels (and as long gaps), `t` pixels thick.
-pub fn dashed_outline(
-    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
-    r: Rect,
-    t: i64,
-    dash: i64,
-    colour: &Colour,
-) {
+pub fn dashed_outline(frame: &mut Surface, r: Rect, t: i64, dash: i64, colour: &Colour) {
     let (t, dash) = (t.max(1), dash.max(1));
     let mut x = r.x0;
     while x < r.x1 {
@@ -291,14 +391,7 @@ pub fn dashed_outline(
 
 /// `text` in the 8×8 bitmap font, scaled by `scale`, with its top-left corner at (x, y) and
 /// a dark background so it reads on any picture.
-pub fn text(
-    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
-    x: i64,
-    y: i64,
-    scale: i64,
-    text: &str,
-    colour: &Colour,
-) {
+pub fn text(frame: &mut Surface, x: i64, y: i64, scale: i64, text: &str, colour: &Colour) {
     let s = scale.max(1);
     let len = text.chars().count() as i64;
     let back = Rect {
@@ -348,11 +441,7 @@ pub fn thickness(width: u32, height: u32) -> i64 {
 
 /// The tracked box; with `occlusion` a red gauge along the inside of the top edge whose
 /// length is the occluded fraction of the target template.
-pub fn draw_target(
-    frame: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>,
-    r: Rect,
-    occlusion: Option<f32>,
-) {
+pub fn draw_target(frame: &mut Surface, r: Rect, occlusion: Option<f32>) {
     let t = thickness(frame.width(), frame.height());
     outline(frame, r, t, &BOX);
     if let Some(occ) = occlusion {

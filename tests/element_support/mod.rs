@@ -67,6 +67,9 @@ pub fn scene(w: u32, h: u32, tx: u32, ty: u32, ts: u32) -> Vec<u8> {
 pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
     let finfo = vf.format_info();
     let (w, h) = (vf.width() as usize, vf.height() as usize);
+    if !gstsparsetrack::sparsetracker::is_direct(&finfo) {
+        return fill_by_packing(vf, g);
+    }
     let strides: Vec<i32> = vf.plane_stride().to_vec();
     for c in 0..finfo.n_components() as usize {
         let plane = finfo.plane()[c];
@@ -107,6 +110,49 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
                 }
             }
         }
+    }
+}
+
+/// [`fill`] for the formats without a fixed place per sample (v210, ...): each row made in
+/// the format's unpack format (AYUV64, ARGB64, ...) and packed by GStreamer.
+fn fill_by_packing(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
+    let finfo = vf.format_info();
+    let (w, h) = (vf.width() as usize, vf.height() as usize);
+    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
+    let ps = if wide { 8 } else { 4 };
+    let n = finfo.n_planes() as usize;
+    let strides = vf.plane_stride()[..n].to_vec();
+    let site = vf.info().chroma_site();
+    let mut line = vec![0u8; w * ps];
+    for y in 0..h {
+        for x in 0..w {
+            let v = g[y * w + x];
+            let argb = if finfo.is_rgb() {
+                let c = rgb_for_luma(v);
+                [255, c, c, c]
+            } else {
+                [255, v, 128, 128]
+            };
+            for (k, &c) in argb.iter().enumerate() {
+                if wide {
+                    let o = x * 8 + 2 * k;
+                    line[o..o + 2].copy_from_slice(&(u16::from(c) * 257).to_ne_bytes());
+                } else {
+                    line[x * 4 + k] = c;
+                }
+            }
+        }
+        let mut planes: Vec<&mut [u8]> = vf.planes_data_mut().into_iter().take(n).collect();
+        finfo.pack(
+            gst_video::VideoPackFlags::empty(),
+            &line,
+            (w * ps) as i32,
+            &mut planes,
+            &strides,
+            site,
+            y as i32,
+            w as i32,
+        );
     }
 }
 
