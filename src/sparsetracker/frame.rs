@@ -401,6 +401,10 @@ fn frame_luma<'a>(
     let stride = frame.plane_stride()[0] as usize;
     let data = frame.plane_data(0).map_err(|e| err(&e))?;
     let (w, h) = (width, height);
+    if format == VideoFormat::V210 {
+        v210_luma(data, stride, w, h, grey16).map_err(|e| err(&e))?;
+        return LumaView::from_u16(&grey16[..], w, h, w).map_err(|e| err(&e));
+    }
     if !is_direct(&finfo) {
         return unpacked_luma(frame, grey8, grey16, line).map_err(|e| err(&e));
     }
@@ -435,6 +439,43 @@ fn frame_luma<'a>(
         }
         _ => Err(err(&"unsupported format")),
     }
+}
+
+/// The luma of a v210 frame (SDI capture cards), scaled to 16 bits as [`Rows::unpack`] scales
+/// it: each 16 bytes hold six pixels as four little-endian words of three 10-bit samples, Cb Y
+/// Cr, Y Cb Y, Cr Y Cb, Y Cr Y. Written out because unpacking every component to AYUV64 (what
+/// GStreamer's function does) to keep one took 6 ms more a 1920x1080 frame (docs/RESULTS.md,
+/// update 17).
+fn v210_luma(
+    data: &[u8],
+    stride: usize,
+    w: usize,
+    h: usize,
+    out: &mut Vec<u16>,
+) -> Result<(), &'static str> {
+    // the six luma samples of a group: (word, bit offset)
+    const Y: [(usize, u32); 6] = [(0, 10), (1, 0), (1, 20), (2, 10), (3, 0), (3, 20)];
+    let groups = w.div_ceil(6);
+    if stride < groups * 16 {
+        return Err("stride below a v210 row");
+    }
+    out.clear();
+    out.reserve(w * h);
+    for y in 0..h {
+        let row = data
+            .get(y * stride..y * stride + groups * 16)
+            .ok_or("short plane")?;
+        let mut left = w;
+        for g in row.chunks_exact(16) {
+            let word =
+                |k: usize| u32::from_le_bytes([g[4 * k], g[4 * k + 1], g[4 * k + 2], g[4 * k + 3]]);
+            for &(k, shift) in Y.iter().take(left.min(6)) {
+                out.push(to_sixteen_bits(((word(k) >> shift) & 0x3ff) as u16, 10, 0));
+            }
+            left = left.saturating_sub(6);
+        }
+    }
+    Ok(())
 }
 
 /// The luma of a frame read through [`Rows::unpack`]: Y of the unpacked AYUV (8-bit) or
@@ -563,6 +604,40 @@ mod tests {
         assert!(rows.unpack(&[&plane], 0, &mut line[..8]).is_err());
         // a stride below v210's 128-byte row
         assert!(Rows::new(&finfo, 12, &[32]).is_err());
+    }
+
+    #[test]
+    fn v210_luma_is_the_luma_gstreamer_unpacks() {
+        gst::init().unwrap();
+        let finfo = gst_video::VideoFormatInfo::from_format(gst_video::VideoFormat::V210);
+        // widths that end inside a group, rows 128 bytes apart, pseudo-random words
+        for w in [1usize, 5, 6, 7, 13, 47, 48] {
+            let stride = w.div_ceil(48) * 128;
+            let h = 3;
+            let mut state = 0x1234_5678u32 ^ w as u32;
+            let plane: Vec<u8> = (0..stride * h)
+                .map(|_| {
+                    state ^= state << 13;
+                    state ^= state >> 17;
+                    state ^= state << 5;
+                    state as u8
+                })
+                .collect();
+            let mut out = Vec::new();
+            super::v210_luma(&plane, stride, w, h, &mut out).unwrap();
+            let rows = Rows::new(&finfo, w as u32, &[stride as i32]).unwrap();
+            let mut line = vec![0u8; w * 8];
+            for y in 0..h {
+                rows.unpack(&[&plane], y as u32, &mut line).unwrap();
+                let expected: Vec<u16> = (0..w)
+                    .map(|x| u16::from_ne_bytes([line[x * 8 + 2], line[x * 8 + 3]]))
+                    .collect();
+                assert_eq!(&out[y * w..(y + 1) * w], &expected[..], "width {w} row {y}");
+            }
+        }
+        let mut out = Vec::new();
+        assert!(super::v210_luma(&[0; 10], 128, 6, 1, &mut out).is_err());
+        assert!(super::v210_luma(&[0; 256], 16, 12, 1, &mut out).is_err());
     }
 
     #[test]
