@@ -409,10 +409,23 @@ fn frame_luma<'a>(
         return unpacked_luma(frame, grey8, grey16, line).map_err(|e| err(&e));
     }
     if finfo.is_rgb() {
+        // the pixel as one little-endian word and R, G, B shifted out of it: the same shift
+        // for every pixel, so the loop vectorises (indexing the bytes at run-time offsets
+        // took 7 ms a 1920x1080 frame); is_direct leaves only 3- and 4-byte pixels here
         let off = finfo.poffset();
-        let (r, g, b) = (off[0] as usize, off[1] as usize, off[2] as usize);
+        let (rs, gs, bs) = (8 * off[0].min(3), 8 * off[1].min(3), 8 * off[2].min(3));
         let m = RgbLuma::for_height(height);
-        gather(data, stride, w, h, ps, grey8, |p| m.luma(p[r], p[g], p[b])).map_err(|e| err(&e))?;
+        let luma = move |v: u32| m.luma((v >> rs) as u8, (v >> gs) as u8, (v >> bs) as u8);
+        if ps == 4 {
+            gather(data, stride, w, h, ps, grey8, |p| {
+                luma(u32::from_le_bytes([p[0], p[1], p[2], p[3]]))
+            })
+        } else {
+            gather(data, stride, w, h, ps, grey8, |p| {
+                luma(u32::from_le_bytes([p[0], p[1], p[2], 0]))
+            })
+        }
+        .map_err(|e| err(&e))?;
         return LumaView::from_u8(&grey8[..], w, h, w).map_err(|e| err(&e));
     }
     match depth {
@@ -425,15 +438,18 @@ fn frame_luma<'a>(
         }
         // GRAY16 and the high-bit-depth YUV formats: one 16-bit word a sample
         9..=16 if ps == 2 && off0 == 0 => {
-            let (le, shift) = (finfo.is_le(), finfo.shift()[0]);
-            gather(data, stride, w, h, ps, grey16, |b| {
-                let word = if le {
-                    u16::from_le_bytes([b[0], b[1]])
-                } else {
-                    u16::from_be_bytes([b[0], b[1]])
-                };
-                to_sixteen_bits(word, depth, shift)
-            })
+            let shift = finfo.shift()[0];
+            // the byte order chosen once, not per sample (a fifth of a 10-bit 1080p frame's
+            // time went to that branch)
+            if finfo.is_le() {
+                gather(data, stride, w, h, ps, grey16, |b| {
+                    to_sixteen_bits(u16::from_le_bytes([b[0], b[1]]), depth, shift)
+                })
+            } else {
+                gather(data, stride, w, h, ps, grey16, |b| {
+                    to_sixteen_bits(u16::from_be_bytes([b[0], b[1]]), depth, shift)
+                })
+            }
             .map_err(|e| err(&e))?;
             LumaView::from_u16(&grey16[..], w, h, w).map_err(|e| err(&e))
         }
@@ -460,19 +476,18 @@ fn v210_luma(
         return Err("stride below a v210 row");
     }
     out.clear();
-    out.reserve(w * h);
-    for y in 0..h {
+    out.resize(w * h, 0);
+    for (y, dst) in out.chunks_exact_mut(w.max(1)).enumerate() {
         let row = data
             .get(y * stride..y * stride + groups * 16)
             .ok_or("short plane")?;
-        let mut left = w;
-        for g in row.chunks_exact(16) {
+        // a group of 16 bytes for each 6 pixels (the last group may be partly padding)
+        for (d, g) in dst.chunks_mut(6).zip(row.as_chunks::<16>().0) {
             let word =
                 |k: usize| u32::from_le_bytes([g[4 * k], g[4 * k + 1], g[4 * k + 2], g[4 * k + 3]]);
-            for &(k, shift) in Y.iter().take(left.min(6)) {
-                out.push(to_sixteen_bits(((word(k) >> shift) & 0x3ff) as u16, 10, 0));
+            for (o, &(k, shift)) in d.iter_mut().zip(&Y) {
+                *o = to_sixteen_bits(((word(k) >> shift) & 0x3ff) as u16, 10, 0);
             }
-            left = left.saturating_sub(6);
         }
     }
     Ok(())
@@ -545,7 +560,7 @@ fn unpacked_luma<'a>(
 
 /// One sample per pixel of a plane into `out`, rows packed: `h` rows `stride` bytes apart, each
 /// `w` pixels of `ps` bytes, `sample` reading a pixel's bytes (a slice of exactly `ps`).
-fn gather<T>(
+fn gather<T: Copy + Default>(
     data: &[u8],
     stride: usize,
     w: usize,
@@ -554,17 +569,38 @@ fn gather<T>(
     out: &mut Vec<T>,
     sample: impl Fn(&[u8]) -> T,
 ) -> Result<(), &'static str> {
-    if ps == 0 || stride == 0 {
-        return Err("no pixel stride");
+    // the pixel stride as a constant, so that the per-pixel loop is unrolled and vectorised
+    // (with it read at run time, packed RGB's luma took 7 ms a 1920x1080 frame)
+    match ps {
+        2 => gather_n::<2, T>(data, stride, w, h, out, sample),
+        3 => gather_n::<3, T>(data, stride, w, h, out, sample),
+        4 => gather_n::<4, T>(data, stride, w, h, out, sample),
+        _ => Err("unsupported pixel stride"),
+    }
+}
+
+fn gather_n<const PS: usize, T: Copy + Default>(
+    data: &[u8],
+    stride: usize,
+    w: usize,
+    h: usize,
+    out: &mut Vec<T>,
+    sample: impl Fn(&[u8]) -> T,
+) -> Result<(), &'static str> {
+    if stride == 0 || w == 0 {
+        return Err("no stride");
     }
     out.clear();
-    out.reserve(w * h);
-    for row in data.chunks(stride).take(h) {
-        let row = row.get(..w * ps).ok_or("short row")?;
-        out.extend(row.chunks_exact(ps).map(&sample));
-    }
-    if out.len() != w * h {
-        return Err("short plane");
+    out.resize(w * h, T::default());
+    let mut rows = data.chunks(stride);
+    // written through a slice rather than pushed, so the compiler knows the output does not
+    // alias what the sampler reads and keeps its coefficients in registers
+    for dst in out.chunks_exact_mut(w) {
+        let row = rows.next().ok_or("short plane")?;
+        let (pixels, _) = row.get(..w * PS).ok_or("short row")?.as_chunks::<PS>();
+        for (o, p) in dst.iter_mut().zip(pixels) {
+            *o = sample(p);
+        }
     }
     Ok(())
 }
