@@ -129,11 +129,11 @@ fn a_ten_bit_hevc_file_through_decodebin_is_followed() {
 #[test]
 fn an_sdi_cards_v210_and_planar_rgb_are_followed() {
     // SDI capture cards deliver v210 (10-bit 4:2:2 in 32-bit words), RGB-coded streams decode
-    // to planar GBR: both are read through GStreamer's own unpacking, with no videoconvert
-    // before the element
+    // to planar GBR, Xilinx decoders to NV12_10LE32: all are read through GStreamer's own
+    // unpacking, with no videoconvert before the element
     let (eight, truth) = track(&jpegs(), "eight-sdi");
     let eight = summarize(&eight, &truth);
-    for format in ["v210", "Y210", "GBR", "GBR_10LE", "r210"] {
+    for format in ["v210", "Y210", "NV12_10LE32", "GBR", "GBR_10LE", "r210"] {
         let source = format!("{} ! videoconvert ! video/x-raw,format={format}", jpegs());
         let (results, truth) = track(&source, format);
         let s = summarize(&results, &truth);

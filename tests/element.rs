@@ -243,32 +243,33 @@ fn idle_frames_pass_untouched_and_report_nothing() {
     assert_eq!(c.frames[0].track_id, 0);
 }
 
-/// The top 8 bits of the four components (A, Y, U, V or A, R, G, B) of pixel (x, y), as
-/// GStreamer unpacks the frame's row.
+/// The four components (A, Y, U, V or A, R, G, B) of pixel (x, y) at 8 bits, the frame
+/// converted to AYUV (ARGB) by GStreamer's video converter with its own colorimetry.
 fn unpacked(vf: &gst_video::VideoFrameRef<&gst::BufferRef>, x: usize, y: usize) -> [u8; 4] {
-    let finfo = vf.format_info();
-    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
-    let ps = if wide { 8 } else { 4 };
-    let n = finfo.n_planes();
-    let planes: Vec<&[u8]> = (0..n).map(|p| vf.plane_data(p).unwrap()).collect();
-    let mut line = vec![0u8; vf.width() as usize * ps];
-    finfo.unpack(
-        gst_video::VideoPackFlags::empty(),
-        &mut line,
-        &planes,
-        &vf.plane_stride()[..n as usize],
-        0,
-        y as i32,
-        vf.width() as i32,
-    );
-    std::array::from_fn(|k| {
-        if wide {
-            let o = x * 8 + 2 * k;
-            (u16::from_ne_bytes([line[o], line[o + 1]]) >> 8) as u8
-        } else {
-            line[x * 4 + k]
-        }
-    })
+    let info = vf.info();
+    let target = if vf.format_info().is_rgb() {
+        VideoFormat::Argb
+    } else {
+        VideoFormat::Ayuv
+    };
+    let out_info = gst_video::VideoInfo::builder(target, info.width(), info.height())
+        .fps(info.fps())
+        .colorimetry(&info.colorimetry())
+        .chroma_site(info.chroma_site())
+        .build()
+        .unwrap();
+    let mut config = gst_video::VideoConverterConfig::new();
+    config.set_dither_method(gst_video::VideoDitherMethod::None);
+    let conv = gst_video::VideoConverter::new(info, &out_info, Some(config)).unwrap();
+    let mut out = gst::Buffer::with_size(out_info.size()).unwrap();
+    {
+        let b = out.get_mut().unwrap();
+        let mut of = gst_video::VideoFrameRef::from_buffer_ref_writable(b, &out_info).unwrap();
+        conv.frame_ref(vf, &mut of);
+    }
+    let of = gst_video::VideoFrameRef::from_buffer_ref_readable(out.as_ref(), &out_info).unwrap();
+    let o = y * of.plane_stride()[0] as usize + 4 * x;
+    of.plane_data(0).unwrap()[o..o + 4].try_into().unwrap()
 }
 
 #[test]
@@ -295,7 +296,7 @@ fn draw_writes_the_box_in_every_format() {
         let vf = gst_video::VideoFrameRef::from_buffer_ref_readable(out.as_ref(), &r.info).unwrap();
         let finfo = vf.format_info();
         if !gstsparsetrack::sparsetracker::is_direct(&finfo) {
-            // v210 and the like: the pixels as GStreamer unpacks them
+            // v210 and the like: the pixels as GStreamer converts them
             let orig = gst::Buffer::from_slice(before.clone());
             let orig =
                 gst_video::VideoFrameRef::from_buffer_ref_readable(orig.as_ref(), &r.info).unwrap();

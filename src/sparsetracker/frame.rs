@@ -11,6 +11,8 @@
 //! place (v210 from SDI cards, 10-bit NV16, planar GBR, 10-bit RGB, ...) are read
 //! row by row through GStreamer's own unpacking ([`is_direct`], [`Rows::unpack`]).
 
+use gst::glib;
+use gst::glib::translate::{IntoGlib, ToGlibPtr};
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
 
@@ -80,9 +82,7 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::V308,
     VideoFormat::Iyu2,
     VideoFormat::Vuya,
-    // read and drawn through GStreamer's unpack and pack (see `is_direct`); not the 4:2:0
-    // NV12_10LE32 and NV12_10LE40: gstreamer-video 0.25's `unpack` and `pack` check the
-    // chroma plane against the luma row and panic on their lower half
+    // read and drawn through GStreamer's unpack and pack (see `is_direct`)
     VideoFormat::V210,
     VideoFormat::V216,
     VideoFormat::Uyvp,
@@ -94,7 +94,9 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Y412Le,
     VideoFormat::Y412Be,
     VideoFormat::Ayuv64,
+    VideoFormat::Nv1210le32,
     VideoFormat::Nv1610le32,
+    VideoFormat::Nv1210le40,
     VideoFormat::Gbr,
     VideoFormat::Gbr10le,
     VideoFormat::Gbr10be,
@@ -147,9 +149,11 @@ pub fn is_direct(finfo: &gst_video::VideoFormatInfo) -> bool {
 }
 
 /// The rows of one frame for [`Rows::unpack`] and [`Rows::pack`], GStreamer's unpack and pack
-/// functions, with their bounds checked first: gstreamer-video's wrappers assert only what a
-/// fixed pixel stride implies (and panic when it fails), so for v210 and the like, whose pixel
-/// stride is 0, a short plane would be read past its end.
+/// functions (the format's own, which videoconvert uses), with their bounds checked first.
+/// They are called directly rather than through gstreamer-video's `unpack` and `pack`
+/// wrappers, which check every plane against the luma row's offset (so they panic on the
+/// lower half of a valid 4:2:0 frame) and only what a fixed pixel stride implies (so for v210
+/// and the like, whose pixel stride is 0, a short plane would be read past its end).
 pub struct Rows<'f> {
     finfo: &'f gst_video::VideoFormatInfo,
     width: u32,
@@ -157,6 +161,8 @@ pub struct Rows<'f> {
     /// Bytes a row of each plane needs: its pixels, or for the formats without a pixel
     /// stride the stride GStreamer itself gives a frame of this width.
     need: Vec<i64>,
+    /// Rows of the frame per row of each plane, as a power of two (4:2:0 chroma: 1).
+    h_sub: Vec<u32>,
     /// Bytes of an unpacked row.
     line: usize,
 }
@@ -191,17 +197,34 @@ impl<'f> Rows<'f> {
         if let Some(p) = (0..n).find(|&p| i64::from(strides[p]) < need[p]) {
             return Err(format!("stride {} of plane {p} below its row", strides[p]));
         }
+        let components = finfo.n_components() as usize;
+        let h_sub = (0..n)
+            .map(|p| {
+                (0..components)
+                    .filter(|&c| finfo.plane()[c] as usize == p)
+                    .map(|c| finfo.h_sub()[c])
+                    .max()
+                    .unwrap_or(0)
+                    .min(8)
+            })
+            .collect();
+        let info: *const gst_video::ffi::GstVideoFormatInfo = finfo.to_glib_none().0;
+        // SAFETY: a format info is a static table of GStreamer's, valid for the program's life
+        let functions = unsafe { (*info).unpack_func.is_some() && (*info).pack_func.is_some() };
+        if !functions || finfo.pack_lines() != 1 {
+            return Err("no row unpack and pack functions".into());
+        }
         Ok(Rows {
             finfo,
             width,
             strides,
             need,
+            h_sub,
             line: unpack_ps as usize * width as usize,
         })
     }
 
-    /// Every plane holds row `y` (y rows of stride before it, as the wrappers count it even
-    /// for subsampled planes), and `line` holds an unpacked row.
+    /// Every plane holds its row of frame row `y`, and `line` holds an unpacked row.
     fn check(&self, lens: &[usize], y: u32, line: usize) -> Result<(), String> {
         if lens.len() != self.strides.len() {
             return Err(format!(
@@ -214,7 +237,8 @@ impl<'f> Rows<'f> {
             return Err("short line".into());
         }
         for (p, &len) in lens.iter().enumerate() {
-            if (len as i64) < i64::from(y) * i64::from(self.strides[p]) + self.need[p] {
+            let row = i64::from(y >> self.h_sub[p]);
+            if (len as i64) < row * i64::from(self.strides[p]) + self.need[p] {
                 return Err(format!("plane {p} too small for row {y}"));
             }
         }
@@ -226,15 +250,26 @@ impl<'f> Rows<'f> {
     pub fn unpack(&self, planes: &[&[u8]], y: u32, line: &mut [u8]) -> Result<(), String> {
         let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
         self.check(&lens, y, line.len())?;
-        self.finfo.unpack(
-            gst_video::VideoPackFlags::empty(),
-            line,
-            planes,
-            &self.strides,
-            0,
-            y as i32,
-            self.width as i32,
-        );
+        let src: Vec<*const std::ffi::c_void> = planes.iter().map(|p| p.as_ptr().cast()).collect();
+        let info: *const gst_video::ffi::GstVideoFormatInfo = self.finfo.to_glib_none().0;
+        // SAFETY: `new` checked that the format has an unpack function, `check` that each
+        // plane holds the row this one reads (its row for `y` at its stride, `need` bytes
+        // long) and that `line` holds `width` unpacked pixels; the planes are as many as the
+        // format has, and the strides theirs.
+        unsafe {
+            if let Some(unpack) = (*info).unpack_func {
+                unpack(
+                    info,
+                    0,
+                    line.as_mut_ptr().cast(),
+                    src.as_ptr() as *const glib::ffi::gpointer,
+                    self.strides.as_ptr(),
+                    0,
+                    y as i32,
+                    self.width as i32,
+                );
+            }
+        }
         Ok(())
     }
 
@@ -248,16 +283,26 @@ impl<'f> Rows<'f> {
     ) -> Result<(), String> {
         let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
         self.check(&lens, y, line.len())?;
-        self.finfo.pack(
-            gst_video::VideoPackFlags::empty(),
-            line,
-            line.len() as i32,
-            planes,
-            &self.strides,
-            site,
-            y as i32,
-            self.width as i32,
-        );
+        let mut dest: Vec<*mut std::ffi::c_void> =
+            planes.iter_mut().map(|p| p.as_mut_ptr().cast()).collect();
+        let info: *const gst_video::ffi::GstVideoFormatInfo = self.finfo.to_glib_none().0;
+        // SAFETY: as in `unpack`, the other way: `line` holds `width` unpacked pixels, and each
+        // plane the row this one writes (`pack_lines` is 1 for every format accepted)
+        unsafe {
+            if let Some(pack) = (*info).pack_func {
+                pack(
+                    info,
+                    0,
+                    line.as_ptr() as glib::ffi::gpointer,
+                    line.len() as i32,
+                    dest.as_mut_ptr(),
+                    self.strides.as_ptr(),
+                    site.into_glib(),
+                    y as i32,
+                    self.width as i32,
+                );
+            }
+        }
         Ok(())
     }
 }
@@ -640,6 +685,36 @@ mod tests {
         assert!(rows.unpack(&[&plane], 0, &mut line[..8]).is_err());
         // a stride below v210's 128-byte row
         assert!(Rows::new(&finfo, 12, &[32]).is_err());
+    }
+
+    #[test]
+    fn the_last_row_of_a_four_two_zero_frame_is_unpacked() {
+        // gstreamer-video's own wrapper panics here: it checks the chroma plane, half as
+        // high, against the luma row's offset
+        gst::init().unwrap();
+        let info = gst_video::VideoInfo::builder(gst_video::VideoFormat::Nv1210le32, 12, 4)
+            .build()
+            .unwrap();
+        let finfo = info.format_info();
+        let (s, o) = (info.stride(), info.offset());
+        let data = vec![0u8; info.size()];
+        let (luma, chroma) = data.split_at(o[1]);
+        let rows = Rows::new(&finfo, 12, s).unwrap();
+        let mut line = vec![0u8; 12 * 8];
+        for y in 0..4 {
+            assert!(
+                rows.unpack(&[luma, chroma], y, &mut line).is_ok(),
+                "row {y}"
+            );
+        }
+        // one chroma row short: rows 2 and 3 read it
+        let short = &chroma[..s[1] as usize];
+        assert!(rows.unpack(&[luma, short], 1, &mut line).is_ok());
+        assert!(rows.unpack(&[luma, short], 2, &mut line).is_err());
+        let mut out = vec![0u8; info.size()];
+        let (l, c) = out.split_at_mut(o[1]);
+        let site = gst_video::VideoChromaSite::empty();
+        assert!(rows.pack(&line, &mut [l, c], site, 3).is_ok());
     }
 
     #[test]

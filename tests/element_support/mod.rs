@@ -68,7 +68,7 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
     let finfo = vf.format_info();
     let (w, h) = (vf.width() as usize, vf.height() as usize);
     if !gstsparsetrack::sparsetracker::is_direct(&finfo) {
-        return fill_by_packing(vf, g);
+        return fill_by_converting(vf, g);
     }
     let strides: Vec<i32> = vf.plane_stride().to_vec();
     for c in 0..finfo.n_components() as usize {
@@ -113,47 +113,33 @@ pub fn fill(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
     }
 }
 
-/// [`fill`] for the formats without a fixed place per sample (v210, ...): each row made in
-/// the format's unpack format (AYUV64, ARGB64, ...) and packed by GStreamer.
-fn fill_by_packing(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
-    let finfo = vf.format_info();
-    let (w, h) = (vf.width() as usize, vf.height() as usize);
-    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
-    let ps = if wide { 8 } else { 4 };
-    let n = finfo.n_planes() as usize;
-    let strides = vf.plane_stride()[..n].to_vec();
-    let site = vf.info().chroma_site();
-    let mut line = vec![0u8; w * ps];
-    for y in 0..h {
-        for x in 0..w {
-            let v = g[y * w + x];
-            let argb = if finfo.is_rgb() {
-                let c = rgb_for_luma(v);
-                [255, c, c, c]
-            } else {
-                [255, v, 128, 128]
-            };
-            for (k, &c) in argb.iter().enumerate() {
-                if wide {
-                    let o = x * 8 + 2 * k;
-                    line[o..o + 2].copy_from_slice(&(u16::from(c) * 257).to_ne_bytes());
-                } else {
-                    line[x * 4 + k] = c;
-                }
-            }
-        }
-        let mut planes: Vec<&mut [u8]> = vf.planes_data_mut().into_iter().take(n).collect();
-        finfo.pack(
-            gst_video::VideoPackFlags::empty(),
-            &line,
-            (w * ps) as i32,
-            &mut planes,
-            &strides,
-            site,
-            y as i32,
-            w as i32,
-        );
+/// [`fill`] for the formats without a fixed place per sample (v210, ...): the picture filled
+/// into AYUV (or ARGB for RGB formats) and converted by GStreamer's video converter (the
+/// videoconvert engine), with the same colorimetry and no dithering.
+fn fill_by_converting(vf: &mut gst_video::VideoFrameRef<&mut gst::BufferRef>, g: &[u8]) {
+    let out_info = vf.info().clone();
+    let source = if vf.format_info().is_rgb() {
+        VideoFormat::Argb
+    } else {
+        VideoFormat::Ayuv
+    };
+    let in_info = VideoInfo::builder(source, out_info.width(), out_info.height())
+        .fps(out_info.fps())
+        .colorimetry(&out_info.colorimetry())
+        .chroma_site(out_info.chroma_site())
+        .build()
+        .unwrap();
+    let mut src = gst::Buffer::with_size(in_info.size()).unwrap();
+    {
+        let b = src.get_mut().unwrap();
+        let mut sf = gst_video::VideoFrameRef::from_buffer_ref_writable(b, &in_info).unwrap();
+        fill(&mut sf, g);
     }
+    let sf = gst_video::VideoFrameRef::from_buffer_ref_readable(src.as_ref(), &in_info).unwrap();
+    let mut config = gst_video::VideoConverterConfig::new();
+    config.set_dither_method(gst_video::VideoDitherMethod::None);
+    let conv = gst_video::VideoConverter::new(&in_info, &out_info, Some(config)).unwrap();
+    conv.frame_ref(&sf, vf);
 }
 
 /// The smallest grey level v with limited-range luma (220 v + 4096) >> 8 = `y` (16-235).
