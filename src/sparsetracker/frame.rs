@@ -687,6 +687,109 @@ mod tests {
         assert!(Rows::new(&finfo, 12, &[32]).is_err());
     }
 
+    mod rows {
+        use super::super::{is_direct, Rows, FORMATS};
+        use proptest::prelude::*;
+
+        fn unpacked_formats() -> Vec<gst_video::VideoFormat> {
+            gst::init().unwrap();
+            FORMATS
+                .iter()
+                .copied()
+                .filter(|&f| !is_direct(&gst_video::VideoFormatInfo::from_format(f)))
+                .collect()
+        }
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(600))]
+
+            /// Any frame GStreamer lays out (any size, padded rows) unpacks on every row, and
+            /// what is unpacked survives a pack and a second unpack; a plane cut short is an
+            /// error on the rows it no longer holds, never a read past its end.
+            #[test]
+            fn rows_round_trip_and_refuse_short_planes(
+                pick in 0usize..1000,
+                w in 1u32..80,
+                h in 1u32..12,
+                pad in 0u32..40,
+                seed in any::<u32>(),
+                cut in 1usize..300,
+            ) {
+                let formats = unpacked_formats();
+                let format = formats[pick % formats.len()];
+                let mut info = gst_video::VideoInfo::builder(format, w, h).build().unwrap();
+                let mut align =
+                    gst_video::VideoAlignment::new(0, 0, pad, 0, &[0; gst_video::VIDEO_MAX_PLANES]);
+                info.align(&mut align).unwrap();
+                let finfo = info.format_info();
+                let n = finfo.n_planes() as usize;
+                let mut state = seed | 1;
+                let mut data: Vec<u8> = (0..info.size())
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 17;
+                        state ^= state << 5;
+                        state as u8
+                    })
+                    .collect();
+                let off = info.offset()[..n].to_vec();
+                let rows = Rows::new(&finfo, w, info.stride()).unwrap();
+                let ps = if gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8 { 8 } else { 4 };
+                let (mut a, mut b) = (vec![0u8; w as usize * ps], vec![0u8; w as usize * ps]);
+                let planes_of = |d: &[u8]| -> Vec<Vec<u8>> {
+                    (0..n)
+                        .map(|p| d[off[p]..off.get(p + 1).copied().unwrap_or(d.len())].to_vec())
+                        .collect()
+                };
+                for y in 0..h {
+                    let planes = planes_of(&data);
+                    let refs: Vec<&[u8]> = planes.iter().map(|p| p.as_slice()).collect();
+                    prop_assert!(rows.unpack(&refs, y, &mut a).is_ok(), "{format:?} row {y}");
+                    let mut planes = planes_of(&data);
+                    {
+                        let mut muts: Vec<&mut [u8]> = planes.iter_mut().map(|p| p.as_mut_slice()).collect();
+                        let site = info.chroma_site();
+                        prop_assert!(rows.pack(&a, &mut muts, site, y).is_ok());
+                    }
+                    let refs: Vec<&[u8]> = planes.iter().map(|p| p.as_slice()).collect();
+                    prop_assert!(rows.unpack(&refs, y, &mut b).is_ok());
+                    // luma (or R, G, B) in its `depth` bits (the bits below them are not
+                    // the sample's, and Y210's unpacking passes them through); chroma of
+                    // 4:2:0 odd rows is not written back
+                    let comps = if finfo.is_rgb() { 1..4 } else { 1..2 };
+                    let depth = finfo.depth()[0].clamp(1, 16);
+                    let value = |v: &[u8], x: usize, c: usize| -> u16 {
+                        if ps == 8 {
+                            let o = x * 8 + 2 * c;
+                            u16::from_ne_bytes([v[o], v[o + 1]]) >> (16 - depth)
+                        } else {
+                            u16::from(v[x * 4 + c])
+                        }
+                    };
+                    for x in 0..w as usize {
+                        for c in comps.clone() {
+                            prop_assert_eq!(
+                                value(&a, x, c), value(&b, x, c),
+                                "{:?} {}x{} row {} pixel {} component {}", format, w, h, y, x, c
+                            );
+                        }
+                    }
+                    for (p, plane) in planes.iter().enumerate() {
+                        data[off[p]..off[p] + plane.len()].copy_from_slice(plane);
+                    }
+                }
+                // the last plane cut short: its last rows are refused
+                let mut planes = planes_of(&data);
+                let last = planes.len() - 1;
+                let keep = planes[last].len().saturating_sub(cut);
+                planes[last].truncate(keep);
+                let refs: Vec<&[u8]> = planes.iter().map(|p| p.as_slice()).collect();
+                let results: Vec<bool> = (0..h).map(|y| rows.unpack(&refs, y, &mut a).is_ok()).collect();
+                prop_assert!(!results[h as usize - 1] || cut <= pad as usize * 8, "{format:?} {results:?}");
+            }
+        }
+    }
+
     #[test]
     fn the_last_row_of_a_four_two_zero_frame_is_unpacked() {
         // gstreamer-video's own wrapper panics here: it checks the chroma plane, half as
