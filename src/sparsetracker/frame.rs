@@ -687,6 +687,19 @@ mod tests {
         assert!(Rows::new(&finfo, 12, &[32]).is_err());
     }
 
+    /// `len` pseudo-random bytes (xorshift32 from `seed`).
+    fn noise(seed: u32, len: usize) -> Vec<u8> {
+        let mut state = seed | 1;
+        (0..len)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                state as u8
+            })
+            .collect()
+    }
+
     mod rows {
         use super::super::{is_direct, Rows, FORMATS};
         use proptest::prelude::*;
@@ -723,15 +736,7 @@ mod tests {
                 info.align(&mut align).unwrap();
                 let finfo = info.format_info();
                 let n = finfo.n_planes() as usize;
-                let mut state = seed | 1;
-                let mut data: Vec<u8> = (0..info.size())
-                    .map(|_| {
-                        state ^= state << 13;
-                        state ^= state >> 17;
-                        state ^= state << 5;
-                        state as u8
-                    })
-                    .collect();
+                let mut data = super::noise(seed, info.size());
                 let off = info.offset()[..n].to_vec();
                 let rows = Rows::new(&finfo, w, info.stride()).unwrap();
                 let ps = if gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8 { 8 } else { 4 };
@@ -828,15 +833,7 @@ mod tests {
         for w in [1usize, 5, 6, 7, 13, 47, 48] {
             let stride = w.div_ceil(48) * 128;
             let h = 3;
-            let mut state = 0x1234_5678u32 ^ w as u32;
-            let plane: Vec<u8> = (0..stride * h)
-                .map(|_| {
-                    state ^= state << 13;
-                    state ^= state >> 17;
-                    state ^= state << 5;
-                    state as u8
-                })
-                .collect();
+            let plane = noise(0x1234_5678 ^ w as u32, stride * h);
             let mut out = Vec::new();
             super::v210_luma(&plane, stride, w, h, &mut out).unwrap();
             let rows = Rows::new(&finfo, w as u32, &[stride as i32]).unwrap();

@@ -1334,12 +1334,7 @@ impl SparseTracker {
         {
             return;
         }
-        let Ok(mut vf) = gst_video::VideoFrameRef::from_buffer_ref_writable(buf, info) else {
-            gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
-            return;
-        };
-        let canvas = &mut self.canvas.lock().unwrap();
-        let drawn = overlay::draw_on(&mut vf, canvas, |vf| {
+        self.draw(buf, info, drag, |vf| {
             let t = overlay::thickness(fw, fh);
             let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * (t / 2).max(1) - t).max(0));
             if let Some(b) = report.bbox {
@@ -1362,20 +1357,7 @@ impl SparseTracker {
                     overlay::text(vf, x, y, (t / 2).max(1), &text, &overlay::LOST);
                 }
             }
-            if let Some(d) = drag {
-                let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
-                overlay::outline(vf, r, 1, &overlay::SELECTION);
-            }
         });
-        if let Err(e) = drawn {
-            gst::warning!(
-                CAT,
-                imp = self,
-                "cannot draw on a {:?} frame: {}",
-                info.format(),
-                e
-            );
-        }
     }
 
     /// max-targets > 1: one ROI meta per tracked target (id = track id, parent id = the id of
@@ -1409,12 +1391,7 @@ impl SparseTracker {
         if !settings.draw || (targets.is_empty() && drag.is_none()) {
             return;
         }
-        let Ok(mut vf) = gst_video::VideoFrameRef::from_buffer_ref_writable(buf, info) else {
-            gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
-            return;
-        };
-        let canvas = &mut self.canvas.lock().unwrap();
-        let drawn = overlay::draw_on(&mut vf, canvas, |vf| {
+        self.draw(buf, info, drag, |vf| {
             let t = overlay::thickness(fw, fh);
             let scale = (t / 2).max(1);
             for target in targets {
@@ -1432,9 +1409,29 @@ impl SparseTracker {
                     overlay::text(vf, x, y, scale, &text, &colour);
                 }
             }
+        });
+    }
+
+    /// Maps `buf` writable and runs `paint` on it, then draws the mouse selection `drag`
+    /// (`overlay::draw_on`: in place, or row by row for v210 and the like).
+    fn draw(
+        &self,
+        buf: &mut gst::BufferRef,
+        info: &gst_video::VideoInfo,
+        drag: Option<Drag>,
+        paint: impl FnOnce(&mut overlay::Surface),
+    ) {
+        let Ok(mut vf) = gst_video::VideoFrameRef::from_buffer_ref_writable(buf, info) else {
+            gst::warning!(CAT, imp = self, "cannot map buffer writable to draw");
+            return;
+        };
+        let (fw, fh) = (info.width(), info.height());
+        let canvas = &mut self.canvas.lock().unwrap();
+        let drawn = overlay::draw_on(&mut vf, canvas, |s| {
+            paint(s);
             if let Some(d) = drag {
                 let r = Rect::corners(d.x0, d.y0, d.x1, d.y1, fw, fh);
-                overlay::outline(vf, r, 1, &overlay::SELECTION);
+                overlay::outline(s, r, 1, &overlay::SELECTION);
             }
         });
         if let Err(e) = drawn {
