@@ -112,10 +112,18 @@ impl<'a> LumaView<'a> {
                 }
             }
             LumaData::U16(d) => {
+                // the same correctly rounded quotients, looked up: a division per sample was
+                // the costliest instruction of a 16-bit frame
+                static LUT16: std::sync::LazyLock<Vec<f32>> = std::sync::LazyLock::new(|| {
+                    (0..=u16::MAX)
+                        .map(|v| (v as f64 / 65535.0) as f32)
+                        .collect()
+                });
+                let lut = &*LUT16;
                 for (y, o) in rows {
                     let start = y * self.stride;
                     for (o, &v) in o.iter_mut().zip(&d[start..start + self.width]) {
-                        *o = (v as f64 / 65535.0) as f32;
+                        *o = lut[v as usize];
                     }
                 }
             }
@@ -157,6 +165,34 @@ pub struct Plane {
     pub factor: usize,
     /// Column sums of the last decimation, kept so no frame allocates.
     sums: Vec<u32>,
+    /// The quotients of full 8-bit blocks, kept so no frame recomputes them.
+    means: BlockMeans,
+}
+
+/// `s / d` rounded as [`Plane::decimate`] rounds it, for every block sum `s` of an 8-bit plane
+/// (at most `d`, the block's full scale times its pixels), computed once for each `d`.
+#[derive(Debug, Clone, Default)]
+struct BlockMeans {
+    divisor: u32,
+    table: Vec<f32>,
+}
+
+impl BlockMeans {
+    /// Blocks of up to 16x16 pixels (a table of at most 65281 values); larger ones divide.
+    const MAX_DIVISOR: u32 = 255 * 16 * 16;
+
+    fn table(&mut self, divisor: u32) -> Option<&[f32]> {
+        if divisor == 0 || divisor > Self::MAX_DIVISOR {
+            return None;
+        }
+        if self.divisor != divisor {
+            self.table = (0..=divisor)
+                .map(|s| (s as f64 / divisor as f64) as f32)
+                .collect();
+            self.divisor = divisor;
+        }
+        Some(&self.table)
+    }
 }
 
 impl Plane {
@@ -178,6 +214,7 @@ impl Plane {
         }
         // column sums over a block's rows, then the blocks' sums from them
         let mut sums = std::mem::take(&mut out.sums);
+        let mut means = std::mem::take(&mut out.means);
         for by in 0..h {
             sums.clear();
             sums.resize(view.width, 0);
@@ -190,7 +227,15 @@ impl Plane {
             let rows = (y1 - y0) as u32;
             // The mean is one division of exact integers, so an 8-bit plane and the same
             // plane scaled to 16 bits (v * 257) give bit-identical values: 257 s / (65535 n)
-            // and s / (255 n) are the same real number, rounded once.
+            // and s / (255 n) are the same real number, rounded once. A full block of an
+            // 8-bit plane looks its quotient up in a table of those same divisions (kept
+            // between frames): the division per block was a decimation's costliest step.
+            let full_blocks = view.width / factor;
+            let lut = if full == 255 && rows as usize == factor {
+                means.table(full * rows * factor as u32)
+            } else {
+                None
+            };
             for (bx, (a, block)) in out.data[by * w..(by + 1) * w]
                 .iter_mut()
                 .zip(sums.chunks(factor))
@@ -198,10 +243,14 @@ impl Plane {
             {
                 let sum: u32 = block.iter().sum();
                 let cols = (view.width - bx * factor).min(factor) as u32;
-                *a = (sum as f64 / (full * rows * cols) as f64) as f32;
+                *a = match lut {
+                    Some(t) if bx < full_blocks => t.get(sum as usize).copied().unwrap_or(0.0),
+                    _ => (sum as f64 / (full * rows * cols) as f64) as f32,
+                };
             }
         }
         out.sums = sums;
+        out.means = means;
     }
 
     /// Bilinear sample at plane coordinates, replicating the border (no panic anywhere).
@@ -516,7 +565,7 @@ mod tests {
             width: w,
             height: h,
             factor: 1,
-            sums: Vec::new(),
+            ..Plane::default()
         };
         let grids: [(f32, f32, f32, f32, usize, usize); 6] = [
             (2.3, 0.7, 1.1, 0.9, 19, 13),   // inside
@@ -565,6 +614,54 @@ mod tests {
         Plane::decimate(&v, 1, &mut p);
         assert_eq!(p.data[1], 1.0);
         assert_eq!(p.data[4], 1.0);
+    }
+
+    #[test]
+    fn block_means_are_the_correctly_rounded_quotients() {
+        // brute force against the division itself, for every factor with a table and past
+        // it, blocks full scale included; and every 16-bit value at factor 1
+        let (w, h) = (53, 38);
+        let mut state = 0x9e37_79b9u32;
+        let d8: Vec<u8> = (0..w * h)
+            .map(|i| {
+                state ^= state << 13;
+                state ^= state >> 17;
+                state ^= state << 5;
+                if i % 7 == 0 {
+                    255
+                } else {
+                    state as u8
+                }
+            })
+            .collect();
+        let v8 = LumaView::from_u8(&d8, w, h, w).unwrap();
+        let mut p = Plane::default();
+        for factor in 1..=18 {
+            Plane::decimate(&v8, factor, &mut p);
+            for by in 0..p.height {
+                for bx in 0..p.width {
+                    let (x0, y0) = (bx * factor, by * factor);
+                    let (x1, y1) = ((x0 + factor).min(w), (y0 + factor).min(h));
+                    let sum: u32 = (y0..y1)
+                        .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                        .map(|(x, y)| d8[y * w + x] as u32)
+                        .sum();
+                    let n = ((x1 - x0) * (y1 - y0)) as f64;
+                    let mean = (sum as f64 / (255.0 * n)) as f32;
+                    assert_eq!(
+                        p.data[by * p.width + bx],
+                        mean,
+                        "factor {factor} ({bx}, {by})"
+                    );
+                }
+            }
+        }
+        let d16: Vec<u16> = (0..=u16::MAX).collect();
+        let v16 = LumaView::from_u16(&d16, 256, 256, 256).unwrap();
+        Plane::decimate(&v16, 1, &mut p);
+        for (v, &got) in p.data.iter().enumerate() {
+            assert_eq!(got, (v as f64 / 65535.0) as f32, "{v}");
+        }
     }
 
     #[test]
