@@ -154,6 +154,9 @@ pub fn is_direct(finfo: &gst_video::VideoFormatInfo) -> bool {
 /// wrappers, which check every plane against the luma row's offset (so they panic on the
 /// lower half of a valid 4:2:0 frame) and only what a fixed pixel stride implies (so for v210
 /// and the like, whose pixel stride is 0, a short plane would be read past its end).
+/// GStreamer's most planes a frame has (`GST_VIDEO_MAX_PLANES`).
+const MAX_PLANES: usize = gst_video::VIDEO_MAX_PLANES;
+
 pub struct Rows<'f> {
     finfo: &'f gst_video::VideoFormatInfo,
     width: u32,
@@ -237,6 +240,11 @@ impl<'f> Rows<'f> {
         })
     }
 
+    /// Bytes of an unpacked pixel: 4 (AYUV, ARGB) or 8 (AYUV64, ARGB64, 16 bits a component).
+    pub fn pixel_bytes(&self) -> usize {
+        self.line / (self.width.max(1) as usize)
+    }
+
     /// Every plane holds its row of frame row `y`, and `line` holds an unpacked row.
     fn check(&self, lens: &[usize], y: u32, line: usize) -> Result<(), String> {
         if lens.len() != self.strides.len() {
@@ -264,9 +272,14 @@ impl<'f> Rows<'f> {
     /// Row `y` of `planes`, unpacked into `line` in the format's unpack format (AYUV, AYUV64,
     /// ARGB or ARGB64, native endian).
     pub fn unpack(&self, planes: &[&[u8]], y: u32, line: &mut [u8]) -> Result<(), String> {
-        let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
-        self.check(&lens, y, line.len())?;
-        let src: Vec<*const std::ffi::c_void> = planes.iter().map(|p| p.as_ptr().cast()).collect();
+        // on the stack, not in a Vec: this runs for every row of a frame
+        let n = planes.len();
+        let (mut lens, mut src) = ([0usize; MAX_PLANES], [std::ptr::null(); MAX_PLANES]);
+        for (p, plane) in planes.iter().take(MAX_PLANES).enumerate() {
+            lens[p] = plane.len();
+            src[p] = plane.as_ptr().cast::<std::ffi::c_void>();
+        }
+        self.check(lens.get(..n).ok_or("too many planes")?, y, line.len())?;
         let info: *const gst_video::ffi::GstVideoFormatInfo = self.finfo.to_glib_none().0;
         // SAFETY: `new` checked that the format has an unpack function, `check` that each
         // plane holds the row this one reads (its row for `y` at its stride, `need` bytes
@@ -297,10 +310,13 @@ impl<'f> Rows<'f> {
         site: gst_video::VideoChromaSite,
         y: u32,
     ) -> Result<(), String> {
-        let lens: Vec<usize> = planes.iter().map(|p| p.len()).collect();
-        self.check(&lens, y, line.len())?;
-        let mut dest: Vec<*mut std::ffi::c_void> =
-            planes.iter_mut().map(|p| p.as_mut_ptr().cast()).collect();
+        let n = planes.len();
+        let (mut lens, mut dest) = ([0usize; MAX_PLANES], [std::ptr::null_mut(); MAX_PLANES]);
+        for (p, plane) in planes.iter_mut().take(MAX_PLANES).enumerate() {
+            lens[p] = plane.len();
+            dest[p] = plane.as_mut_ptr().cast::<std::ffi::c_void>();
+        }
+        self.check(lens.get(..n).ok_or("too many planes")?, y, line.len())?;
         let info: *const gst_video::ffi::GstVideoFormatInfo = self.finfo.to_glib_none().0;
         // SAFETY: as in `unpack`, the other way: `line` holds `width` unpacked pixels, and each
         // plane the row this one writes (`pack_lines` is 1 for every format accepted)
@@ -566,15 +582,14 @@ fn unpacked_luma<'a>(
     let finfo = frame.format_info();
     let (width, height) = (frame.width(), frame.height());
     let (w, h) = (width as usize, height as usize);
-    let wide = finfo.unpack_format() == VideoFormat::Ayuv64
-        || finfo.unpack_format() == VideoFormat::Argb64;
-    let ps = if wide { 8 } else { 4 };
-    line.resize(w * ps, 0);
     let n = finfo.n_planes();
     let planes = (0..n)
         .map(|p| frame.plane_data(p).map_err(|e| e.to_string()))
         .collect::<Result<Vec<&[u8]>, String>>()?;
     let rows = Rows::new(&finfo, width, frame.plane_stride())?;
+    let ps = rows.pixel_bytes();
+    let wide = ps == 8;
+    line.resize(w * ps, 0);
     let rgb = finfo.is_rgb();
     let m = RgbLuma::for_height(h);
     // component k of pixel x in the unpacked row: a byte, or a native-endian 16-bit word

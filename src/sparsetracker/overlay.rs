@@ -64,12 +64,12 @@ pub fn draw_on(
         height: h,
         rects: &mut canvas.rects,
     });
-    let wide = gst_video::VideoFormatInfo::from_format(finfo.unpack_format()).depth()[0] > 8;
-    let ps = if wide { 8 } else { 4 };
-    canvas.line.resize(w as usize * ps, 0);
     let n = finfo.n_planes() as usize;
     let strides = frame.plane_stride().to_vec();
     let rows = frame::Rows::new(&finfo, w, &strides)?;
+    let ps = rows.pixel_bytes();
+    let wide = ps == 8;
+    canvas.line.resize(w as usize * ps, 0);
     let site = frame.info().chroma_site();
     let rgb = finfo.is_rgb();
     let (y0, y1) = canvas
