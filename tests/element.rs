@@ -670,6 +670,9 @@ fn a_lost_target_is_drawn_dashed_and_the_label_shows_id_and_confidence() {
             ("init-box", boxed(&init_box_for(0))),
             ("draw", true.to_value()),
             ("draw-label", true.to_value()),
+            // the empty frames after the target left are the same picture: tracked as new
+            // frames, so that the track is lost
+            ("skip-repeats", false.to_value()),
         ],
     );
     let luma = |b: &gst::Buffer| b.map_readable().unwrap().to_vec();

@@ -41,6 +41,9 @@ fn run(
         .property("init-box", format!("{},{},{SIDE},{SIDE}", a.0, a.1))
         .property("seed", 1u64)
         .property("post-messages", false)
+        // the synthetic scenes hold still around the target: their frames are tracked as
+        // new ones, not skipped as repeats of the picture before
+        .property("skip-repeats", false)
         .build()
         .unwrap();
     let sink = gst_app::AppSink::builder().sync(false).build();

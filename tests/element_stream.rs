@@ -349,6 +349,104 @@ fn gap_buffers_repeat_the_last_boxes_untracked() {
     }
 }
 
+/// The scene of frame `i` at frame `at`'s PTS, without any flag.
+fn picture_of(r: &Rig, i: u32, at: u64) -> gst::Buffer {
+    let (tx, ty) = target_at(i);
+    buffer(&r.info, &scene(W, H, tx, ty, TS), at)
+}
+
+#[test]
+fn unflagged_repeats_carry_the_last_boxes_untracked() {
+    for max_targets in [1u32, 2] {
+        let mut r = rig(
+            VideoFormat::Gray8,
+            W,
+            H,
+            &[
+                ("init-box", boxed(&init_box_for(0))),
+                ("max-targets", max_targets.to_value()),
+            ],
+        );
+        r.push_scene(0);
+        r.push_scene(1);
+        // frame 1's picture again without the GAP flag (a stalled source), twice
+        for at in [2, 3] {
+            r.h.push(picture_of(&r, 1, at)).unwrap();
+            r.h.pull().unwrap();
+        }
+        r.push_scene(4);
+        let c = drain(&r.bus);
+        let (before, repeats, after) = (&c.frames[1], &c.frames[2..4], &c.frames[4]);
+        for m in repeats {
+            assert_eq!(
+                m.skipped,
+                Some(SkipReason::Repeat),
+                "max-targets {max_targets}"
+            );
+            assert_eq!((m.bbox, m.state), (before.bbox, before.state));
+            assert_eq!(m.targets, before.targets);
+        }
+        assert!(before.bbox.is_some());
+        // the next picture is tracked, three frames on
+        assert_eq!(after.skipped, None);
+        assert!(centre_err(after, 4) < 5.0, "{after:?}");
+    }
+
+    // what is tracked all the same: a repeat flagged DISCONT, the same picture after a new
+    // segment, a repeat a target request lands on, and every repeat with skip-repeats=false
+    let mut r = rig(
+        VideoFormat::Gray8,
+        W,
+        H,
+        &[("init-box", boxed(&init_box_for(0)))],
+    );
+    r.push_scene(0);
+    r.push_scene(1);
+    let mut b = picture_of(&r, 1, 2);
+    b.get_mut().unwrap().set_flags(gst::BufferFlags::DISCONT);
+    r.h.push(b).unwrap();
+    r.h.pull().unwrap();
+    r.h.push_event(gst::event::Segment::new(&gst::FormattedSegment::<
+        gst::ClockTime,
+    >::new()));
+    r.h.push(picture_of(&r, 1, 3)).unwrap();
+    r.h.pull().unwrap();
+    let (x, y) = target_at(1);
+    r.elem.emit_by_name::<()>(
+        "set-target",
+        &[&(x as f64), &(y as f64), &(TS as f64), &(TS as f64)],
+    );
+    r.h.push(picture_of(&r, 1, 4)).unwrap();
+    r.h.pull().unwrap();
+    r.elem.set_property("skip-repeats", false);
+    r.h.push(picture_of(&r, 1, 5)).unwrap();
+    r.h.pull().unwrap();
+    // and, back on, a picture tracked while it was off is not taken for the last one: the
+    // next picture is tracked, its repeat skipped
+    r.elem.set_property("skip-repeats", true);
+    for at in [6, 7] {
+        r.h.push(picture_of(&r, 1, at)).unwrap();
+        r.h.pull().unwrap();
+    }
+    let c = drain(&r.bus);
+    let skipped: Vec<_> = c.frames.iter().map(|m| m.skipped).collect();
+    assert_eq!(
+        skipped,
+        [
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            None,
+            Some(SkipReason::Repeat)
+        ]
+    );
+    assert_eq!(c.events_of(TrackerEventKind::Acquired).len(), 2);
+    assert!(c.frames.iter().all(|m| m.bbox.is_some()));
+}
+
 #[test]
 fn a_target_request_on_a_corrupted_buffer_waits_for_the_first_good_one() {
     let mut r = rig(
@@ -400,7 +498,11 @@ fn caps_renegotiation_while_lost_and_through_every_format() {
         VideoFormat::Gray8,
         W,
         H,
-        &[("init-box", init_box_for(0).to_value())],
+        &[
+            ("init-box", init_box_for(0).to_value()),
+            // the empty frames are the same picture: tracked, so that the track is lost
+            ("skip-repeats", false.to_value()),
+        ],
     );
     for i in 0..3 {
         r.push_scene(i);

@@ -131,6 +131,9 @@ enum Thinning {
     Corrupt,
     /// `videorate` brings the stream to 30 frames/s by repeating pictures, which it flags GAP.
     Videorate,
+    /// The same, with the GAP flag taken off the repeats (a source that sends its last frame
+    /// again, duplicated frames in a file): the element tells them by their samples.
+    Unflagged,
 }
 
 /// Runs `paths` through `multifilesrc ! jpegdec ! sparsetracker` at `fps` from the first box
@@ -182,7 +185,7 @@ fn thinned_pipeline_boxes(
          results-location={} post-messages=false {extra} ! fakesink",
         dir.path().display(),
         match thinning {
-            Thinning::Videorate => "! videorate ! video/x-raw,framerate=30/1",
+            Thinning::Videorate | Thinning::Unflagged => "! videorate ! video/x-raw,framerate=30/1",
             _ => "",
         },
         b.x,
@@ -205,9 +208,11 @@ fn thinned_pipeline_boxes(
                 return gst::PadProbeReturn::Ok;
             };
             match thinning {
-                Thinning::Videorate => {
+                Thinning::Videorate | Thinning::Unflagged => {
                     if !buf.flags().contains(gst::BufferFlags::GAP) {
                         fresh.lock().unwrap().push(i);
+                    } else if thinning == Thinning::Unflagged {
+                        buf.make_mut().unset_flags(gst::BufferFlags::GAP);
                     }
                     gst::PadProbeReturn::Ok
                 }
@@ -225,7 +230,7 @@ fn thinned_pipeline_boxes(
     // a dropped buffer has no row, a skipped one has its row
     let rows = match thinning {
         Thinning::Drop => paths.len().div_ceil(3),
-        Thinning::Videorate => {
+        Thinning::Videorate | Thinning::Unflagged => {
             assert_eq!(fresh.len(), paths.len(), "{fresh:?}");
             fresh.last().unwrap() + 1
         }
@@ -239,10 +244,12 @@ fn thinned_pipeline_boxes(
     assert!(all.len() >= rows, "{} rows, {rows} expected", all.len());
     match thinning {
         Thinning::Corrupt => all.into_iter().step_by(3).collect(),
-        Thinning::Videorate => {
-            // a repeated picture is where the last boxes were found
+        Thinning::Videorate | Thinning::Unflagged => {
+            // a repeated picture is where the last boxes were found (unless the element was
+            // told to track repeats as frames)
+            let tracked = extra.contains("skip-repeats=false");
             for (i, b) in all.iter().enumerate().skip(1) {
-                if !fresh.contains(&i) {
+                if !fresh.contains(&i) && !tracked {
                     assert_eq!(*b, all[i - 1], "row {}", i + 1);
                 }
             }
@@ -386,4 +393,43 @@ fn videorate_repeats_carry_the_last_boxes_and_widen_the_frame_interval() {
     // the repeats as frames instead gives 0.808 here, but 0.490 against 0.524 over ten
     // sequences (docs/RESULTS.md, update 16): truck2 loses its truck on all three seeds
     assert!(auc >= 0.70 && (auc - at_10).abs() <= 0.03, "{auc} {at_10}");
+}
+
+#[test]
+fn unflagged_repeats_are_told_by_their_samples() {
+    let Some((paths, truth)) = every_third("unflagged_repeats_are_told_by_their_samples") else {
+        return;
+    };
+    gst::init().unwrap();
+    gstsparsetrack::plugin_register_static().unwrap();
+    // the videorate stream of the test above with the GAP flag taken off its repeats: the
+    // element finds them by their samples (skip-repeats), carries the last boxes on them
+    // (checked row by row in thinned_pipeline_boxes) and counts them in the next gap, so the
+    // boxes are those of the flagged stream, bit for bit
+    let flagged = thinned_pipeline_boxes(&paths, &truth, 10, "", Thinning::Videorate);
+    let unflagged = thinned_pipeline_boxes(&paths, &truth, 10, "", Thinning::Unflagged);
+    assert_eq!(unflagged, flagged);
+    // told to track them, the element sees a boat that stops and jumps: other boxes
+    let tracked = thinned_pipeline_boxes(
+        &paths,
+        &truth,
+        10,
+        "skip-repeats=false",
+        Thinning::Unflagged,
+    );
+    let (auc, auc_tracked) = (
+        summarize(&unflagged, &truth).auc,
+        summarize(&tracked, &truth).auc,
+    );
+    println!(
+        "boat1 through videorate, repeats unflagged: {auc:.3}; tracked as frames {auc_tracked:.3}"
+    );
+    assert_ne!(tracked, unflagged);
+    // and with max-targets, the running track skips them as well
+    let multi =
+        |extra: &str| thinned_pipeline_boxes(&paths, &truth, 10, extra, Thinning::Unflagged);
+    assert_eq!(
+        multi("max-targets=2"),
+        thinned_pipeline_boxes(&paths, &truth, 10, "max-targets=2", Thinning::Videorate)
+    );
 }

@@ -378,6 +378,110 @@ impl RgbLuma {
     }
 }
 
+/// The samples of the last picture given to the tracker, to tell a buffer that repeats it
+/// without the GAP flag (a stalled camera sending its last frame again, duplicated frames in a
+/// file or a stream). Exact on purpose: a repeat has the same samples, while a "similar"
+/// picture may be a target that stands still, which is tracked.
+#[derive(Debug, Default)]
+pub struct LastPicture {
+    kept: Option<Kept>,
+}
+
+#[derive(Debug)]
+struct Kept {
+    width: usize,
+    height: usize,
+    samples: KeptSamples,
+}
+
+#[derive(Debug)]
+enum KeptSamples {
+    U8(Vec<u8>),
+    U16(Vec<u16>),
+}
+
+/// Row `y`'s `width` visible samples of a plane with rows `stride` apart; `None` past the
+/// plane's end (which a [`LumaView`] never is).
+fn visible_row<T>(d: &[T], y: usize, width: usize, stride: usize) -> Option<&[T]> {
+    d.get(y.checked_mul(stride)?..)?.get(..width)
+}
+
+fn same_rows<T: PartialEq>(
+    kept: &[T],
+    d: &[T],
+    width: usize,
+    height: usize,
+    stride: usize,
+) -> bool {
+    // a row at a time, so two different pictures part at their first different row
+    kept.len() == width * height
+        && (0..height)
+            .all(|y| visible_row(d, y, width, stride) == kept.get(y * width..(y + 1) * width))
+}
+
+fn keep_rows<T: Copy>(out: &mut Vec<T>, d: &[T], width: usize, height: usize, stride: usize) {
+    out.clear();
+    for y in 0..height {
+        match visible_row(d, y, width, stride) {
+            Some(row) => out.extend_from_slice(row),
+            // a short plane: nothing a later picture could be a repeat of
+            None => return out.clear(),
+        }
+    }
+}
+
+impl LastPicture {
+    /// Forgets the kept picture (a new segment, a reset, a size change): the next one is
+    /// never taken for a repeat.
+    pub fn clear(&mut self) {
+        self.kept = None;
+    }
+
+    /// Whether `v` has, sample for sample, the kept picture's visible samples.
+    pub fn repeats(&self, v: &LumaView<'_>) -> bool {
+        let Some(k) = &self.kept else {
+            return false;
+        };
+        let (w, h, stride) = (v.width(), v.height(), v.stride());
+        if (k.width, k.height) != (w, h) {
+            return false;
+        }
+        match (&k.samples, v.data()) {
+            (KeptSamples::U8(a), LumaData::U8(d)) => same_rows(a, d, w, h, stride),
+            (KeptSamples::U16(a), LumaData::U16(d)) => same_rows(a, d, w, h, stride),
+            _ => false,
+        }
+    }
+
+    /// Keeps `v`'s visible samples, in the allocation of the last picture kept.
+    pub fn keep(&mut self, v: &LumaView<'_>) {
+        let (w, h, stride) = (v.width(), v.height(), v.stride());
+        let mut samples = match self.kept.take().map(|k| k.samples) {
+            Some(s) => s,
+            None => KeptSamples::U8(Vec::new()),
+        };
+        match (&mut samples, v.data()) {
+            (KeptSamples::U8(out), LumaData::U8(d)) => keep_rows(out, d, w, h, stride),
+            (KeptSamples::U16(out), LumaData::U16(d)) => keep_rows(out, d, w, h, stride),
+            (s, LumaData::U8(d)) => {
+                let mut out = Vec::new();
+                keep_rows(&mut out, d, w, h, stride);
+                *s = KeptSamples::U8(out);
+            }
+            (s, LumaData::U16(d)) => {
+                let mut out = Vec::new();
+                keep_rows(&mut out, d, w, h, stride);
+                *s = KeptSamples::U16(out);
+            }
+        }
+        self.kept = Some(Kept {
+            width: w,
+            height: h,
+            samples,
+        });
+    }
+}
+
 /// Reusable conversion buffers, kept in the element state so no frame allocates.
 #[derive(Debug, Default)]
 pub struct Scratch {
@@ -695,8 +799,79 @@ pub fn to_sixteen_bits(word: u16, depth: u32, shift: u32) -> u16 {
 
 #[cfg(test)]
 mod tests {
-    use super::{is_direct, to_sixteen_bits, top_field, RgbLuma, Rows, FORMATS};
+    use super::{is_direct, to_sixteen_bits, top_field, LastPicture, RgbLuma, Rows, FORMATS};
     use crate::tracking::{LumaData, LumaView};
+
+    #[test]
+    fn a_repeat_is_the_same_visible_samples_whatever_the_padding() {
+        // 5x3 samples in rows 8 apart, and the same picture packed with other padding
+        let mut padded = vec![7u8; 8 * 3];
+        let packed: Vec<u8> = (0..15).map(|i| i as u8 * 3).collect();
+        for y in 0..3 {
+            padded[y * 8..y * 8 + 5].copy_from_slice(&packed[y * 5..y * 5 + 5]);
+        }
+        let a = LumaView::from_u8(&padded, 5, 3, 8).unwrap();
+        let b = LumaView::from_u8(&packed, 5, 3, 5).unwrap();
+        let mut last = LastPicture::default();
+        assert!(!last.repeats(&a), "nothing kept yet");
+        last.keep(&a);
+        assert!(last.repeats(&a) && last.repeats(&b));
+        // the padding is not the picture
+        padded[6] = 99;
+        assert!(last.repeats(&LumaView::from_u8(&padded, 5, 3, 8).unwrap()));
+        // one sample in the last row, another size, another depth: not a repeat
+        let mut other = packed.clone();
+        other[14] ^= 1;
+        assert!(!last.repeats(&LumaView::from_u8(&other, 5, 3, 5).unwrap()));
+        assert!(!last.repeats(&LumaView::from_u8(&packed, 5, 2, 5).unwrap()));
+        assert!(!last.repeats(&LumaView::from_u8(&packed, 3, 5, 3).unwrap()));
+        let wide: Vec<u16> = packed.iter().map(|&v| v as u16).collect();
+        let c = LumaView::from_u16(&wide, 5, 3, 5).unwrap();
+        assert!(!last.repeats(&c));
+        // a 16-bit picture kept in its place, then forgotten
+        last.keep(&c);
+        assert!(last.repeats(&c) && !last.repeats(&b));
+        last.clear();
+        assert!(!last.repeats(&c));
+    }
+
+    mod repeats {
+        use super::{LastPicture, LumaView};
+        use proptest::prelude::*;
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(500))]
+            /// Any picture, with any padding, repeats itself; changing any one visible sample
+            /// makes it another picture, changing its padding does not.
+            #[test]
+            fn one_changed_sample_is_another_picture(
+                w in 1usize..40,
+                h in 1usize..12,
+                pad in 0usize..9,
+                seed in any::<u64>(),
+                at in any::<prop::sample::Index>(),
+            ) {
+                let stride = w + pad;
+                let data: Vec<u8> = (0..stride * h)
+                    .map(|i| (seed.wrapping_mul(i as u64 + 1) >> 13) as u8)
+                    .collect();
+                let v = LumaView::from_u8(&data, w, h, stride).unwrap();
+                let mut last = LastPicture::default();
+                last.keep(&v);
+                prop_assert!(last.repeats(&v));
+                let i = at.index(w * h);
+                let mut changed = data.clone();
+                changed[(i / w) * stride + i % w] ^= 0x10;
+                prop_assert!(!last.repeats(&LumaView::from_u8(&changed, w, h, stride).unwrap()));
+                // a change in the padding is the same picture
+                if pad > 0 {
+                    let mut p = data.clone();
+                    p[(i / w) * stride + w] ^= 0x10;
+                    prop_assert!(last.repeats(&LumaView::from_u8(&p, w, h, stride).unwrap()));
+                }
+            }
+        }
+    }
 
     #[test]
     fn a_plane_too_small_for_the_row_is_an_error_not_a_panic() {

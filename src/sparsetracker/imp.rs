@@ -187,6 +187,9 @@ struct State {
     /// The timestamp of the last buffer given to the tracker, for the gap to the next one
     /// (`None` after a flush, a new segment or a discontinuity).
     last_pts: Option<gst::ClockTime>,
+    /// The samples of the last tracked picture, for `skip-repeats`; forgotten with
+    /// `last_report` and `last_pts`.
+    last_picture: frame::LastPicture,
     stream_id: Option<String>,
     scratch: frame::Scratch,
     results: Option<ResultsWriter>,
@@ -218,6 +221,7 @@ impl State {
             last_report: None,
             frame: 0,
             last_pts: None,
+            last_picture: frame::LastPicture::default(),
             stream_id: None,
             scratch: frame::Scratch::default(),
             results: None,
@@ -243,6 +247,7 @@ impl State {
         self.reinit = None;
         self.deferred = None;
         self.last_report = None;
+        self.last_picture.clear();
     }
 
     /// The element's pool for `threads` workers (0 = rayon's global pool), built once and
@@ -610,31 +615,9 @@ impl SparseTracker {
             None
         };
         if let Some(reason) = skipped {
-            gst::log!(
-                CAT,
-                imp = self,
-                "frame {}: skipped ({:?})",
-                state.frame,
-                reason
-            );
-            out.report = match (&state.last_report, &request) {
-                // the picture the last boxes were found in, shown again
-                (Some(last), None) if reason.repeats_last() => last.repeated(),
-                _ => {
-                    let mut r = FrameReport::of(state);
-                    if let Some(m) = &state.multi {
-                        // the tracks stay as they were: their state, nothing tracked
-                        r.targets = Some(multi_outs_untracked(m));
-                    }
-                    r
-                }
-            };
-            state.deferred = request;
-            out.report.skipped = Some(reason);
+            self.skip(state, reason, request, &mut out);
             return Ok(out);
         }
-        // the time since the last tracked buffer sets how far the target's shape may move
-        let interval = self.buffer_interval(state, settings, buf);
 
         let vframe =
             gst_video::VideoFrameRef::from_buffer_ref_readable(buf, &info).map_err(|_| {
@@ -651,6 +634,27 @@ impl SparseTracker {
             gst::element_imp_error!(self, gst::CoreError::Failed, ("Cannot read a frame: {}", e));
             gst::FlowError::Error
         })?;
+        if settings.skip_repeats {
+            // a repeat of the picture the last boxes were found in, with nothing new asked
+            // of this buffer: as a GAP buffer. A DISCONT buffer is tracked, since the gap to
+            // the next one could not be counted across it.
+            let repeat = request.is_none()
+                && state.last_report.is_some()
+                && !buf.flags().contains(gst::BufferFlags::DISCONT)
+                && state.last_picture.repeats(&luma);
+            if repeat {
+                drop(vframe);
+                state.scratch = scratch;
+                self.skip(state, SkipReason::Repeat, request, &mut out);
+                return Ok(out);
+            }
+            state.last_picture.keep(&luma);
+        } else {
+            // nothing kept while off: a picture kept before is not the last tracked one
+            state.last_picture.clear();
+        }
+        // the time since the last tracked buffer sets how far the target's shape may move
+        let interval = self.buffer_interval(state, settings, buf);
 
         if let (Some(k), Some(m)) = (interval, state.multi.as_mut()) {
             m.targets.set_frame_interval(k);
@@ -710,6 +714,39 @@ impl SparseTracker {
             out.report.analytics = single_track_analytics(state, &out.report, times, settings);
         }
         Ok(out)
+    }
+
+    /// Passes a buffer on untracked: the last tracked buffer's report when `reason` repeats
+    /// its picture, otherwise the state as it stands. A request that lands on it waits for
+    /// the next tracked buffer.
+    fn skip(
+        &self,
+        state: &mut State,
+        reason: SkipReason,
+        request: Option<Request>,
+        out: &mut FrameOutcome,
+    ) {
+        gst::log!(
+            CAT,
+            imp = self,
+            "frame {}: skipped ({:?})",
+            state.frame,
+            reason
+        );
+        out.report = match (&state.last_report, &request) {
+            // the picture the last boxes were found in, shown again
+            (Some(last), None) if reason.repeats_last() => last.repeated(),
+            _ => {
+                let mut r = FrameReport::of(state);
+                if let Some(m) = &state.multi {
+                    // the tracks stay as they were: their state, nothing tracked
+                    r.targets = Some(multi_outs_untracked(m));
+                }
+                r
+            }
+        };
+        state.deferred = request;
+        out.report.skipped = Some(reason);
     }
 
     /// The `frame-interval` for this buffer from the gap to the last tracked buffer's
@@ -1840,6 +1877,7 @@ impl BaseTransformImpl for SparseTracker {
                 // this one reset covers flushes, seeks and new streams
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
                     state.last_pts = None;
+                    state.last_picture.clear();
                 }
             }
             gst::EventView::FlushStop(_) => {
@@ -2016,6 +2054,7 @@ impl VideoFilterImpl for SparseTracker {
             if old != (nw, nh) {
                 // its boxes are in the old geometry: nothing to repeat on a GAP buffer
                 state.last_report = None;
+                state.last_picture.clear();
             }
         }
         self.requests.lock().unwrap().frame_size = Some((nw, nh));

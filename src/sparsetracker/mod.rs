@@ -59,8 +59,9 @@
  * ]|
  * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
  * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
- * frame `videorate` repeated, which carries the last tracked buffer's boxes) or `late` (see
- * below); `frame` counts buffers from 1 since the element started.
+ * frame `videorate` repeated, which carries the last tracked buffer's boxes), `repeat` (the
+ * same picture again without the GAP flag, see below) or `late` (see below); `frame` counts
+ * buffers from 1 since the element started.
  *
  * Always, on each change of state, with the timestamps of the buffer they are posted for:
  * |[
@@ -90,7 +91,10 @@
  * element to idle, then `init-box` applies again. EOS before any target is fine. GAP events
  * and DISCONT buffers are passed on; the tracker simply searches the next frame it gets. A
  * buffer flagged GAP (a picture `videorate` repeats) is not tracked: it carries the last
- * tracked buffer's boxes (`skipped=gap`), and the next picture's gap in time counts it.
+ * tracked buffer's boxes (`skipped=gap`), and the next picture's gap in time counts it. So
+ * is, with `skip-repeats` (the default), a buffer that repeats the last tracked picture
+ * sample for sample without the flag (`skipped=repeat`): a stalled source, or a file with
+ * duplicated frames.
  * An interlaced frame (interleaved caps, or mixed caps with the buffer flagged INTERLACED) is
  * tracked on its top field with the lines doubled, with one warning when the caps turn
  * interlaced: `deinterlace` before the element gives the full picture.
@@ -571,6 +575,11 @@ pub enum SkipReason {
     )]
     Gap,
     #[enum_value(
+        name = "The buffer repeats the last tracked picture sample for sample without the GAP flag (a stalled source, duplicated frames; skip-repeats): the boxes of the last tracked buffer are repeated",
+        nick = "repeat"
+    )]
+    Repeat,
+    #[enum_value(
         name = "The buffer arrived later than max-lateness on a live source",
         nick = "late"
     )]
@@ -586,7 +595,7 @@ impl SkipReason {
     /// The buffer carries the last tracked buffer's boxes (ROI metas, drawing, results rows):
     /// a repeated picture is where the target was.
     pub fn repeats_last(self) -> bool {
-        self == SkipReason::Gap
+        matches!(self, SkipReason::Gap | SkipReason::Repeat)
     }
 }
 

@@ -24,6 +24,7 @@ const DEFAULT_DRAW: bool = false;
 const DEFAULT_DRAW_MASK: bool = false;
 const DEFAULT_DRAW_LABEL: bool = false;
 const DEFAULT_POST_MESSAGES: bool = true;
+const DEFAULT_SKIP_REPEATS: bool = true;
 const DEFAULT_LABEL: &str = "object";
 const DEFAULT_SEED_ROI_TYPE: &str = "";
 /// On a live source, a buffer more than this late is passed on untracked.
@@ -81,6 +82,7 @@ pub(super) struct Settings {
     pub(super) seed_roi_type: String,
     /// `max-lateness`; `None` = track every buffer however late.
     pub(super) max_lateness: Option<gst::ClockTime>,
+    pub(super) skip_repeats: bool,
     /// Multi-target settings, read when the element starts.
     pub(super) max_targets: u32,
     pub(super) probation_frames: u32,
@@ -115,6 +117,7 @@ impl Default for Settings {
             max_lateness: Some(gst::ClockTime::from_nseconds(
                 DEFAULT_MAX_LATENESS_NS as u64,
             )),
+            skip_repeats: DEFAULT_SKIP_REPEATS,
             max_targets: DEFAULT_MAX_TARGETS,
             probation_frames: DEFAULT_PROBATION_FRAMES,
             lost_timeout: Some(DEFAULT_LOST_TIMEOUT_NS as u64),
@@ -240,6 +243,7 @@ impl Settings {
                 let ns = value.get::<i64>().expect("type checked upstream");
                 s.max_lateness = u64::try_from(ns).ok().map(gst::ClockTime::from_nseconds);
             }
+            "skip-repeats" => s.skip_repeats = boolean(),
             "max-targets" => s.max_targets = value.get().expect("type checked upstream"),
             "probation-frames" => s.probation_frames = value.get().expect("type checked upstream"),
             "lost-timeout" => {
@@ -296,6 +300,7 @@ impl Settings {
                 .max_lateness
                 .map_or(-1, |t| t.nseconds().min(i64::MAX as u64) as i64)
                 .to_value(),
+            "skip-repeats" => s.skip_repeats.to_value(),
             "max-targets" => s.max_targets.to_value(),
             "probation-frames" => s.probation_frames.to_value(),
             "lost-timeout" => s
@@ -568,6 +573,12 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .blurb("On a live source, pass on untracked any buffer that reaches the tracker more than this many nanoseconds late, so the tracker catches up instead of falling behind; -1 = track every buffer")
             .minimum(-1)
             .default_value(DEFAULT_MAX_LATENESS_NS)
+            .mutable_playing()
+            .build(),
+        glib::ParamSpecBoolean::builder("skip-repeats")
+            .nick("Skip repeats")
+            .blurb("Pass on untracked a buffer whose picture is the last tracked one sample for sample, without the GAP flag (a stalled source, duplicated frames in a file): it carries the last tracked boxes (skipped=repeat), and the next picture's gap in time counts it, as for a GAP buffer; false = track it as a new frame")
+            .default_value(DEFAULT_SKIP_REPEATS)
             .mutable_playing()
             .build(),
         glib::ParamSpecUInt::builder("max-targets")
