@@ -335,6 +335,8 @@ struct FrameReport {
     track_id: i32,
     parent_id: i32,
     skipped: Option<SkipReason>,
+    /// The report of the last tracked buffer, carried by one that repeats its picture.
+    repeat: bool,
     /// max-targets > 1: every reported target (the fields above then describe the first
     /// tracked one).
     targets: Option<Vec<TargetOut>>,
@@ -355,10 +357,19 @@ impl FrameReport {
             track_id: state.track_id,
             parent_id: state.parent_id,
             skipped: None,
+            repeat: false,
             targets: None,
             #[cfg(feature = "analytics")]
             analytics: Vec::new(),
         }
+    }
+
+    /// Whether the buffer carries this report's boxes (ROI metas, drawing, MOT rows): it was
+    /// tracked, or it repeats the last tracked picture. A buffer skipped with nothing to
+    /// repeat (a GAP buffer before any target or after a size change) carries none, whatever
+    /// its tracks' state.
+    fn carries_boxes(&self) -> bool {
+        self.skipped.is_none() || self.repeat
     }
 
     /// This report for a buffer that repeats its picture: the same boxes and states, related
@@ -366,6 +377,7 @@ impl FrameReport {
     fn repeated(&self) -> Self {
         #[cfg_attr(not(feature = "analytics"), allow(unused_mut))]
         let mut r = self.clone();
+        r.repeat = true;
         #[cfg(feature = "analytics")]
         for t in &mut r.analytics {
             t.upstream_od = None;
@@ -1347,7 +1359,7 @@ impl SparseTracker {
         if let Some(targets) = &report.targets {
             // a skipped buffer was not tracked: no ROI, nothing drawn (as with one target),
             // unless it repeats the last picture
-            if report.skipped.is_none_or(SkipReason::repeats_last) {
+            if report.carries_boxes() {
                 self.annotate_targets(buf, info, settings, targets, drag);
             }
             return;
@@ -1502,7 +1514,7 @@ impl SparseTracker {
         let written = match &r.targets {
             // MOT layout: a row per tracked target, none for a frame without one or skipped
             // (a repeated picture has the rows of the last one)
-            Some(_) if r.skipped.is_some_and(|s| !s.repeats_last()) => Ok(()),
+            Some(_) if !r.carries_boxes() => Ok(()),
             Some(targets) => targets
                 .iter()
                 .filter(|t| t.status == SparseTrackerState::Tracking)
@@ -2012,16 +2024,21 @@ impl VideoFilterImpl for SparseTracker {
             let old = state.frame_size();
             was_interlaced = state.info.as_ref().is_some_and(|i| i.is_interlaced());
             let multi_tracks = state.multi.as_ref().is_some_and(|m| !m.targets.is_empty());
+            if let (true, Some(m)) = (state.info.is_some() && old != (nw, nh), &mut state.multi) {
+                // every last-tracked box, also of a track removed since the last frame (its
+                // `terminated` event, posted with the next frame, gives it in the new size)
+                let (ow, oh) = old;
+                for b in m.seen.values_mut() {
+                    *b = b
+                        .scaled(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32)
+                        .clamp_to(nw as f32, nh as f32);
+                }
+            }
             if state.info.is_some() && old != (nw, nh) && multi_tracks {
                 let (ow, oh) = old;
                 if let Some(m) = state.multi.as_mut() {
                     m.targets
                         .reinitialise(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32);
-                    for b in m.seen.values_mut() {
-                        *b = b
-                            .scaled(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32)
-                            .clamp_to(nw as f32, nh as f32);
-                    }
                 }
                 state.info = Some(in_info.clone());
                 let mut e = state.event(TrackerEventKind::Resized);
