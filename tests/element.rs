@@ -413,8 +413,9 @@ fn starts_from_upstream_roi_of_the_chosen_type() {
         r.h.pull().unwrap()
     };
     // another type does not seed
-    let out = push_with_roi(&mut r, 0, "person", 3);
+    let out = push_with_roi(&mut r, 1, "person", 3);
     assert!(rois(&out, W, H).is_empty());
+    // the same picture again (no track yet, so not skipped as a repeat), with a car
     let out = push_with_roi(&mut r, 1, "car", 7);
     let roi = rois(&out, W, H);
     assert_eq!(roi.len(), 1);

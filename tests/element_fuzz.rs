@@ -60,15 +60,19 @@ enum Pts {
 enum Op {
     Push {
         picture: Picture,
-        /// Bit 0 GAP, bit 1 DISCONT, bit 2 CORRUPTED.
+        /// Bit 0 GAP, bit 1 DISCONT, bit 2 CORRUPTED, bit 3 INTERLACED.
         flags: u8,
         pts: Pts,
     },
+    /// The same, with rows this many bytes longer, described by a GstVideoMeta.
+    PushPadded(Picture, u32),
     Caps {
         format: usize,
         w: u32,
         h: u32,
     },
+    /// Interleaved (true) or mixed (false) interlaced caps of the same format and size.
+    Interlaced(bool),
     /// FLUSH_START, FLUSH_STOP and a new segment, as a flushing seek sends them.
     Flush,
     Segment,
@@ -79,7 +83,14 @@ enum Op {
     Reset,
     SkipRepeats(bool),
     Draw(bool),
+    DrawMask(bool),
+    DrawLabel(bool),
     Particles(u32),
+    Threads(u32),
+    Paper(bool),
+    TrackerParams(&'static str),
+    /// A mouse button pressed (0), moved (1) or released (2) at a place.
+    Mouse(u8, f64, f64),
 }
 
 fn coordinate() -> impl Strategy<Value = f64> {
@@ -94,22 +105,26 @@ fn coordinate() -> impl Strategy<Value = f64> {
 }
 
 fn op() -> impl Strategy<Value = Op> {
-    let picture = prop_oneof![
-        6 => (0u32..40).prop_map(Picture::Scene),
-        1 => any::<u8>().prop_map(Picture::Flat),
-        1 => any::<u64>().prop_map(Picture::Noise),
-        3 => Just(Picture::Repeat),
-    ];
+    let picture = || {
+        prop_oneof![
+            6 => (0u32..40).prop_map(Picture::Scene),
+            1 => any::<u8>().prop_map(Picture::Flat),
+            1 => any::<u64>().prop_map(Picture::Noise),
+            3 => Just(Picture::Repeat),
+        ]
+    };
     let pts = prop_oneof![
         8 => Just(Pts::Next),
         1 => Just(Pts::None),
         1 => (1u64..5).prop_map(Pts::Back),
         1 => (2u64..200).prop_map(Pts::Jump),
     ];
-    let flags = prop_oneof![6 => Just(0u8), 2 => 0u8..8];
+    let flags = prop_oneof![6 => Just(0u8), 2 => 0u8..16];
     let bbox = || (coordinate(), coordinate(), coordinate(), coordinate());
     prop_oneof![
-        30 => (picture, flags, pts).prop_map(|(picture, flags, pts)| Op::Push { picture, flags, pts }),
+        30 => (picture(), flags, pts).prop_map(|(picture, flags, pts)| Op::Push { picture, flags, pts }),
+        3 => (picture(), 1u32..70).prop_map(|(p, pad)| Op::PushPadded(p, pad)),
+        1 => any::<bool>().prop_map(Op::Interlaced),
         3 => (0..FORMATS.len(), 1u32..200, 1u32..150).prop_map(|(format, w, h)| Op::Caps { format, w, h }),
         2 => Just(Op::Flush),
         1 => Just(Op::Segment),
@@ -126,7 +141,19 @@ fn op() -> impl Strategy<Value = Op> {
         1 => Just(Op::Reset),
         1 => any::<bool>().prop_map(Op::SkipRepeats),
         1 => any::<bool>().prop_map(Op::Draw),
+        1 => any::<bool>().prop_map(Op::DrawMask),
+        1 => any::<bool>().prop_map(Op::DrawLabel),
         1 => (1u32..200).prop_map(Op::Particles),
+        1 => (0u32..4).prop_map(Op::Threads),
+        1 => any::<bool>().prop_map(Op::Paper),
+        1 => prop_oneof![
+            Just("params"),
+            Just("params, camera-motion=false, redetect=false"),
+            Just("params, frame-interval=(double)3"),
+            Just("params, tau=(double)-1"),
+            Just("params, no-such-field=1"),
+        ].prop_map(Op::TrackerParams),
+        3 => (0u8..3, coordinate(), coordinate()).prop_map(|(k, x, y)| Op::Mouse(k, x, y)),
     ]
 }
 
@@ -174,11 +201,16 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
     let mut last = scene(w, h, 30, 24, TS);
     for op in ops {
         match op {
-            Op::Push {
-                picture,
-                flags,
-                pts,
-            } => {
+            Op::Push { .. } | Op::PushPadded(..) => {
+                let (picture, flags, pts, pad) = match op {
+                    Op::Push {
+                        picture,
+                        flags,
+                        pts,
+                    } => (picture, *flags, pts, 0),
+                    Op::PushPadded(picture, pad) => (picture, 0, &Pts::Next, *pad),
+                    _ => unreachable!(),
+                };
                 let g = match picture {
                     Picture::Scene(i) => {
                         let (tx, ty) = target_at(*i);
@@ -196,7 +228,11 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                     Pts::Back(k) => frame.saturating_sub(*k),
                     Pts::Jump(k) => frame + k,
                 };
-                let mut b = buffer(&r.info, &g, frame);
+                let mut b = if pad > 0 && !r.info.is_interlaced() {
+                    padded_buffer(r.info.format(), w, h, pad, &g, frame)
+                } else {
+                    buffer(&r.info, &g, frame)
+                };
                 {
                     let b = b.get_mut().unwrap();
                     if matches!(pts, Pts::None) {
@@ -206,6 +242,12 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                         (1, gst::BufferFlags::GAP),
                         (2, gst::BufferFlags::DISCONT),
                         (4, gst::BufferFlags::CORRUPTED),
+                        (
+                            8,
+                            gst::BufferFlags::from_bits_retain(
+                                gst_video::VideoBufferFlags::INTERLACED.bits(),
+                            ),
+                        ),
                     ] {
                         if flags & bit != 0 {
                             b.set_flags(flag);
@@ -234,6 +276,22 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                 r.h.set_src_caps(r.info.to_caps().unwrap());
                 (w, h) = (nw, *nh);
             }
+            // the harness writes v210 through GStreamer's converter, which has no interlaced
+            // conversion: those caps stay progressive
+            Op::Interlaced(_) if r.info.format() == VideoFormat::V210 => {}
+            Op::Interlaced(interleaved) => {
+                let mode = if *interleaved {
+                    gst_video::VideoInterlaceMode::Interleaved
+                } else {
+                    gst_video::VideoInterlaceMode::Mixed
+                };
+                r.info = gst_video::VideoInfo::builder(r.info.format(), w, h)
+                    .fps(gst::Fraction::new(30, 1))
+                    .interlace_mode(mode)
+                    .build()
+                    .unwrap();
+                r.h.set_src_caps(r.info.to_caps().unwrap());
+            }
             Op::Flush => {
                 prop_assert!(r.h.push_event(gst::event::FlushStart::new()));
                 prop_assert!(r.h.push_event(gst::event::FlushStop::new(true)));
@@ -259,7 +317,22 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
             Op::Reset => r.elem.emit_by_name::<()>("reset", &[]),
             Op::SkipRepeats(on) => r.elem.set_property("skip-repeats", on),
             Op::Draw(on) => r.elem.set_property("draw", on),
+            Op::DrawMask(on) => r.elem.set_property("draw-mask", on),
+            Op::DrawLabel(on) => r.elem.set_property("draw-label", on),
             Op::Particles(n) => r.elem.set_property("particles", n),
+            Op::Threads(n) => r.elem.set_property("threads", n),
+            Op::Paper(on) => r
+                .elem
+                .set_property_from_str("preset", if *on { "paper" } else { "uav" }),
+            Op::TrackerParams(t) => r.elem.set_property_from_str("tracker-params", t),
+            Op::Mouse(kind, x, y) => {
+                let e = match kind {
+                    0 => gst_video::NavigationEvent::new_mouse_button_press(1, *x, *y),
+                    1 => gst_video::NavigationEvent::new_mouse_move(*x, *y),
+                    _ => gst_video::NavigationEvent::new_mouse_button_release(1, *x, *y),
+                };
+                r.h.push_upstream_event(e.build());
+            }
         }
         let c = drain(&r.bus);
         prop_assert!(c.errors.is_empty(), "errors after {op:?}: {:?}", c.errors);
@@ -284,7 +357,7 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(ProptestConfig::with_cases(96))]
 
     #[test]
     fn random_streams_never_error_and_keep_every_box_in_the_frame(

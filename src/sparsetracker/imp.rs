@@ -647,10 +647,16 @@ impl SparseTracker {
             gst::FlowError::Error
         })?;
         if settings.skip_repeats {
-            // a repeat of the picture the last boxes were found in, with nothing new asked
-            // of this buffer: as a GAP buffer. A DISCONT buffer is tracked, since the gap to
-            // the next one could not be counted across it.
-            let repeat = request.is_none()
+            // a repeat of the picture the last boxes were found in, with a track running and
+            // nothing new asked of this buffer: as a GAP buffer. While no track runs, the
+            // picture is looked at (an upstream ROI on it may start one). A DISCONT buffer
+            // is tracked, since the gap to the next one could not be counted across it.
+            let running = match &state.multi {
+                Some(m) => !m.targets.is_empty(),
+                None => state.tracker.is_some(),
+            };
+            let repeat = running
+                && request.is_none()
                 && state.last_report.is_some()
                 && !buf.flags().contains(gst::BufferFlags::DISCONT)
                 && state.last_picture.repeats(&luma);
