@@ -205,7 +205,10 @@ fn main() {
                     for (k, v) in &sets {
                         frames::set_param(&mut params, k, v);
                     }
-                    let run = frames::track_like_element(&params, &frames, &init);
+                    // the element's pacing: a frame-interval given by hand is kept as it is
+                    let by_hand = sets.iter().any(|(k, _)| k == "frame-interval");
+                    let pacing = frames::Pacing::of(preset, by_hand);
+                    let run = frames::track_like_element(&params, &frames, &init, pacing);
                     if trace {
                         for (i, out) in run.outputs.iter().enumerate().skip(1) {
                             let b = out.bbox;

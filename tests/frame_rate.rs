@@ -105,7 +105,7 @@ fn a_ten_frames_per_second_boat_is_kept_with_its_frame_interval() {
                 frame_interval: k,
                 ..TrackerParams::default()
             };
-            let run = frames::track_like_element(&p, &grey, &init);
+            let run = frames::track_like_element(&p, &grey, &init, frames::Pacing::Rate);
             (k, seed, summarize(&run.boxes, &truth).auc)
         })
         .collect();

@@ -16,7 +16,7 @@ use gstsparsetrack::tracking::{LumaView, Preset, TrackerParams};
 use rayon::prelude::*;
 
 mod common;
-use common::frames;
+use common::frames::{self, Pacing};
 
 const SEEDS: [u64; 3] = [1, 2, 3];
 
@@ -54,9 +54,14 @@ const SEQUENCES: [(&str, f64); 11] = [
 /// The floors for the paper's full model (Model A, Table III).
 const PAPER_FLOORS: [(&str, f64); 3] = [("Car4", 0.60), ("CarChase2", 0.80), ("horse", 0.55)];
 
-fn track(params: &TrackerParams, frames: &[frames::GreyFrame], seq: &Sequence) -> Summary {
+fn track(
+    params: &TrackerParams,
+    pacing: Pacing,
+    frames: &[frames::GreyFrame],
+    seq: &Sequence,
+) -> Summary {
     let init = seq.init_box().expect("first box");
-    let run = frames::track_like_element(params, frames, &init);
+    let run = frames::track_like_element(params, frames, &init, pacing);
     let mut s = summarize(&run.boxes, &seq.groundtruth);
     s.failures = run.failures;
     s
@@ -69,8 +74,12 @@ fn accuracy_on_shared_sequences() {
         return;
     };
     let configs = [
-        ("paper-A", TrackerParams::preset(Preset::Paper)),
-        ("default", TrackerParams::default()),
+        (
+            "paper-A",
+            TrackerParams::preset(Preset::Paper),
+            Pacing::Fixed,
+        ),
+        ("default", TrackerParams::default(), Pacing::Rate),
     ];
     // auc[config][sequence][seed]
     let mut auc = vec![vec![Vec::new(); SEQUENCES.len()]; configs.len()];
@@ -93,7 +102,7 @@ fn accuracy_on_shared_sequences() {
                     threads: 1,
                     ..configs[ci].1.clone()
                 };
-                (ci, seed, track(&p, &frames, &seq))
+                (ci, seed, track(&p, configs[ci].2, &frames, &seq))
             })
             .collect();
         for (ci, seed, s) in runs {
@@ -115,7 +124,7 @@ fn accuracy_on_shared_sequences() {
             .map(|(s, _)| format!("{s:>14}"))
             .collect::<String>()
     );
-    for (ci, (cname, _)) in configs.iter().enumerate() {
+    for (ci, (cname, _, _)) in configs.iter().enumerate() {
         let row: String = auc[ci]
             .iter()
             .map(|v| {
@@ -179,7 +188,7 @@ fn raw_sixteen_bit_counts_are_tracked_without_a_stretch() {
                 ..TrackerParams::default()
             };
             let view = |i: usize| LumaView::from_u16(&raw[i], w, h, w).expect("packed frame");
-            let run = frames::track_views_like_element(&p, raw.len(), view, &init);
+            let run = frames::track_views_like_element(&p, raw.len(), view, &init, Pacing::Rate);
             summarize(&run.boxes, &seq.groundtruth).auc
         })
         .collect();

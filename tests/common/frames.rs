@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use gst_video::prelude::*;
+use gstsparsetrack::tracking::params::frame_interval_for_gap;
 use gstsparsetrack::tracking::{BBox, LumaView, Preset, TrackState, Tracker, TrackerParams};
 
 /// An owned 8-bit grey frame, rows packed (stride = width).
@@ -213,11 +214,60 @@ pub struct CoreRun {
     pub seconds: f64,
 }
 
+/// How the element paces a stream of frames 1/30 s apart, for [`track_like_element`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Pacing {
+    /// The default: a frame that repeats the last tracked picture is skipped (`skip-repeats`)
+    /// and the next one's frame interval counts it ([`frame_interval_for_gap`]).
+    Rate,
+    /// As [`Pacing::Rate`], but the interval stays the parameter's: the `paper` preset, or
+    /// `frame-interval` set in `tracker-params`.
+    Fixed,
+}
+
+impl Pacing {
+    /// The element's pacing for these parameters: fixed for the paper's tracker (its
+    /// extensions off), or when `frame_interval_set` says `frame-interval` was given.
+    pub fn of(preset: Preset, frame_interval_set: bool) -> Self {
+        if preset == Preset::Paper || frame_interval_set {
+            Pacing::Fixed
+        } else {
+            Pacing::Rate
+        }
+    }
+}
+
 /// Runs the core from the rounded first box over `frames`, reporting boxes as the element
 /// does (rounded, clamped, none while lost or below the minimum size, the previous box kept
-/// by the evaluate tool), so its scores equal the pipeline's.
-pub fn track_like_element(params: &TrackerParams, frames: &[GreyFrame], init: &BBox) -> CoreRun {
-    track_views_like_element(params, frames.len(), |i| frames[i].view(), init)
+/// by the evaluate tool), so its scores equal the pipeline's. A frame that repeats the last
+/// tracked picture is skipped as the element skips it (its box the last one), and the next
+/// frame's interval counts it as `pacing` says.
+pub fn track_like_element(
+    params: &TrackerParams,
+    frames: &[GreyFrame],
+    init: &BBox,
+    pacing: Pacing,
+) -> CoreRun {
+    track_views_like_element(params, frames.len(), |i| frames[i].view(), init, pacing)
+}
+
+/// Whether two views hold the same visible samples (the element's `skip-repeats` test).
+fn same_picture(a: &LumaView<'_>, b: &LumaView<'_>) -> bool {
+    use gstsparsetrack::tracking::LumaData;
+    let (w, h) = (a.width(), a.height());
+    if (w, h) != (b.width(), b.height()) {
+        return false;
+    }
+    let (sa, sb) = (a.stride(), b.stride());
+    match (a.data(), b.data()) {
+        (LumaData::U8(da), LumaData::U8(db)) => {
+            (0..h).all(|y| da[y * sa..y * sa + w] == db[y * sb..y * sb + w])
+        }
+        (LumaData::U16(da), LumaData::U16(db)) => {
+            (0..h).all(|y| da[y * sa..y * sa + w] == db[y * sb..y * sb + w])
+        }
+        _ => false,
+    }
 }
 
 /// [`track_like_element`] over `count` frames given as views (16-bit ones, say).
@@ -226,6 +276,7 @@ pub fn track_views_like_element<'a>(
     count: usize,
     view: impl Fn(usize) -> LumaView<'a>,
     init: &BBox,
+    pacing: Pacing,
 ) -> CoreRun {
     let init = rounded_init(init);
     let first = view(0);
@@ -237,9 +288,24 @@ pub fn track_views_like_element<'a>(
     let mut failures = 0;
     let mut outputs = Vec::with_capacity(count);
     outputs.push(t.initial_output());
+    // the last tracked frame, and whether it gave a box
+    let (mut tracked, mut last_sane) = (0, true);
     let t0 = std::time::Instant::now();
     for i in 1..count {
         let f = view(i);
+        if same_picture(&f, &view(tracked)) {
+            // the element carries the last boxes on a repeat (none while lost)
+            failures += usize::from(!last_sane);
+            boxes.push(Some(last));
+            outputs.push(outputs[outputs.len() - 1]);
+            continue;
+        }
+        if pacing == Pacing::Rate {
+            let gap = (i - tracked) as f64 * params.frame_interval as f64 / 30.0;
+            let k = frame_interval_for_gap(gap).unwrap_or(params.frame_interval);
+            t.set_frame_interval(k);
+        }
+        tracked = i;
         let out = t.step(&f);
         let b = out.bbox.clamp_to(f.width() as f32, f.height() as f32);
         let sane = out.track_state == TrackState::Tracking
@@ -247,6 +313,7 @@ pub fn track_views_like_element<'a>(
             && b.w >= min
             && b.h >= min
             && out.confidence.is_finite();
+        last_sane = sane;
         if sane {
             last = roi_rect(&b, f.width(), f.height());
         } else {
