@@ -381,7 +381,8 @@ impl RgbLuma {
 /// The samples of the last picture given to the tracker, to tell a buffer that repeats it
 /// without the GAP flag (a stalled camera sending its last frame again, duplicated frames in a
 /// file or a stream). Exact on purpose: a repeat has the same samples, while a "similar"
-/// picture may be a target that stands still, which is tracked.
+/// picture may be a target that stands still, which is tracked. Public so that the core's
+/// evaluation skips the very frames the element skips.
 #[derive(Debug, Default)]
 pub struct LastPicture {
     kept: Option<Kept>,

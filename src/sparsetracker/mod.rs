@@ -113,7 +113,7 @@ use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
 mod frame;
-pub use frame::{is_direct, FORMATS};
+pub use frame::{is_direct, LastPicture, FORMATS};
 mod imp;
 mod meta;
 mod overlay;

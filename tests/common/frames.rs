@@ -8,6 +8,7 @@
 use std::path::{Path, PathBuf};
 
 use gst_video::prelude::*;
+use gstsparsetrack::sparsetracker::LastPicture;
 use gstsparsetrack::tracking::params::frame_interval_for_gap;
 use gstsparsetrack::tracking::{BBox, LumaView, Preset, TrackState, Tracker, TrackerParams};
 
@@ -251,25 +252,6 @@ pub fn track_like_element(
     track_views_like_element(params, frames.len(), |i| frames[i].view(), init, pacing)
 }
 
-/// Whether two views hold the same visible samples (the element's `skip-repeats` test).
-fn same_picture(a: &LumaView<'_>, b: &LumaView<'_>) -> bool {
-    use gstsparsetrack::tracking::LumaData;
-    let (w, h) = (a.width(), a.height());
-    if (w, h) != (b.width(), b.height()) {
-        return false;
-    }
-    let (sa, sb) = (a.stride(), b.stride());
-    match (a.data(), b.data()) {
-        (LumaData::U8(da), LumaData::U8(db)) => {
-            (0..h).all(|y| da[y * sa..y * sa + w] == db[y * sb..y * sb + w])
-        }
-        (LumaData::U16(da), LumaData::U16(db)) => {
-            (0..h).all(|y| da[y * sa..y * sa + w] == db[y * sb..y * sb + w])
-        }
-        _ => false,
-    }
-}
-
 /// [`track_like_element`] over `count` frames given as views (16-bit ones, say).
 pub fn track_views_like_element<'a>(
     params: &TrackerParams,
@@ -288,12 +270,15 @@ pub fn track_views_like_element<'a>(
     let mut failures = 0;
     let mut outputs = Vec::with_capacity(count);
     outputs.push(t.initial_output());
-    // the last tracked frame, and whether it gave a box
+    // the last tracked frame, its picture (the element's `skip-repeats` test), and whether it
+    // gave a box
     let (mut tracked, mut last_sane) = (0, true);
+    let mut picture = LastPicture::default();
+    picture.keep(&first);
     let t0 = std::time::Instant::now();
     for i in 1..count {
         let f = view(i);
-        if same_picture(&f, &view(tracked)) {
+        if picture.repeats(&f) {
             // the element carries the last boxes on a repeat (none while lost)
             failures += usize::from(!last_sane);
             boxes.push(Some(last));
@@ -306,6 +291,7 @@ pub fn track_views_like_element<'a>(
             t.set_frame_interval(k);
         }
         tracked = i;
+        picture.keep(&f);
         let out = t.step(&f);
         let b = out.bbox.clamp_to(f.width() as f32, f.height() as f32);
         let sane = out.track_state == TrackState::Tracking
