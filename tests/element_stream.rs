@@ -291,10 +291,15 @@ fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
 
 /// The scene of frame `i` flagged GAP, as `videorate` repeats a picture, at frame `at`'s PTS.
 fn repeat_of(r: &Rig, i: u32, at: u64) -> gst::Buffer {
-    let (tx, ty) = target_at(i);
-    let mut b = buffer(&r.info, &scene(W, H, tx, ty, TS), at);
+    let mut b = picture_of(r, i, at);
     b.get_mut().unwrap().set_flags(gst::BufferFlags::GAP);
     b
+}
+
+/// The scene of frame `i` at frame `at`'s PTS, without any flag.
+fn picture_of(r: &Rig, i: u32, at: u64) -> gst::Buffer {
+    let (tx, ty) = target_at(i);
+    buffer(&r.info, &scene(W, H, tx, ty, TS), at)
 }
 
 #[test]
@@ -347,12 +352,6 @@ fn gap_buffers_repeat_the_last_boxes_untracked() {
         assert_eq!(rois(&last, W, H).len(), 1);
         assert!(c.events_of(TrackerEventKind::Lost).is_empty());
     }
-}
-
-/// The scene of frame `i` at frame `at`'s PTS, without any flag.
-fn picture_of(r: &Rig, i: u32, at: u64) -> gst::Buffer {
-    let (tx, ty) = target_at(i);
-    buffer(&r.info, &scene(W, H, tx, ty, TS), at)
 }
 
 #[test]
