@@ -2,8 +2,8 @@
 //! Random streams through the element (a gst-check Harness), to find the cases the example
 //! tests miss. A stream mixes buffers of a moving textured target, flat, noisy and repeated
 //! pictures, flagged GAP, DISCONT or CORRUPTED or not, with timestamps that run on, jump,
-//! go back or are missing; caps changes of size (down to 1x1) and format; flushes and new
-//! segments; target requests with good and absurd boxes; `reset`, `add-target` and
+//! go back or are missing; upstream ROI metas (detections) anywhere, of any size and
+//! confidence; caps changes of size (down to 1x1) and format; flushes and new segments; target requests with good and absurd boxes; `reset`, `add-target` and
 //! `remove-target`; and property changes while playing. Whatever the stream:
 //! - the element posts no error and passes on every buffer it is given, one out per one in;
 //! - every box it reports (ROI metas, per-frame messages and their targets, state-change
@@ -63,6 +63,8 @@ enum Op {
         /// Bit 0 GAP, bit 1 DISCONT, bit 2 CORRUPTED, bit 3 INTERLACED.
         flags: u8,
         pts: Pts,
+        /// Upstream ROI metas: rectangle, id, confidence (a detector's, or a seed ROI).
+        rois: Vec<((u32, u32, u32, u32), i32, f64)>,
     },
     /// The same, with rows this many bytes longer, described by a GstVideoMeta.
     PushPadded(Picture, u32),
@@ -120,9 +122,25 @@ fn op() -> impl Strategy<Value = Op> {
         1 => (2u64..200).prop_map(Pts::Jump),
     ];
     let flags = prop_oneof![6 => Just(0u8), 2 => 0u8..16];
+    let roi = (
+        (0u32..220, 0u32..170, 0u32..120, 0u32..120),
+        -2i32..6,
+        prop_oneof![
+            4 => 0.0..1.0f64,
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(-3.0)
+        ],
+    );
+    let rois = prop_oneof![3 => Just(Vec::new()), 1 => prop::collection::vec(roi, 1..5)];
     let bbox = || (coordinate(), coordinate(), coordinate(), coordinate());
     prop_oneof![
-        30 => (picture(), flags, pts).prop_map(|(picture, flags, pts)| Op::Push { picture, flags, pts }),
+        30 => (picture(), flags, pts, rois).prop_map(|(picture, flags, pts, rois)| Op::Push {
+            picture,
+            flags,
+            pts,
+            rois
+        }),
         3 => (picture(), 1u32..70).prop_map(|(p, pad)| Op::PushPadded(p, pad)),
         1 => any::<bool>().prop_map(Op::Interlaced),
         3 => (0..FORMATS.len(), 1u32..200, 1u32..150).prop_map(|(format, w, h)| Op::Caps { format, w, h }),
@@ -202,13 +220,14 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
     for op in ops {
         match op {
             Op::Push { .. } | Op::PushPadded(..) => {
-                let (picture, flags, pts, pad) = match op {
+                let (picture, flags, pts, pad, metas) = match op {
                     Op::Push {
                         picture,
                         flags,
                         pts,
-                    } => (picture, *flags, pts, 0),
-                    Op::PushPadded(picture, pad) => (picture, 0, &Pts::Next, *pad),
+                        rois,
+                    } => (picture, *flags, pts, 0, &rois[..]),
+                    Op::PushPadded(picture, pad) => (picture, 0, &Pts::Next, *pad, &[][..]),
                     _ => unreachable!(),
                 };
                 let g = match picture {
@@ -237,6 +256,15 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                     let b = b.get_mut().unwrap();
                     if matches!(pts, Pts::None) {
                         b.set_pts(gst::ClockTime::NONE);
+                    }
+                    for &(rect, id, confidence) in metas {
+                        let mut m = gst_video::VideoRegionOfInterestMeta::add(b, "object", rect);
+                        m.set_id(id);
+                        m.add_param(
+                            gst::Structure::builder("detection")
+                                .field("confidence", confidence)
+                                .build(),
+                        );
                     }
                     for (bit, flag) in [
                         (1, gst::BufferFlags::GAP),
@@ -375,6 +403,7 @@ fn streams_the_fuzzing_found() {
         picture,
         flags,
         pts: Pts::Next,
+        rois: Vec::new(),
     };
     // a GAP buffer after a size change, with three targets allowed: it has nothing to repeat,
     // yet it carried the tracks' boxes of the old size (an ROI 0 px wide in a 1x1 frame)
