@@ -56,6 +56,9 @@ enum Pts {
     Jump(u64),
 }
 
+/// An upstream ROI meta: rectangle, id and the confidence of its `detection` params.
+type Roi = ((u32, u32, u32, u32), i32, f64);
+
 #[derive(Debug, Clone)]
 enum Op {
     Push {
@@ -63,8 +66,8 @@ enum Op {
         /// Bit 0 GAP, bit 1 DISCONT, bit 2 CORRUPTED, bit 3 INTERLACED.
         flags: u8,
         pts: Pts,
-        /// Upstream ROI metas: rectangle, id, confidence (a detector's, or a seed ROI).
-        rois: Vec<((u32, u32, u32, u32), i32, f64)>,
+        /// Upstream ROI metas (a detector's, or a seed ROI).
+        rois: Vec<Roi>,
     },
     /// The same, with rows this many bytes longer, described by a GstVideoMeta.
     PushPadded(Picture, u32),
