@@ -68,9 +68,9 @@ enum Op {
         pts: Pts,
         /// Upstream ROI metas (a detector's, or a seed ROI).
         rois: Vec<Roi>,
+        /// Bytes added to every row, described by a GstVideoMeta (0 = none).
+        pad: u32,
     },
-    /// The same, with rows this many bytes longer, described by a GstVideoMeta.
-    PushPadded(Picture, u32),
     Caps {
         format: usize,
         w: u32,
@@ -142,9 +142,16 @@ fn op() -> impl Strategy<Value = Op> {
             picture,
             flags,
             pts,
-            rois
+            rois,
+            pad: 0,
         }),
-        3 => (picture(), 1u32..70).prop_map(|(p, pad)| Op::PushPadded(p, pad)),
+        3 => (picture(), 1u32..70).prop_map(|(picture, pad)| Op::Push {
+            picture,
+            flags: 0,
+            pts: Pts::Next,
+            rois: Vec::new(),
+            pad,
+        }),
         1 => any::<bool>().prop_map(Op::Interlaced),
         3 => (0..FORMATS.len(), 1u32..200, 1u32..150).prop_map(|(format, w, h)| Op::Caps { format, w, h }),
         2 => Just(Op::Flush),
@@ -222,17 +229,13 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
     let mut last = scene(w, h, 30, 24, TS);
     for op in ops {
         match op {
-            Op::Push { .. } | Op::PushPadded(..) => {
-                let (picture, flags, pts, pad, metas) = match op {
-                    Op::Push {
-                        picture,
-                        flags,
-                        pts,
-                        rois,
-                    } => (picture, *flags, pts, 0, &rois[..]),
-                    Op::PushPadded(picture, pad) => (picture, 0, &Pts::Next, *pad, &[][..]),
-                    _ => unreachable!(),
-                };
+            Op::Push {
+                picture,
+                flags,
+                pts,
+                rois: metas,
+                pad,
+            } => {
                 let g = match picture {
                     Picture::Scene(i) => {
                         let (tx, ty) = target_at(*i);
@@ -250,8 +253,8 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                     Pts::Back(k) => frame.saturating_sub(*k),
                     Pts::Jump(k) => frame + k,
                 };
-                let mut b = if pad > 0 && !r.info.is_interlaced() {
-                    padded_buffer(r.info.format(), w, h, pad, &g, frame)
+                let mut b = if *pad > 0 && !r.info.is_interlaced() {
+                    padded_buffer(r.info.format(), w, h, *pad, &g, frame)
                 } else {
                     buffer(&r.info, &g, frame)
                 };
@@ -407,6 +410,7 @@ fn streams_the_fuzzing_found() {
         flags,
         pts: Pts::Next,
         rois: Vec::new(),
+        pad: 0,
     };
     // a GAP buffer after a size change, with three targets allowed: it has nothing to repeat,
     // yet it carried the tracks' boxes of the old size (an ROI 0 px wide in a 1x1 frame)

@@ -420,15 +420,12 @@ fn same_rows<T: PartialEq>(
             .all(|y| visible_row(d, y, width, stride) == kept.get(y * width..(y + 1) * width))
 }
 
-fn keep_rows<T: Copy>(out: &mut Vec<T>, d: &[T], width: usize, height: usize, stride: usize) {
-    out.clear();
-    for y in 0..height {
-        match visible_row(d, y, width, stride) {
-            Some(row) => out.extend_from_slice(row),
-            // a short plane: nothing a later picture could be a repeat of
-            None => return out.clear(),
-        }
+/// The visible rows of a plane packed into `out`'s allocation; empty for a short plane.
+fn packed<T: Copy>(d: &[T], w: usize, h: usize, stride: usize, mut out: Vec<T>) -> Vec<T> {
+    if gather_rows(d, w, h, stride, |y| y, &mut out).is_err() {
+        out.clear();
     }
+    out
 }
 
 impl LastPicture {
@@ -454,27 +451,22 @@ impl LastPicture {
         }
     }
 
-    /// Keeps `v`'s visible samples, in the allocation of the last picture kept.
+    /// Keeps `v`'s visible samples, in the allocation of the last picture kept. A plane
+    /// shorter than its rows (which a [`LumaView`] never is) keeps nothing a later picture
+    /// could repeat.
     pub fn keep(&mut self, v: &LumaView<'_>) {
         let (w, h, stride) = (v.width(), v.height(), v.stride());
-        let mut samples = match self.kept.take().map(|k| k.samples) {
-            Some(s) => s,
-            None => KeptSamples::U8(Vec::new()),
+        let old = self.kept.take().map(|k| k.samples);
+        let samples = match (v.data(), old) {
+            (LumaData::U8(d), Some(KeptSamples::U8(o))) => {
+                KeptSamples::U8(packed(d, w, h, stride, o))
+            }
+            (LumaData::U8(d), _) => KeptSamples::U8(packed(d, w, h, stride, Vec::new())),
+            (LumaData::U16(d), Some(KeptSamples::U16(o))) => {
+                KeptSamples::U16(packed(d, w, h, stride, o))
+            }
+            (LumaData::U16(d), _) => KeptSamples::U16(packed(d, w, h, stride, Vec::new())),
         };
-        match (&mut samples, v.data()) {
-            (KeptSamples::U8(out), LumaData::U8(d)) => keep_rows(out, d, w, h, stride),
-            (KeptSamples::U16(out), LumaData::U16(d)) => keep_rows(out, d, w, h, stride),
-            (s, LumaData::U8(d)) => {
-                let mut out = Vec::new();
-                keep_rows(&mut out, d, w, h, stride);
-                *s = KeptSamples::U8(out);
-            }
-            (s, LumaData::U16(d)) => {
-                let mut out = Vec::new();
-                keep_rows(&mut out, d, w, h, stride);
-                *s = KeptSamples::U16(out);
-            }
-        }
         self.kept = Some(Kept {
             width: w,
             height: h,
@@ -553,11 +545,24 @@ fn double_even_rows<T: Copy>(
     stride: usize,
     out: &mut Vec<T>,
 ) -> Result<(), String> {
+    gather_rows(d, w, h, stride, |y| y & !1, out)
+}
+
+/// `h` rows of `w` samples packed into `out`, row `y` copied from the plane's row
+/// `source(y)` (rows `stride` apart). A source row at most `h - 1` starts at most
+/// `(h - 1) * stride`, and a view holds `(h - 1) * stride + w` samples, so every row read is
+/// inside; checked anyway, as a short row is an error.
+fn gather_rows<T: Copy>(
+    d: &[T],
+    w: usize,
+    h: usize,
+    stride: usize,
+    source: impl Fn(usize) -> usize,
+    out: &mut Vec<T>,
+) -> Result<(), String> {
     out.clear();
     for y in 0..h {
-        // row y & !1 starts at most (h - 1) * stride, and a view holds (h - 1) * stride + w
-        // samples, so every row read is inside; checked anyway, as a short row is an error
-        let start = (y & !1) * stride;
+        let start = source(y) * stride;
         out.extend_from_slice(d.get(start..start + w).ok_or("short row")?);
     }
     Ok(())

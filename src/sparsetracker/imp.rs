@@ -2030,37 +2030,28 @@ impl VideoFilterImpl for SparseTracker {
             let old = state.frame_size();
             was_interlaced = state.info.as_ref().is_some_and(|i| i.is_interlaced());
             let multi_tracks = state.multi.as_ref().is_some_and(|m| !m.targets.is_empty());
-            if let (true, Some(m)) = (state.info.is_some() && old != (nw, nh), &mut state.multi) {
+            let resized = state.info.is_some() && old != (nw, nh);
+            let (ow, oh) = old;
+            let (sx, sy) = (nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32);
+            if let (true, Some(m)) = (resized, &mut state.multi) {
                 // every last-tracked box, also of a track removed since the last frame (its
                 // `terminated` event, posted with the next frame, gives it in the new size)
-                let (ow, oh) = old;
                 for b in m.seen.values_mut() {
-                    *b = b
-                        .scaled(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32)
-                        .clamp_to(nw as f32, nh as f32);
+                    *b = b.scaled(sx, sy).clamp_to(nw as f32, nh as f32);
                 }
             }
-            if state.info.is_some() && old != (nw, nh) && multi_tracks {
-                let (ow, oh) = old;
+            if resized && multi_tracks {
                 if let Some(m) = state.multi.as_mut() {
-                    m.targets
-                        .reinitialise(nw as f32 / ow.max(1) as f32, nh as f32 / oh.max(1) as f32);
+                    m.targets.reinitialise(sx, sy);
                 }
                 state.info = Some(in_info.clone());
                 let mut e = state.event(TrackerEventKind::Resized);
                 e.old_frame_size = Some((ow, oh));
                 event = Some(e);
-            } else if state.info.is_some()
-                && old != (nw, nh)
-                && state.status != SparseTrackerState::Idle
-            {
-                let (ow, oh) = old;
+            } else if resized && state.status != SparseTrackerState::Idle {
                 // the tracker is re-initialised at the scaled box on the next frame
                 if let Some(b) = state.last_box {
-                    state.last_box = Some(
-                        b.scaled(nw as f32 / ow as f32, nh as f32 / oh as f32)
-                            .clamp_to(nw as f32, nh as f32),
-                    );
+                    state.last_box = Some(b.scaled(sx, sy).clamp_to(nw as f32, nh as f32));
                 }
                 if let Some(t) = &state.tracker {
                     let b = state.last_box.unwrap_or_else(|| t.bbox());
