@@ -47,7 +47,7 @@ pub struct ActiveSetScratch {
     /// Atoms refused because they are linearly dependent on the passive set.
     blocked: Vec<bool>,
     idx: Vec<usize>,
-    chol: Vec<f32>,
+    chol: Factor,
     z: Vec<f32>,
     /// `Gα`, for the reported objective.
     ga: Vec<f32>,
@@ -98,6 +98,8 @@ pub fn solve(
     }
     s.w.clear();
     s.w.extend_from_slice(&s.b);
+    // a new H and b: no row of an earlier factor holds
+    s.chol.start(n);
     // optimality to the rounding of the data: a gradient this small is zero
     let scale = s.b.iter().fold(0.0f32, |m, v| m.max(v.abs()));
     let tol = 1e-6 * scale.max(1e-12);
@@ -117,7 +119,7 @@ pub fn solve(
         let mut moved = false;
         for _ in 0..n + 1 {
             solves += 1;
-            if !solve_passive(&h, &s.b, &s.passive, &mut s.idx, &mut s.chol, &mut s.z) {
+            if !s.chol.solve(&h, &s.b, &s.passive, &mut s.idx, &mut s.z) {
                 // H_PP is singular: the new atom is a combination of the passive ones and
                 // cannot lower the objective further
                 s.passive[j] = false;
@@ -157,7 +159,12 @@ pub fn solve(
             s.blocked.iter_mut().for_each(|b| *b = false);
         }
         // w = b − Hα over the few non-zero coefficients (in index order, as a full loop
-        // that skips zeros would add them)
+        // that skips zeros would add them). A coefficient at a time over all of w, not an
+        // entry of w at a time: the same subtractions in the same order for each entry, but
+        // n independent ones in flight (and in vector lanes) instead of one chain that waits
+        // on each. Column k of H is read as its row k: H is symmetric, and the tracker's
+        // Gram matrices are so to the bit (each pair of entries is one product, or equal
+        // products summed in the same order).
         s.nz.clear();
         s.nz.extend(
             alpha
@@ -166,12 +173,14 @@ pub fn solve(
                 .filter(|(_, &a)| a != 0.0)
                 .map(|(k, &a)| (k, a)),
         );
-        for (i, w) in s.w.iter_mut().enumerate() {
-            let mut g = s.b[i];
-            for &(k, a) in &s.nz {
-                g -= h(i, k) * a;
+        s.w.copy_from_slice(&s.b);
+        for &(k, a) in &s.nz {
+            let wk = s.w[k];
+            for (w, &g) in s.w.iter_mut().zip(&p.gram[k * n..(k + 1) * n]) {
+                *w -= g * a;
             }
-            *w = g;
+            // the diagonal's h(k, k) includes the ridge and the temporal term
+            s.w[k] = wk - h(k, k) * a;
         }
     }
     SolveReport {
@@ -186,59 +195,105 @@ pub fn solve(
     }
 }
 
-/// Solves `H_PP z = b_P` on the passive indices (written to `idx`, ascending) by Cholesky;
-/// false when `H_PP` is not numerically positive definite.
-fn solve_passive(
-    h: &impl Fn(usize, usize) -> f32,
-    b: &[f32],
-    passive: &[bool],
-    idx: &mut Vec<usize>,
-    l: &mut Vec<f32>,
-    z: &mut Vec<f32>,
-) -> bool {
-    idx.clear();
-    idx.extend((0..passive.len()).filter(|&i| passive[i]));
-    let k = idx.len();
-    l.clear();
-    l.resize(k * k, 0.0);
-    // L Lᵀ = H_PP, row by row; a pivot below 1e-6 of its diagonal means dependence
-    for r in 0..k {
-        for c in 0..=r {
-            let mut v = h(idx[r], idx[c]);
-            for m in 0..c {
-                v -= l[r * k + m] * l[c * k + m];
-            }
-            if r == c {
-                let d = h(idx[r], idx[r]);
-                // NaN compares false: not positive definite either
-                let definite = v.is_finite() && v > 1e-6 * d.abs();
-                if !definite {
-                    return false;
+/// The Cholesky factor `L Lᵀ = H_PP` of the last passive set, with `L⁻¹ b_P`, kept across the
+/// solves of one [`solve`] call.
+///
+/// Row `r` of `L` (and of `L⁻¹ b_P`) depends only on the first `r + 1` passive indices, so a
+/// new passive set that shares its first indices with the last one keeps those rows and
+/// factors only the rest: the same operations on the same values for every row, so the same
+/// bits as a factorisation from scratch, in a fraction of the work when an atom is added or
+/// dropped late in the index order.
+#[derive(Debug, Default, Clone)]
+struct Factor {
+    /// Row stride: the atom count, the largest passive set.
+    n: usize,
+    /// `L`, row `r` at `l[r*n..r*n+r+1]`.
+    l: Vec<f32>,
+    /// `L⁻¹ b_P`.
+    fwd: Vec<f32>,
+    /// The passive indices `l` and `fwd` were computed for.
+    idx: Vec<usize>,
+    /// Leading rows of `l` and `fwd` that are valid for `idx`.
+    rows: usize,
+}
+
+impl Factor {
+    /// Forgets every row: for a new `H` and `b` over `n` atoms.
+    fn start(&mut self, n: usize) {
+        self.n = n;
+        self.l.clear();
+        self.l.resize(n * n, 0.0);
+        self.fwd.clear();
+        self.fwd.resize(n, 0.0);
+        self.idx.clear();
+        self.rows = 0;
+    }
+
+    /// Solves `H_PP z = b_P` on the passive indices (written to `idx`, ascending); false
+    /// when `H_PP` is not numerically positive definite.
+    fn solve(
+        &mut self,
+        h: &impl Fn(usize, usize) -> f32,
+        b: &[f32],
+        passive: &[bool],
+        idx: &mut Vec<usize>,
+        z: &mut Vec<f32>,
+    ) -> bool {
+        idx.clear();
+        idx.extend((0..passive.len()).filter(|&i| passive[i]));
+        let (k, n) = (idx.len(), self.n);
+        if k > n || passive.len() != n {
+            return false;
+        }
+        let kept = self.idx[..self.rows]
+            .iter()
+            .zip(idx.iter())
+            .take_while(|(a, b)| a == b)
+            .count();
+        self.idx.clear();
+        self.idx.extend_from_slice(idx);
+        self.rows = kept;
+        let l = &mut self.l;
+        // L Lᵀ = H_PP, row by row, from the first row that changed; a pivot below 1e-6 of
+        // its diagonal means dependence
+        for r in kept..k {
+            for c in 0..=r {
+                let mut v = h(idx[r], idx[c]);
+                for m in 0..c {
+                    v -= l[r * n + m] * l[c * n + m];
                 }
-                l[r * k + r] = v.sqrt();
-            } else {
-                l[r * k + c] = v / l[c * k + c];
+                if r == c {
+                    let d = h(idx[r], idx[r]);
+                    // NaN compares false: not positive definite either
+                    let definite = v.is_finite() && v > 1e-6 * d.abs();
+                    if !definite {
+                        return false;
+                    }
+                    l[r * n + r] = v.sqrt();
+                } else {
+                    l[r * n + c] = v / l[c * n + c];
+                }
             }
+            // forward substitution of the same row
+            let mut v = b[idx[r]];
+            for m in 0..r {
+                v -= l[r * n + m] * self.fwd[m];
+            }
+            self.fwd[r] = v / l[r * n + r];
+            self.rows = r + 1;
         }
-    }
-    z.clear();
-    z.extend(idx.iter().map(|&i| b[i]));
-    // forward, then backward substitution
-    for r in 0..k {
-        let mut v = z[r];
-        for m in 0..r {
-            v -= l[r * k + m] * z[m];
+        // backward substitution
+        z.clear();
+        z.extend_from_slice(&self.fwd[..k]);
+        for r in (0..k).rev() {
+            let mut v = z[r];
+            for m in r + 1..k {
+                v -= l[m * n + r] * z[m];
+            }
+            z[r] = v / l[r * n + r];
         }
-        z[r] = v / l[r * k + r];
+        z.iter().all(|v| v.is_finite())
     }
-    for r in (0..k).rev() {
-        let mut v = z[r];
-        for m in r + 1..k {
-            v -= l[m * k + r] * z[m];
-        }
-        z[r] = v / l[r * k + r];
-    }
-    z.iter().all(|v| v.is_finite())
 }
 
 #[cfg(test)]
@@ -531,6 +586,49 @@ mod tests {
                         prop_assert!(grad.abs() < 1e-3 * cscale, "{i}: active gradient {grad}");
                     } else {
                         prop_assert!(grad > -1e-3 * cscale, "{i}: inactive gradient {grad}");
+                    }
+                }
+            }
+
+            /// A factor that keeps the rows a new passive set shares with the last one gives
+            /// the bits of a factor made from scratch, through any sequence of passive sets
+            /// (atoms added and dropped anywhere in the order, dependent sets that fail).
+            #[test]
+            fn kept_rows_give_the_factor_from_scratch(
+                atoms in proptest::collection::vec(
+                    proptest::collection::vec(-1.0f32..1.0, 6), 1..9),
+                dup in proptest::option::of(0usize..9),
+                b in proptest::collection::vec(-1.0f32..1.0, 10),
+                sets in proptest::collection::vec(any::<u16>(), 1..12),
+            ) {
+                let mut d = atoms;
+                if let Some(k) = dup {
+                    let k = k % d.len();
+                    d.push(d[k].clone());
+                }
+                let n = d.len();
+                let (g, _, _) = gram_form(&d, &b[..6]);
+                let h = |i: usize, j: usize| g[i * n + j];
+                let mut kept = Factor::default();
+                kept.start(n);
+                let (mut idx, mut z, mut idx0, mut z0) = (vec![], vec![], vec![], vec![]);
+                for set in sets {
+                    let passive: Vec<bool> = (0..n).map(|i| set & (1 << i) != 0).collect();
+                    let mut fresh = Factor::default();
+                    fresh.start(n);
+                    let ok0 = fresh.solve(&h, &b, &passive, &mut idx0, &mut z0);
+                    let ok = kept.solve(&h, &b, &passive, &mut idx, &mut z);
+                    prop_assert_eq!(ok, ok0);
+                    prop_assert_eq!(&idx, &idx0);
+                    if ok {
+                        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                        prop_assert_eq!(bits(&z), bits(&z0));
+                        // and it solves H_PP z = b_P (to the conditioning the pivot test allows)
+                        for (r, &i) in idx.iter().enumerate() {
+                            let hz: f64 = idx.iter().zip(&z).map(|(&j, &v)| h(i, j) as f64 * v as f64).sum();
+                            let zmax = z.iter().fold(1.0f32, |m, v| m.max(v.abs())) as f64;
+                            prop_assert!((hz - b[i] as f64).abs() < 1e-2 * zmax, "row {r}: {hz} against {}", b[i]);
+                        }
                     }
                 }
             }

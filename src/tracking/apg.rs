@@ -145,6 +145,91 @@ fn dot_lanes(a: &[f32], b: &[f32]) -> f32 {
     s
 }
 
+/// `out[k] = dot(atom k, y)` for the atoms laid end to end in `atoms` (`q = y.len()` values
+/// each): the dictionary correlation `Dᵀy`, four atoms a pass.
+///
+/// Why not one [`dot`] per atom, or a GEMM crate: a lone dot product is one chain of
+/// dependent vector additions, so it waits on the adder's latency, not its throughput. Four
+/// atoms against the same `y` are four independent chains that load `y` once, about three
+/// times as fast. Each atom's sums are still [`dot`]'s, in its order, so the result is the
+/// same to the bit and a seed gives the same boxes; a GEMM kernel (`matrixmultiply`,
+/// nalgebra) blocks and orders its sums its own way, which reshuffles every seed's run.
+pub fn dots(atoms: &[f32], y: &[f32], out: &mut [f32]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: `dots_avx` only requires AVX, which the CPU was just found to have.
+        return unsafe { dots_avx(atoms, y, out) };
+    }
+    dots_lanes(atoms, y, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn dots_avx(atoms: &[f32], y: &[f32], out: &mut [f32]) {
+    use std::arch::x86_64::{__m256, _mm256_add_ps, _mm256_loadu_ps, _mm256_mul_ps};
+    use std::arch::x86_64::{_mm256_setzero_ps, _mm256_storeu_ps};
+    let q = y.len();
+    let n = atoms.len().checked_div(q).map_or(0, |m| m.min(out.len()));
+    if n < 4 {
+        return dots_lanes(atoms, y, out);
+    }
+    let (ys, ytail) = y.as_chunks::<8>();
+    let tail = q - ytail.len();
+    let load = |c: &[f32; 8]| -> __m256 {
+        // SAFETY: `c` is eight readable f32s; AVX is enabled in this function
+        unsafe { _mm256_loadu_ps(c.as_ptr()) }
+    };
+    for (block, o) in atoms[..n * q]
+        .chunks_exact(4 * q)
+        .zip(out.chunks_exact_mut(4))
+    {
+        let a = [
+            &block[..q],
+            &block[q..2 * q],
+            &block[2 * q..3 * q],
+            &block[3 * q..],
+        ];
+        let c = a.map(|a| a.as_chunks::<8>().0);
+        let mut acc = [_mm256_setzero_ps(); 4];
+        // `dot_lanes`'s eight lane sums for each atom: a product, then an addition, in the
+        // same order (no fused multiply-add, which would round once instead of twice)
+        for (i, yc) in ys.iter().enumerate() {
+            let yv = load(yc);
+            for (acc, c) in acc.iter_mut().zip(&c) {
+                *acc = _mm256_add_ps(*acc, _mm256_mul_ps(load(&c[i]), yv));
+            }
+        }
+        for ((o, acc), a) in o.iter_mut().zip(acc).zip(a) {
+            let mut lane = [0.0f32; 8];
+            // SAFETY: `lane` is eight writable f32s
+            unsafe { _mm256_storeu_ps(lane.as_mut_ptr(), acc) };
+            let mut s: f32 = lane.iter().sum();
+            for (x, v) in a[tail..].iter().zip(ytail) {
+                s += x * v;
+            }
+            *o = s;
+        }
+    }
+    let done = n - n % 4;
+    dots_lanes(&atoms[done * q..], y, &mut out[done..]);
+}
+
+/// The portable path: one [`dot_lanes`] per atom (the compiler does not keep four atoms'
+/// lanes in registers by itself); atoms missing at the end (none in the tracker's calls)
+/// correlate to 0.
+#[inline(always)]
+fn dots_lanes(atoms: &[f32], y: &[f32], out: &mut [f32]) {
+    let q = y.len();
+    if q == 0 {
+        out.iter_mut().for_each(|o| *o = 0.0);
+        return;
+    }
+    let mut chunks = atoms.chunks_exact(q);
+    for o in out.iter_mut() {
+        *o = chunks.next().map_or(0.0, |a| dot_lanes(a, y));
+    }
+}
+
 /// Largest eigenvalue of a symmetric positive semi-definite row-major matrix, by power
 /// iteration, slightly inflated so that `1/L` stays a safe step.
 pub fn spectral_norm(g: &[f32], n: usize, scratch: &mut Vec<f32>) -> f32 {
@@ -492,5 +577,48 @@ pub(crate) mod tests {
         let mut a2 = [0.0; 2];
         let r = solve(&p2, 3, 0.0, &mut a2, &mut s);
         assert_eq!((r.reason, r.iterations), (StopReason::MaxIterations, 3));
+    }
+
+    mod dots_property {
+        use super::*;
+        use proptest::prelude::*;
+
+        proptest! {
+            #![proptest_config(ProptestConfig::with_cases(2000))]
+
+            /// The blocked correlation is the per-atom dot product to the bit, for any atom
+            /// count (whole blocks of four and the rest) and any length (whole lanes of eight
+            /// and the tail), and its sums are the sums a plain loop gives in f64.
+            #[test]
+            fn dots_are_the_atoms_dot_products_bit_for_bit(
+                n in 0usize..11,
+                q in 0usize..70,
+                seed in any::<u64>(),
+            ) {
+                let mut rng = TrackerRng::new(seed);
+                let atoms: Vec<f32> = (0..n * q).map(|_| rng.uniform() * 2.0 - 1.0).collect();
+                let y: Vec<f32> = (0..q).map(|_| rng.uniform() * 2.0 - 1.0).collect();
+                let mut out = vec![f32::NAN; n];
+                dots(&atoms, &y, &mut out);
+                for (k, &o) in out.iter().enumerate() {
+                    let a = &atoms[k * q..(k + 1) * q];
+                    prop_assert_eq!(o.to_bits(), dot(a, &y).to_bits());
+                    let exact: f64 = a.iter().zip(&y).map(|(&u, &v)| u as f64 * v as f64).sum();
+                    prop_assert!((o as f64 - exact).abs() <= 1e-5 * (q as f64 + 1.0));
+                }
+            }
+        }
+
+        #[test]
+        fn dots_fill_missing_atoms_with_zero() {
+            let y = [1.0f32, 2.0, 3.0];
+            let atoms = [1.0f32, 1.0, 1.0, 0.5, 0.5, 0.5];
+            let mut out = [f32::NAN; 3];
+            dots(&atoms, &y, &mut out);
+            assert_eq!(out, [6.0, 3.0, 0.0]);
+            let mut none = [f32::NAN; 2];
+            dots(&[], &[], &mut none);
+            assert_eq!(none, [0.0, 0.0]);
+        }
     }
 }

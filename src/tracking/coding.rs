@@ -187,15 +187,14 @@ pub fn code_candidate(
         s.corr.copy_from_slice(&s.corr0);
         s.gram.copy_from_slice(&dict.gram);
         ctc = ctc0;
-        let q = dict.q;
-        for i in (0..q).filter(|&i| s.mask[i]) {
-            let yi = s.y[i];
+        // each masked pixel's values in every atom are one contiguous row of `by_pixel`
+        let pixels = dict.by_pixel.chunks_exact(n.max(1)).zip(&s.y).zip(&s.mask);
+        for ((col, &yi), _) in pixels.filter(|(_, &m)| m) {
             ctc -= yi * yi;
-            for a in 0..n {
-                let da = dict.atoms[a * q + i];
-                s.corr[a] -= da * yi;
-                for b in 0..n {
-                    s.gram[a * n + b] -= da * dict.atoms[b * q + i];
+            for ((c, &da), g) in s.corr.iter_mut().zip(col).zip(s.gram.chunks_exact_mut(n)) {
+                *c -= da * yi;
+                for (g, &db) in g.iter_mut().zip(col) {
+                    *g -= da * db;
                 }
             }
         }
@@ -354,5 +353,42 @@ mod tests {
             .count();
         assert!(hit >= 12, "mask covers {hit} of the 16 occluded pixels");
         assert!(occ.eps_p < plain.eps_p, "{occ:?} vs {plain:?}");
+    }
+
+    /// The masked Gram is `Φ_S(D)ᵀΦ_S(D)` computed from the masked pixels alone, symmetric to
+    /// the bit (the active set reads its columns as rows), and equal to the Gram of the
+    /// atoms with the masked pixels zeroed.
+    #[test]
+    fn the_masked_gram_is_the_gram_of_the_unmasked_pixels_and_symmetric() {
+        // the positives alone, as above: negatives could absorb the occluder
+        let (p, d, st) = setup(0);
+        let mut s = CodingScratch::new(d.q, d.n());
+        warp_patch(&p, &st, 40.0, 40.0, 16, &mut s.y);
+        for y in 4..8 {
+            for x in 4..8 {
+                s.y[y * 16 + x] = 0.15;
+            }
+        }
+        crate::tracking::image::normalise(&mut s.y);
+        let occ = code_candidate(&d, &opts(true), &vec![0.0; d.n()], &mut s);
+        assert!(occ.occluded > 0, "{occ:?}");
+        let n = d.n();
+        for a in 0..n {
+            for b in 0..n {
+                assert_eq!(s.gram[a * n + b].to_bits(), s.gram[b * n + a].to_bits());
+                let direct: f64 = (0..d.q)
+                    .filter(|&i| !s.mask[i])
+                    .map(|i| d.atom(a)[i] as f64 * d.atom(b)[i] as f64)
+                    .sum();
+                assert!(
+                    (s.gram[a * n + b] as f64 - direct).abs() < 1e-4,
+                    "({a}, {b})"
+                );
+            }
+            // the pixel-major copy is the atoms transposed
+            for i in 0..d.q {
+                assert_eq!(d.by_pixel[i * n + a], d.atom(a)[i]);
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 //! target centre (eq. 3), negative templates from the `r2..r3` annulus (eq. 5), every column
 //! unit-L2 normalised, and the Gram matrix `DᵀD` shared by all particles of a frame.
 
-use super::apg::{dot, spectral_norm};
+use super::apg::{dot, dots, spectral_norm};
 use super::geometry::Pose;
 use super::image::{warp_patch, Plane};
 use super::rng::TrackerRng;
@@ -21,6 +21,10 @@ pub struct Dictionary {
     pub gram: Vec<f32>,
     /// `‖DᵀD‖₂`.
     pub gram_norm: f32,
+    /// The atoms pixel by pixel: pixel `i`'s value in every atom is `by_pixel[i*n..(i+1)*n]`
+    /// (`Dᵀ`, row-major). Kept with the Gram by [`Dictionary::update_gram`], for the masked
+    /// Gram of the occlusion step, which reads whole pixels.
+    pub by_pixel: Vec<f32>,
     /// Template weights ζ of Algorithm 2 (positives only).
     pub weights: Vec<f32>,
     scratch: Vec<f32>,
@@ -63,6 +67,7 @@ impl Dictionary {
             atoms: vec![0.0; (np + nn) * q],
             gram: vec![0.0; (np + nn) * (np + nn)],
             gram_norm: 0.0,
+            by_pixel: vec![0.0; (np + nn) * q],
             weights: vec![1.0 / np as f32; np],
             scratch: Vec::new(),
         };
@@ -123,7 +128,8 @@ impl Dictionary {
         self.update_gram();
     }
 
-    /// Recomputes `DᵀD` and its spectral norm: once per frame, never per particle.
+    /// Recomputes `DᵀD`, its spectral norm and the pixel-major copy: once per frame, never per
+    /// particle.
     pub fn update_gram(&mut self) {
         let n = self.n();
         for i in 0..n {
@@ -134,13 +140,13 @@ impl Dictionary {
             }
         }
         self.gram_norm = spectral_norm(&self.gram, n, &mut self.scratch);
+        self.by_pixel.resize(n * self.q, 0.0);
+        transpose::transpose(&self.atoms, &mut self.by_pixel, self.q, n);
     }
 
     /// `out = Dᵀ y`.
     pub fn correlate(&self, y: &[f32], out: &mut [f32]) {
-        for (k, o) in out.iter_mut().enumerate() {
-            *o = dot(self.atom(k), y);
-        }
+        dots(&self.atoms[..out.len() * self.q], y, out);
     }
 
     /// `out = D α` (the reconstruction).

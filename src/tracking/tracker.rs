@@ -503,7 +503,8 @@ impl Tracker {
             gram.extend_from_slice(&d.gram[i * n..i * n + np]);
         }
         corr.clear();
-        corr.extend((0..np).map(|k| super::apg::dot(d.atom(k), y)));
+        corr.resize(np, 0.0);
+        super::apg::dots(&d.atoms, y, corr);
         let gram_norm = super::apg::spectral_norm(gram, np, norm);
         let problem = super::apg::ApgProblem {
             gram,
