@@ -46,7 +46,6 @@ pub struct ActiveSetScratch {
     passive: Vec<bool>,
     /// Atoms refused because they are linearly dependent on the passive set.
     blocked: Vec<bool>,
-    idx: Vec<usize>,
     chol: Factor,
     z: Vec<f32>,
     /// `Gα`, for the reported objective.
@@ -119,7 +118,7 @@ pub fn solve(
         let mut moved = false;
         for _ in 0..n + 1 {
             solves += 1;
-            if !s.chol.solve(&h, &s.b, &s.passive, &mut s.idx, &mut s.z) {
+            if !s.chol.solve(&h, &s.b, &s.passive, &mut s.z) {
                 // H_PP is singular: the new atom is a combination of the passive ones and
                 // cannot lower the objective further
                 s.passive[j] = false;
@@ -127,7 +126,7 @@ pub fn solve(
                 break;
             }
             if s.z.iter().all(|&z| z > 0.0) {
-                for (&i, &z) in s.idx.iter().zip(&s.z) {
+                for (&i, &z) in s.chol.idx.iter().zip(&s.z) {
                     alpha[i] = z;
                 }
                 moved = true;
@@ -135,14 +134,14 @@ pub fn solve(
             }
             // step from α towards z until the first coefficient reaches zero
             let mut t = 1.0f32;
-            for (&i, &z) in s.idx.iter().zip(&s.z) {
+            for (&i, &z) in s.chol.idx.iter().zip(&s.z) {
                 if z <= 0.0 {
                     let a = alpha[i];
                     let ti = if a - z > 0.0 { a / (a - z) } else { 0.0 };
                     t = t.min(ti);
                 }
             }
-            for (&i, &z) in s.idx.iter().zip(&s.z) {
+            for (&i, &z) in s.chol.idx.iter().zip(&s.z) {
                 alpha[i] += t * (z - alpha[i]);
                 if alpha[i] <= 0.0 || (z <= 0.0 && alpha[i] <= 1e-12) {
                     alpha[i] = 0.0;
@@ -218,42 +217,39 @@ struct Factor {
 }
 
 impl Factor {
-    /// Forgets every row: for a new `H` and `b` over `n` atoms.
+    /// Forgets every row: for a new `H` and `b` over `n` atoms. (Rows are written before
+    /// they are read, so the buffers are only sized, not cleared.)
     fn start(&mut self, n: usize) {
         self.n = n;
-        self.l.clear();
         self.l.resize(n * n, 0.0);
-        self.fwd.clear();
         self.fwd.resize(n, 0.0);
         self.idx.clear();
         self.rows = 0;
     }
 
-    /// Solves `H_PP z = b_P` on the passive indices (written to `idx`, ascending); false
+    /// Solves `H_PP z = b_P` on the passive indices (then in `self.idx`, ascending); false
     /// when `H_PP` is not numerically positive definite.
     fn solve(
         &mut self,
         h: &impl Fn(usize, usize) -> f32,
         b: &[f32],
         passive: &[bool],
-        idx: &mut Vec<usize>,
         z: &mut Vec<f32>,
     ) -> bool {
-        idx.clear();
-        idx.extend((0..passive.len()).filter(|&i| passive[i]));
-        let (k, n) = (idx.len(), self.n);
-        if k > n || passive.len() != n {
+        let n = self.n;
+        if passive.len() != n {
             return false;
         }
+        // the rows of the last factor whose passive indices are unchanged
         let kept = self.idx[..self.rows]
             .iter()
-            .zip(idx.iter())
-            .take_while(|(a, b)| a == b)
+            .zip((0..n).filter(|&i| passive[i]))
+            .take_while(|(a, b)| **a == *b)
             .count();
-        self.idx.clear();
-        self.idx.extend_from_slice(idx);
+        self.idx.truncate(kept);
+        self.idx.extend((0..n).filter(|&i| passive[i]).skip(kept));
         self.rows = kept;
-        let l = &mut self.l;
+        let (k, idx, l) = (self.idx.len(), &self.idx, &mut self.l);
         // L Lᵀ = H_PP, row by row, from the first row that changed; a pivot below 1e-6 of
         // its diagonal means dependence
         for r in kept..k {
@@ -611,15 +607,16 @@ mod tests {
                 let h = |i: usize, j: usize| g[i * n + j];
                 let mut kept = Factor::default();
                 kept.start(n);
-                let (mut idx, mut z, mut idx0, mut z0) = (vec![], vec![], vec![], vec![]);
+                let (mut z, mut z0) = (vec![], vec![]);
                 for set in sets {
                     let passive: Vec<bool> = (0..n).map(|i| set & (1 << i) != 0).collect();
                     let mut fresh = Factor::default();
                     fresh.start(n);
-                    let ok0 = fresh.solve(&h, &b, &passive, &mut idx0, &mut z0);
-                    let ok = kept.solve(&h, &b, &passive, &mut idx, &mut z);
+                    let ok0 = fresh.solve(&h, &b, &passive, &mut z0);
+                    let ok = kept.solve(&h, &b, &passive, &mut z);
                     prop_assert_eq!(ok, ok0);
-                    prop_assert_eq!(&idx, &idx0);
+                    let idx = kept.idx.clone();
+                    prop_assert_eq!(&idx, &fresh.idx);
                     if ok {
                         let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                         prop_assert_eq!(bits(&z), bits(&z0));

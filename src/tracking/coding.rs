@@ -323,6 +323,23 @@ mod tests {
         assert!((direct - c.eps_p).abs() < 1e-3, "{direct} vs {}", c.eps_p);
     }
 
+    /// The positives-only dictionary of `setup` and, in the scratch, the target's patch with a
+    /// bright 4x4 block painted on it (6% of the patch: η = 4.5σ² only flags occluders below
+    /// ~12%, since a larger one inflates σ itself). Negatives could absorb the occluder; the
+    /// positives alone cannot explain it.
+    fn occluded_target() -> (Dictionary, CodingScratch) {
+        let (p, d, st) = setup(0);
+        let mut s = CodingScratch::new(d.q, d.n());
+        warp_patch(&p, &st, 40.0, 40.0, 16, &mut s.y);
+        for y in 4..8 {
+            for x in 4..8 {
+                s.y[y * 16 + x] = 0.15;
+            }
+        }
+        crate::tracking::image::normalise(&mut s.y);
+        (d, s)
+    }
+
     #[test]
     fn the_target_is_coded_by_positives_and_an_occluder_is_masked() {
         let (p, d, st) = setup(15);
@@ -331,19 +348,8 @@ mod tests {
         let c = code_candidate(&d, &opts(false), &vec![0.0; d.n()], &mut s);
         assert!(c.eps_p < 0.05, "{c:?}");
         assert!(c.eps_p < c.eps_n);
-        // With negatives in the dictionary they can absorb an occluder; the S-step is checked on
-        // the positives alone, where the occluder cannot be explained.
-        let (_, d, _) = setup(0);
-        let mut s = CodingScratch::new(d.q, d.n());
-        warp_patch(&p, &st, 40.0, 40.0, 16, &mut s.y);
-        // paint a bright 4x4 block (6% of the patch: η = 4.5σ² only flags occluders below ~12%,
-        // since a larger one inflates σ itself)
-        for y in 4..8 {
-            for x in 4..8 {
-                s.y[y * 16 + x] = 0.15;
-            }
-        }
-        crate::tracking::image::normalise(&mut s.y);
+        // the S-step on the positives alone (`occluded_target`)
+        let (d, mut s) = occluded_target();
         let plain = code_candidate(&d, &opts(false), &vec![0.0; d.n()], &mut s);
         let occ = code_candidate(&d, &opts(true), &vec![0.0; d.n()], &mut s);
         assert!((12..=24).contains(&occ.occluded), "{occ:?}");
@@ -360,16 +366,7 @@ mod tests {
     /// atoms with the masked pixels zeroed.
     #[test]
     fn the_masked_gram_is_the_gram_of_the_unmasked_pixels_and_symmetric() {
-        // the positives alone, as above: negatives could absorb the occluder
-        let (p, d, st) = setup(0);
-        let mut s = CodingScratch::new(d.q, d.n());
-        warp_patch(&p, &st, 40.0, 40.0, 16, &mut s.y);
-        for y in 4..8 {
-            for x in 4..8 {
-                s.y[y * 16 + x] = 0.15;
-            }
-        }
-        crate::tracking::image::normalise(&mut s.y);
+        let (d, mut s) = occluded_target();
         let occ = code_candidate(&d, &opts(true), &vec![0.0; d.n()], &mut s);
         assert!(occ.occluded > 0, "{occ:?}");
         let n = d.n();
