@@ -14,16 +14,17 @@
 
 use gst::prelude::*;
 use gst_video::VideoFormat;
-use gstsparsetrack::sparsetracker::TrackerMessage;
+use gstsparsetrack::sparsetracker::{is_direct, TrackerMessage};
 use gstsparsetrack::tracking::BBox;
 use proptest::prelude::*;
 
 mod element_support;
 use element_support::*;
 
-/// Formats every frame size is read in: those read in place, and v210 (read through
-/// GStreamer's row functions) at widths that are a multiple of its 6-pixel groups, the one
-/// kind of layout the element refuses at some odd widths (README, *Element*).
+/// Formats every frame size is read in: those read in place, v210 (read through GStreamer's
+/// row functions) at widths that are a multiple of its 6-pixel groups, the one kind of layout
+/// the element refuses at some odd widths (README, *Element*), and RGB16 and GRAY10_LE32, also
+/// read through the row functions, at any width.
 const FORMATS: &[VideoFormat] = &[
     VideoFormat::Gray8,
     VideoFormat::I420,
@@ -34,6 +35,8 @@ const FORMATS: &[VideoFormat] = &[
     VideoFormat::Gray16Le,
     VideoFormat::I42010le,
     VideoFormat::V210,
+    VideoFormat::Rgb16,
+    VideoFormat::Gray10Le32,
 ];
 
 #[derive(Debug, Clone)]
@@ -310,9 +313,10 @@ fn run(max_targets: u32, ops: &[Op]) -> Result<(), TestCaseError> {
                 r.h.set_src_caps(r.info.to_caps().unwrap());
                 (w, h) = (nw, *nh);
             }
-            // the harness writes v210 through GStreamer's converter, which has no interlaced
-            // conversion: those caps stay progressive
-            Op::Interlaced(_) if r.info.format() == VideoFormat::V210 => {}
+            // the harness writes the formats with no fixed place per sample (v210, RGB16,
+            // GRAY10_LE32) through GStreamer's converter, which has no interlaced conversion:
+            // those caps stay progressive
+            Op::Interlaced(_) if !is_direct(&r.info.format_info()) => {}
             Op::Interlaced(interleaved) => {
                 let mode = if *interleaved {
                     gst_video::VideoInterlaceMode::Interleaved

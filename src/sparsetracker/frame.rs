@@ -121,6 +121,11 @@ pub const FORMATS: &[VideoFormat] = &[
     VideoFormat::Bgra64Be,
     VideoFormat::Abgr64Le,
     VideoFormat::Abgr64Be,
+    VideoFormat::Rgb16,
+    VideoFormat::Bgr16,
+    VideoFormat::Rgb15,
+    VideoFormat::Bgr15,
+    VideoFormat::Gray10Le32,
 ];
 
 /// Whether frames of `finfo` are read (and drawn) in place, one sample per pixel at a fixed
