@@ -21,9 +21,9 @@ use common::frames::{self, Pacing};
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.848, jogging 0.732, CarChase2 0.908, person11 0.440, truck2 0.747,
-/// S0601 0.700, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.661, wakeboard4 0.407), wider
-/// where the seeds disagree (Gull1: 0.36, 0.48, 0.46; truck4_2: 0.69, 0.54, 0.75). The floors
+/// what it reaches (Car4 0.854, jogging 0.732, CarChase2 0.908, person11 0.440, truck2 0.753,
+/// S0601 0.700, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.714, wakeboard4 0.407), wider
+/// where the seeds disagree (Gull1: 0.36, 0.48, 0.46). The floors
 /// guard what each part earns: the filter's weight of 8 raised truck4_2 (0.254 at weight 5);
 /// coasting on a jump keeps truck2's third seed (0.34 without it); the scale filter's size
 /// gate keeps truck4_2 (0.28 without it), its verification boat1 (0.60 without it);
@@ -35,7 +35,9 @@ const SEEDS: [u64; 3] = [1, 2, 3];
 /// the filter's peak raises jogging, horse, Gull1 and wakeboard4 (0.706, 0.680, 0.374, 0.338
 /// without it); and a jump while tracking that waits a frame keeps S0601's seed 2 (0.577
 /// without it: the search takes a queued look-alike a frame before the target comes out from
-/// behind the gantry sign). These floors record where the tracker is, they do not claim the
+/// behind the gantry sign); the small truck's initial views jittered within a fifth of its
+/// side keep truck4_2's seed 2 (0.661, seeds 0.69, 0.54, 0.75, with them 4 px off: update
+/// 20). These floors record where the tracker is, they do not claim the
 /// issue's targets (docs/RESULTS.md, update 11).
 const SEQUENCES: [(&str, f64); 11] = [
     ("Car4", 0.80),
@@ -47,7 +49,7 @@ const SEQUENCES: [(&str, f64); 11] = [
     ("horse", 0.65),
     ("Gull1", 0.36),
     ("boat1", 0.73),
-    ("truck4_2", 0.58),
+    ("truck4_2", 0.67),
     ("wakeboard4", 0.34),
 ];
 

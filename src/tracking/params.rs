@@ -299,6 +299,10 @@ pub struct Extensions {
     /// Scale r1, r2, r3 by sqrt(w h) / 32 of the initial box, so the annulus of negatives
     /// keeps its place relative to targets from 10 px to 400 px.
     pub relative_radii: bool,
+    /// Caps r1 (after `relative_radii`) at this fraction of the initial box's smaller side:
+    /// the initial views of the target are jittered within it, and a 4 px jitter is a third
+    /// of a 12 px target, which blurs where the positive templates say it is. 0 = r1 alone.
+    pub r1_fraction: f32,
     /// Report the weighted mean state of the best `estimate_top` particles instead of the MAP
     /// particle alone (damps scale drift and jitter); 0 or 1 = MAP.
     pub estimate_top: usize,
@@ -403,6 +407,7 @@ impl Extensions {
         lost_widen: 1.0,
         freeze_when_lost: false,
         relative_radii: false,
+        r1_fraction: 0.0,
         estimate_top: 0,
         scale_prior: 0.0,
         refine_particles: 0,
@@ -520,6 +525,13 @@ impl TrackerParams {
                     lost_widen: 2.5,
                     freeze_when_lost: true,
                     relative_radii: false,
+                    // 21 Dec (20): the initial views of a target under 20 px jittered within
+                    // a fifth of its smaller side, not 4 px (a third of truck4_2's 12 px):
+                    // truck4_2 0.702 against 0.654 over 18 seeds, its spread 0.074 against
+                    // 0.215, truck2 0.751 against 0.747; no other shared target is that small.
+                    // Fractions 0.1 and 0.15 also reach S0601 (20 px, look-alikes around),
+                    // which then loses 4 of 9 and 2 of 18 seeds
+                    r1_fraction: 0.2,
                     estimate_top: 0,
                     scale_prior: 0.02,
                     refine_particles: 0,
@@ -904,6 +916,7 @@ declare_params! {
     "lost-widen" => extensions.lost_widen: f32 [1, 100], "Search area multiplier while the target is lost; 1 = off", "";
     "freeze-when-lost" => extensions.freeze_when_lost: bool, "Do not learn new views of the target while its confidence is low, so an occluder is never learnt", "";
     "relative-radii" => extensions.relative_radii: bool, "Scale r1, r2, r3 with the size of the initial box (relative to 32 px)", "";
+    "r1-fraction" => extensions.r1_fraction: f32 [0, 10], "Sample the target's initial views within at most this fraction of its smaller side (r1 still caps it), so a small target's views are not shifted by a third of its size; 0 = r1 alone", "";
     "estimate-top" => extensions.estimate_top: usize [0, 100_000], "Report the weighted mean of the best N candidates instead of the best one; 0 = the best; at most particles", "";
     "scale-prior" => extensions.scale_prior: f32 [0, 10], "Damps scale changes: spread of the expected log-scale change per frame; 0 = off", "";
     "refine-particles" => extensions.refine_particles: usize [0, 100_000], "Candidates of a second, finer search around the best one; 0 = off", "";

@@ -310,7 +310,12 @@ impl Tracker {
         } else {
             1.0
         };
-        let radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
+        let mut radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
+        if params.extensions.r1_fraction > 0.0 {
+            radii.0 = radii
+                .0
+                .min(params.extensions.r1_fraction * init.w.min(init.h));
+        }
         let mut plane = Plane::default();
         let factor = if params.antialias {
             decimation_factor(init.w, init.h, params.template_size)
@@ -1581,6 +1586,37 @@ mod tests {
                 }
             })
             .collect()
+    }
+
+    /// The initial views of a small target are jittered within a fraction of its smaller
+    /// side (`r1-fraction`), of a larger one within r1; the paper preset keeps r1 always.
+    #[test]
+    fn initial_views_are_jittered_within_a_fraction_of_a_small_target() {
+        let (w, h) = (120, 80);
+        let f0 = frame(w, h, 0);
+        let v0 = LumaView::from_u8(&f0, w, h, w).unwrap();
+        let radius = |preset, b: BBox, fraction: Option<f32>| {
+            let mut params = TrackerParams {
+                particles: 20,
+                ..TrackerParams::preset(preset)
+            };
+            if let Some(f) = fraction {
+                params.extensions.r1_fraction = f;
+            }
+            Tracker::new(params, &v0, b).unwrap().radii.0
+        };
+        let small = BBox::new(30.0, 20.0, 21.0, 12.0);
+        let large = BBox::new(30.0, 20.0, 40.0, 30.0);
+        let uav = TrackerParams::preset(Preset::Uav);
+        let f = uav.extensions.r1_fraction;
+        assert!(f > 0.0 && f * 30.0 >= uav.r1, "{f}: a 30 px side keeps r1");
+        assert_eq!(radius(Preset::Uav, small, None), f * 12.0);
+        assert_eq!(radius(Preset::Uav, large, None), uav.r1);
+        assert_eq!(radius(Preset::Uav, small, Some(0.0)), uav.r1);
+        assert_eq!(radius(Preset::Uav, small, Some(0.05)), 0.05 * 12.0);
+        let paper = TrackerParams::preset(Preset::Paper);
+        assert_eq!(paper.extensions.r1_fraction, 0.0);
+        assert_eq!(radius(Preset::Paper, small, None), paper.r1);
     }
 
     #[test]
