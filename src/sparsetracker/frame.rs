@@ -1081,9 +1081,10 @@ mod tests {
                 // the last plane cut short: its last rows are refused
                 let mut planes = planes_of(&data);
                 let last = planes.len() - 1;
-                // more than a row's stride gone: the last row is no longer there
-                let cut = info.stride()[last] as usize + cut;
-                let keep = planes[last].len().saturating_sub(cut);
+                // the plane ends before the last row's bytes do (GStreamer may lay out more
+                // rows than the frame has: GRAY10_LE32's height is rounded up to even)
+                let row = ((h - 1) >> rows.h_sub[last]) as usize * info.stride()[last] as usize;
+                let keep = (row + rows.need[last] as usize).saturating_sub(1 + cut);
                 planes[last].truncate(keep);
                 let refs: Vec<&[u8]> = planes.iter().map(|p| p.as_slice()).collect();
                 prop_assert!(rows.unpack(&refs, h - 1, &mut a).is_err(), "{:?} {}x{}", format, w, h);
