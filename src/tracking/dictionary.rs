@@ -146,7 +146,7 @@ impl Dictionary {
 
     /// `out = Dᵀ y`.
     pub fn correlate(&self, y: &[f32], out: &mut [f32]) {
-        dots(&self.atoms[..out.len() * self.q], y, out);
+        dots(&self.atoms, y, out);
     }
 
     /// `out = D α` (the reconstruction).
