@@ -9,8 +9,9 @@
 //! cargo run --release --example detector -- [--every 0,10,30] [--seed 1] SEQ_DIR...
 //! ```
 //!
-//! `--every 0` is the tracker alone (initialised from the first box). The pipeline version,
-//! with the detector upstream of the element, needs the element's multi-target wiring.
+//! `--every 0` is the tracker alone (initialised from the first box). The same replay through
+//! the element (`sparsetracker max-targets=4`, the box attached upstream as a region-of-interest
+//! meta) is `examples/detector_replay.rs`, run by `pipelines/detector-replay.sh`.
 
 use std::collections::BTreeSet;
 use std::path::PathBuf;

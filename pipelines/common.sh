@@ -1,18 +1,54 @@
-# Sourced by the pipeline scripts. Paths a user gives are taken relative to the directory the
-# script is run from (no cd into the repository); the plugin is found in the repository's
-# target/release unless GST_PLUGIN_PATH says otherwise.
+# Sourced by the pipeline scripts (bash). Paths a user gives are taken relative to the directory
+# the script is run from (no cd into the repository); the plugin is found in the repository's
+# target/release unless GST_PLUGIN_PATH says otherwise. Each script sets USAGE (its usage line,
+# then a few lines of help) before sourcing this file.
 REPO="$(cd "$(dirname "$0")/.." && pwd)"
-export GST_PLUGIN_PATH="${GST_PLUGIN_PATH:-$REPO/target/release}"
+
+# --help answers before anything else, so it works without a built plugin
+case "${1:-}" in
+  -h|--help) printf '%s\n' "$USAGE"; exit 0 ;;
+esac
+# the first line of USAGE, on stderr, exit 2: for a missing or bad argument
+usage_error() {
+  [ -z "${1:-}" ] || echo "$1" >&2
+  printf '%s\n' "$USAGE" | head -n1 >&2
+  exit 2
+}
+
+# An installed plugin (scripts/install.sh) is found without GST_PLUGIN_PATH; otherwise the
+# repository's build is used.
+if [ -z "${GST_PLUGIN_PATH:-}" ] && [ -f "$REPO/target/release/libgstsparsetrack.so" ]; then
+  export GST_PLUGIN_PATH="$REPO/target/release"
+fi
 if ! gst-inspect-1.0 sparsetracker >/dev/null 2>&1; then
-  echo "sparsetracker not found in GST_PLUGIN_PATH=$GST_PLUGIN_PATH: run 'cargo build --release' in $REPO first" >&2
+  echo "sparsetracker not found (GST_PLUGIN_PATH=${GST_PLUGIN_PATH:-}): run scripts/install.sh, or 'cargo build --release --lib' in $REPO" >&2
   exit 1
 fi
 
-# DRY_RUN=1 prints the gst-launch-1.0 command line instead of running it.
+# A window when there is a display, else fakesink with a note: a video sink without a display
+# fails or crashes. SINK=... overrides either.
+display_sink() {
+  if [ -n "${SINK:-}" ]; then
+    echo "$SINK"
+  elif [ -n "${DISPLAY:-}" ] || [ -n "${WAYLAND_DISPLAY:-}" ]; then
+    echo "autovideosink${1:+ $1}"
+  else
+    echo "no display (DISPLAY and WAYLAND_DISPLAY are unset): frames go to fakesink (set SINK=... to choose)" >&2
+    echo "fakesink${1:+ $1}"
+  fi
+}
+
+# DRY_RUN=1 prints the gst-launch-1.0 command line, shell-quoted so it can be pasted, instead
+# of running it.
 launch() {
   if [ -n "${DRY_RUN:-}" ]; then
     printf 'gst-launch-1.0'
-    for a in "$@"; do printf ' %s' "$a"; done
+    for a in "$@"; do
+      case "$a" in
+        '!') printf ' !' ;;
+        *) printf ' %q' "$a" ;;
+      esac
+    done
     printf '\n'
   else
     gst-launch-1.0 "$@"

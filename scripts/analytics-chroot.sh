@@ -46,6 +46,15 @@ CARGO_DIR=${CARGO_HOME:-$HOME/.cargo}
 
 log() { echo "analytics-chroot: $*" >&2; }
 
+case "${1:-}" in
+-h|--help)
+  echo "usage: scripts/analytics-chroot.sh [--create-only | --ci | -- COMMAND ARGS...]"
+  echo "  tests the analytics feature against GStreamer 1.26 in a Debian 13 chroot (as root);"
+  echo "  no argument: clippy and every test with --features analytics"
+  exit 0
+  ;;
+esac
+
 if [ "$(id -u)" -ne 0 ]; then
   exec sudo -E "$0" "$@"
 fi

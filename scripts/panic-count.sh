@@ -14,6 +14,12 @@
 # Frames are decoded by avdec_mjpeg, which also reads grey JPEGs (Car4), which jpegdec drops.
 # Prints one line per run and a summary; exits 1 when any panic was counted.
 set -uo pipefail
+case "${1:-}" in
+  -h|--help)
+    echo "usage: scripts/panic-count.sh [SEQ_DIR ...]   (SEEDS, PRESETS, TIMEOUT, EXTRA: see the script's header)"
+    echo "  runs the element on every sequence (default: the shared ones) and counts panics; exits 1 on any"
+    exit 0 ;;
+esac
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 export GST_PLUGIN_PATH="${GST_PLUGIN_PATH:-$ROOT/target/release}"
 SEEDS="${SEEDS:-1 2 3 4 5 6 7 8 9 10}"

@@ -2,5 +2,11 @@
 # Regenerates the README's property and tracker-params tables from the element's ParamSpecs
 # and the core's parameter declaration (tests/readme_tables.rs checks they are current).
 set -euo pipefail
+case "${1:-}" in
+  -h|--help)
+    echo "usage: scripts/readme-tables.sh"
+    echo "  rewrites the property and tracker-params tables of docs/REFERENCE.md from the element"
+    exit 0 ;;
+esac
 cd "$(dirname "$0")/.."
 SPARSETRACK_REGENERATE_README=1 cargo test --release --test readme_tables

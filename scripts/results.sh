@@ -18,6 +18,12 @@
 # Hand-kept parts, kept across regenerations: docs/results-updates.md (the dated updates, placed
 # after the header) and docs/results-notes.md (placed after the ablation).
 set -eu
+case "${1:-}" in
+  -h|--help)
+    echo "usage: scripts/results.sh   (PAPER_MODELS, ABLATION, SEEDS, SPARSETRACK_SEQUENCES, STEP, OUT: see the script's header)"
+    echo "  regenerates docs/RESULTS.md and docs/plots/ on the eleven shared sequences (1-2 hours)"
+    exit 0 ;;
+esac
 cd "$(dirname "$0")/.."
 SEQ_ROOT=${SPARSETRACK_SEQUENCES:-../shared/data/sequences}
 PEERS=${PEERS:-$SEQ_ROOT/../peers/csrt-opencv-5.1}

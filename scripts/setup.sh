@@ -5,6 +5,12 @@
 # the library with other dependency features than the examples and tests, and each would then
 # rebuild it, every run).
 set -euo pipefail
+case "${1:-}" in
+  -h|--help)
+    echo "usage: scripts/setup.sh"
+    echo "  installs the Debian 12 packages that building, the demo and the tests need (apt-get, via sudo when not root)"
+    exit 0 ;;
+esac
 cd "$(dirname "$0")/.."
 
 PACKAGES=(

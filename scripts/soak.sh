@@ -4,5 +4,10 @@
 # first 20 % (warm-up).
 #   scripts/soak.sh [MINUTES] [EVERY_N_FRAMES]
 set -euo pipefail
+case "${1:-}" in
+  -h|--help)
+    echo "usage: scripts/soak.sh [MINUTES] [EVERY_N_FRAMES]   (default 30 minutes, re-targeting every 5 frames)"
+    exit 0 ;;
+esac
 cd "$(dirname "$0")/.."
 cargo run --release --example soak -- --minutes "${1:-30}" --every "${2:-5}"
