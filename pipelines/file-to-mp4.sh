@@ -12,7 +12,7 @@ IN="$1"; BOX="$2"
 OUT="$(strip_ext "${3:-annotated.mp4}")"
 out_dir "$OUT"
 launch -e filesrc location="$IN" ! decodebin ! videoconvert \
-  ! sparsetracker init-box="$BOX" strict=true draw=true draw-label=true draw-mask=true \
+  ! sparsetracker strict=true init-box="$BOX" draw=true draw-label=true draw-mask=true \
     results-location="$OUT.csv" \
   ! videoconvert ! x264enc speed-preset=veryfast ! mp4mux ! filesink location="$OUT.mp4"
 [ -n "${DRY_RUN:-}" ] || echo "results: $OUT.csv  video: $OUT.mp4"

@@ -17,6 +17,6 @@ DEC="$(jpeg_decoder "$(printf "$PATTERN" 1)")"
 out_dir "$OUT"
 launch -e multifilesrc location="$PATTERN" index=1 caps=image/jpeg,framerate=30/1 ! "$DEC" \
   ! videoconvert ! video/x-raw,format=GRAY16_LE \
-  ! sparsetracker init-box="$BOX" strict=true draw=true draw-label=true results-location="$OUT.csv" \
+  ! sparsetracker strict=true init-box="$BOX" draw=true draw-label=true results-location="$OUT.csv" \
   ! videoconvert ! x264enc speed-preset=veryfast ! mp4mux ! filesink location="$OUT.mp4"
 [ -n "${DRY_RUN:-}" ] || echo "results: $OUT.csv  video: $OUT.mp4"

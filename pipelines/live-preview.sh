@@ -23,6 +23,6 @@ set --
 # through); no videoscale between the tracker and the sink keeps mouse coordinates in frame
 # pixels (videoconvert/videoscale would rescale them correctly anyway)
 # shellcheck disable=SC2086  # SOURCE and SINK are element descriptions with properties
-launch -e $SOURCE ! videoconvert ! sparsetracker "$@" strict=true draw=true draw-label=true \
+launch -e $SOURCE ! videoconvert ! sparsetracker strict=true "$@" draw=true draw-label=true \
   ! videoconvert ! $SINK
 if [ -z "${DRY_RUN:-}" ] && [ -n "$CSV" ]; then echo "results: $CSV"; fi

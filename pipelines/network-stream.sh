@@ -22,5 +22,5 @@ set --
 [ -z "$CSV" ] || { out_dir "$CSV"; set -- "$@" results-location="$CSV"; }
 # shellcheck disable=SC2086  # SINK is an element description with properties
 launch -e rtspsrc location="$URL" latency=200 ! rtph264depay ! h264parse ! avdec_h264 \
-  ! sparsetracker "$@" strict=true draw=true draw-label=true ! videoconvert ! $SINK
+  ! sparsetracker strict=true "$@" draw=true draw-label=true ! videoconvert ! $SINK
 if [ -z "${DRY_RUN:-}" ] && [ -n "$CSV" ]; then echo "results: $CSV"; fi

@@ -15,6 +15,6 @@ PATTERN="$(otb_pattern "$SEQ")"
 DEC="$(jpeg_decoder "$(printf "$PATTERN" 1)")"
 out_dir "$OUT"
 launch -e multifilesrc location="$PATTERN" index=1 caps=image/jpeg,framerate=30/1 ! "$DEC" \
-  ! sparsetracker init-box="$BOX" strict=true results-location="$OUT.csv" draw=true draw-label=true \
+  ! sparsetracker strict=true init-box="$BOX" results-location="$OUT.csv" draw=true draw-label=true \
   ! videoconvert ! x264enc speed-preset=veryfast ! mp4mux ! filesink location="$OUT.mp4"
 [ -n "${DRY_RUN:-}" ] || echo "results: $OUT.csv  video: $OUT.mp4"
