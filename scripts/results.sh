@@ -134,8 +134,8 @@ Regenerate everything (tables, JSON, plots):
   (sparsetracker while \`lost\`) keeps the previous box and counts as a failure (cvtracker's
   first frame carries no box by design: the initial box is used there).
 - frames/s is the whole pipeline (file read, JPEG decode, conversion, tracking) on this 2-core
-  machine, which other builds shared while this ran: take the speeds from the README's
-  speed table (measured idle), not from here.
+  machine, which other builds shared while this ran: take the speeds from docs/speed.md
+  (measured idle), not from here.
 - Car4 is a grey JPEG with 2x2-sampled luma, which jpegdec 1.22 cannot decode: the tool uses
   avdec_mjpeg (gstreamer1.0-libav) for it.
 - Core and pipeline see the same pixels: the core tests, \`track_core\` and the profile decode
