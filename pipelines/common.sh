@@ -44,10 +44,13 @@ launch() {
   if [ -n "${DRY_RUN:-}" ]; then
     printf 'gst-launch-1.0'
     for a in "$@"; do
-      case "$a" in
-        '!') printf ' !' ;;
-        *) printf ' %q' "$a" ;;
-      esac
+      # words the shell takes as they are print as they are (printf %q would escape the
+      # commas of a box); any other word is quoted
+      if [[ "$a" =~ ^[A-Za-z0-9_./:=,+%@!-]+$ ]]; then
+        printf ' %s' "$a"
+      else
+        printf ' %q' "$a"
+      fi
     done
     printf '\n'
   else
