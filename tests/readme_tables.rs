@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! The README's property table and `tracker-params` table are generated from the element's
-//! ParamSpecs and the core's parameter declaration; this test fails when the README is stale.
-//! `SPARSETRACK_REGENERATE_README=1 cargo test --test readme_tables` (or
-//! `scripts/readme-tables.sh`) rewrites them.
+//! The reference's property table and `tracker-params` table (docs/REFERENCE.md) are generated
+//! from the element's ParamSpecs and the core's parameter declaration; this test fails when they
+//! are stale. `SPARSETRACK_REGENERATE_README=1 cargo test --test readme_tables` (or
+//! `scripts/readme-tables.sh`) rewrites them. The README itself is checked to stay a user guide.
 
 use gst::glib;
 use gst::prelude::*;
@@ -147,26 +147,32 @@ fn params_table() -> String {
 }
 
 /// Replaces the text between `<!-- NAME:begin -->` and `<!-- NAME:end -->`.
-fn splice(readme: &str, name: &str, table: &str) -> String {
+fn splice(doc: &str, name: &str, table: &str) -> String {
     let (begin, end) = (
         format!("<!-- {name}:begin -->"),
         format!("<!-- {name}:end -->"),
     );
-    let (pre, rest) = readme
+    let (pre, rest) = doc
         .split_once(&begin)
-        .unwrap_or_else(|| panic!("README.md has no {begin} marker"));
+        .unwrap_or_else(|| panic!("{REFERENCE} has no {begin} marker"));
     let (_, post) = rest
         .split_once(&end)
-        .unwrap_or_else(|| panic!("README.md has no {end} marker"));
+        .unwrap_or_else(|| panic!("{REFERENCE} has no {end} marker"));
     format!("{pre}{begin}\n{table}\n{end}{post}")
 }
 
+const REFERENCE: &str = "docs/REFERENCE.md";
+
+fn repo_file(name: &str) -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name)
+}
+
 #[test]
-fn readme_tables_match_the_element() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
-    let readme = std::fs::read_to_string(&path).unwrap();
+fn reference_tables_match_the_element() {
+    let path = repo_file(REFERENCE);
+    let doc = std::fs::read_to_string(&path).unwrap();
     let fresh = splice(
-        &splice(&readme, "properties", &properties_table()),
+        &splice(&doc, "properties", &properties_table()),
         "tracker-params",
         &params_table(),
     );
@@ -175,7 +181,78 @@ fn readme_tables_match_the_element() {
         return;
     }
     assert!(
-        fresh == readme,
-        "README.md's tables are stale: run scripts/readme-tables.sh"
+        fresh == doc,
+        "{REFERENCE}'s tables are stale: run scripts/readme-tables.sh"
     );
+}
+
+/// The README is a user guide: short, with a table of contents whose links all lead to a
+/// heading, the test and demo commands CI runs, no lab-note references, and relative links that
+/// point at files in the repository.
+#[test]
+fn readme_is_a_short_guide_whose_links_resolve() {
+    let readme = std::fs::read_to_string(repo_file("README.md")).unwrap();
+    let lines: Vec<&str> = readme.lines().collect();
+    assert!(
+        lines.len() <= 460,
+        "README.md has {} lines: the reference belongs in docs/",
+        lines.len()
+    );
+    for cmd in ["./scripts/test.sh", "./scripts/demo.sh", "scripts/install.sh"] {
+        assert!(readme.contains(cmd), "README.md does not give {cmd}");
+    }
+    let ci = std::fs::read_to_string(repo_file(".ci/run")).unwrap();
+    assert!(ci.contains("./scripts/test.sh") && ci.contains("./scripts/demo.sh"));
+    for (n, line) in lines.iter().enumerate() {
+        let lower = line.to_lowercase();
+        let words: Vec<&str> = lower.split_whitespace().collect();
+        for w in words.windows(2) {
+            assert!(
+                !(w[0].trim_start_matches('(') == "update"
+                    && w[1].trim_end_matches([',', ')', ';', '.', ':']).parse::<u32>().is_ok()),
+                "README.md:{}: an \"update N\" reference: {line}",
+                n + 1
+            );
+        }
+    }
+    // GitHub's anchors: lower case, spaces to dashes, punctuation other than - and _ dropped
+    let anchors: Vec<String> = lines
+        .iter()
+        .filter(|l| l.starts_with("## ") || l.starts_with("### "))
+        .map(|l| {
+            l.trim_start_matches('#')
+                .trim()
+                .to_lowercase()
+                .chars()
+                .filter_map(|c| match c {
+                    ' ' => Some('-'),
+                    c if c.is_alphanumeric() || c == '-' || c == '_' => Some(c),
+                    _ => None,
+                })
+                .collect()
+        })
+        .collect();
+    let toc: Vec<&str> = readme
+        .split("](#")
+        .skip(1)
+        .map(|rest| rest.split(')').next().unwrap())
+        .collect();
+    assert!(toc.len() >= 8, "README.md has no table of contents");
+    for a in &toc {
+        assert!(
+            anchors.iter().any(|h| h == a),
+            "README.md links to #{a}, which is no heading ({anchors:?})"
+        );
+    }
+    for rest in readme.split("](").skip(1) {
+        let target = rest.split(')').next().unwrap();
+        if target.starts_with('#') || target.contains("://") {
+            continue;
+        }
+        let file = target.split('#').next().unwrap();
+        assert!(
+            repo_file(file).exists(),
+            "README.md links to {file}, which does not exist"
+        );
+    }
 }

@@ -168,7 +168,7 @@ fn network_stream_without_a_box_does_not_pass_an_empty_init_box() {
     assert!(o.status.success(), "{}", text(&o));
     let cmd = String::from_utf8_lossy(&o.stdout);
     assert!(!cmd.contains("init-box"), "{cmd}");
-    assert!(cmd.contains("sparsetracker draw=true"), "{cmd}");
+    assert!(cmd.contains("sparsetracker strict=true draw=true"), "{cmd}");
     let o = s.run(
         "network-stream.sh",
         &["rtsp://camera/main", "10,20,30,40"],
@@ -176,37 +176,54 @@ fn network_stream_without_a_box_does_not_pass_an_empty_init_box() {
     );
     let cmd = String::from_utf8_lossy(&o.stdout);
     assert!(
-        cmd.contains("sparsetracker init-box=10,20,30,40 draw=true"),
+        cmd.contains("sparsetracker strict=true init-box=10,20,30,40 draw=true"),
         "{cmd}"
     );
 }
 
 #[test]
-fn live_preview_without_a_display_asks_for_a_sink_and_runs_with_one() {
+fn live_preview_without_a_display_falls_back_to_fakesink_and_takes_a_box_and_a_csv() {
     let s = sandbox();
     let mut c = Command::new(repo().join("pipelines/live-preview.sh"));
-    c.current_dir(s.path())
+    c.args(["60,40,40,40", "out/live.csv"])
+        .current_dir(s.path())
         .env("GST_PLUGIN_PATH", &s.plugins)
         .env("GST_REGISTRY", s.path().join(".registry.bin"))
+        .env("SOURCE", "videotestsrc pattern=ball num-buffers=10")
+        .env_remove("DISPLAY")
+        .env_remove("WAYLAND_DISPLAY")
+        .env_remove("SINK")
+        .env_remove("DRY_RUN");
+    let o = c.output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("frames go to fakesink"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(csv_rows(&s.path().join("out/live.csv")), 10);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("results: out/live.csv"));
+}
+
+/// Headless, the stream goes to fakesink, never to a window sink that would crash.
+#[test]
+fn network_stream_without_a_display_uses_fakesink() {
+    let s = sandbox();
+    let mut c = Command::new(repo().join("pipelines/network-stream.sh"));
+    c.args(["rtsp://camera/main", "10,20,30,40", "net.csv"])
+        .current_dir(s.path())
+        .env("GST_PLUGIN_PATH", &s.plugins)
+        .env("GST_REGISTRY", s.path().join(".registry.bin"))
+        .env("DRY_RUN", "1")
         .env_remove("DISPLAY")
         .env_remove("WAYLAND_DISPLAY")
         .env_remove("SINK");
     let o = c.output().unwrap();
-    assert!(!o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("set SINK"),
-        "{}",
-        text(&o)
-    );
-    let o = s.run(
-        "live-preview.sh",
-        &[],
-        &[
-            ("SOURCE", "videotestsrc pattern=ball num-buffers=10"),
-            ("SINK", "fakesink"),
-        ],
-    );
     assert!(o.status.success(), "{}", text(&o));
+    let cmd = String::from_utf8_lossy(&o.stdout);
+    assert!(cmd.contains("! fakesink sync=false"), "{cmd}");
+    assert!(!cmd.contains("autovideosink"), "{cmd}");
+    assert!(cmd.contains("results-location=net.csv"), "{cmd}");
 }
 
 #[test]
@@ -293,7 +310,7 @@ fn detector_replay_tracks_between_replayed_detections_and_writes_mot_rows() {
         .join("examples/detector_replay");
     assert!(
         bin.exists(),
-        "no {} (run the tests with plain `cargo test --release`, or `cargo build --release --examples` first)",
+        "no {} (run `cargo build --release --example detector_replay` first, or the whole `cargo test --release`)",
         bin.display()
     );
     let seq = otb_copy(s.path(), 30, 4, true);
@@ -335,4 +352,278 @@ fn detector_replay_tracks_between_replayed_detections_and_writes_mot_rows() {
         "{}",
         text(&o)
     );
+}
+
+/// Every script in pipelines/ and scripts/ (common.sh is sourced, not run).
+fn all_scripts() -> Vec<PathBuf> {
+    let mut v = Vec::new();
+    for dir in ["pipelines", "scripts"] {
+        for e in std::fs::read_dir(repo().join(dir)).unwrap() {
+            let p = e.unwrap().path();
+            if p.extension().is_some_and(|x| x == "sh") && !p.ends_with("common.sh") {
+                v.push(p);
+            }
+        }
+    }
+    v.sort();
+    v
+}
+
+/// A PATH whose first directory holds stand-ins for the programs a script could start (a
+/// pipeline, a build, a package install): each only leaves a mark, so a run that reached any of
+/// them is seen.
+fn tripwire_path(dir: &Path) -> (std::ffi::OsString, PathBuf) {
+    let bin = dir.join("tripwire");
+    std::fs::create_dir_all(&bin).unwrap();
+    let mark = dir.join("started");
+    for prog in [
+        "gst-launch-1.0",
+        "gst-inspect-1.0",
+        "cargo",
+        "sudo",
+        "apt-get",
+        "debootstrap",
+        "unshare",
+    ] {
+        let p = bin.join(prog);
+        std::fs::write(
+            &p,
+            format!("#!/bin/sh\necho {prog} \"$@\" >> '{}'\nexit 1\n", mark.display()),
+        )
+        .unwrap();
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(&p, std::fs::Permissions::from_mode(0o755)).unwrap();
+    }
+    let path = std::env::join_paths(
+        std::iter::once(bin).chain(std::env::split_paths(&std::env::var_os("PATH").unwrap())),
+    )
+    .unwrap();
+    (path, mark)
+}
+
+#[test]
+fn every_script_answers_help_with_a_usage_line_and_starts_nothing() {
+    let s = sandbox();
+    let (path, mark) = tripwire_path(s.path());
+    let scripts = all_scripts();
+    assert!(scripts.len() >= 15, "{scripts:?}");
+    for script in &scripts {
+        let name = script.file_name().unwrap().to_str().unwrap();
+        for flag in ["--help", "-h"] {
+            let o = Command::new(script)
+                .arg(flag)
+                .current_dir(s.path())
+                .env("PATH", &path)
+                .env_remove("DRY_RUN")
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{name} {flag}: {}", text(&o));
+            let out = String::from_utf8_lossy(&o.stdout);
+            assert!(
+                out.starts_with("usage: ") && out.lines().next().unwrap().contains(name),
+                "{name} {flag}: {}",
+                text(&o)
+            );
+            assert!(
+                !mark.exists(),
+                "{name} {flag} started {}",
+                std::fs::read_to_string(&mark).unwrap()
+            );
+        }
+    }
+}
+
+#[test]
+fn file_to_mp4_without_arguments_prints_its_usage_not_the_shell_s() {
+    let s = sandbox();
+    for args in [&[][..], &["clip.mp4"]] {
+        let o = s.run("file-to-mp4.sh", args, &[]);
+        assert!(!o.status.success(), "{}", text(&o));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains("usage: pipelines/file-to-mp4.sh IN"),
+            "{}",
+            text(&o)
+        );
+        assert!(!err.contains("not set"), "{}", text(&o));
+    }
+    let o = s.run("network-stream.sh", &["--bogus"], &[]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+}
+
+/// A small H.264 file of a moving ball, 160x120, made in the sandbox.
+fn ball_mp4(s: &Sandbox, frames: u32) {
+    let made = Command::new("gst-launch-1.0")
+        .args(["-q", "videotestsrc", "pattern=ball"])
+        .arg(format!("num-buffers={frames}"))
+        .args([
+            "!",
+            "video/x-raw,width=160,height=120",
+            "!",
+            "x264enc",
+            "!",
+            "mp4mux",
+            "!",
+            "filesink",
+            "location=in.mp4",
+        ])
+        .current_dir(s.path())
+        .output()
+        .unwrap();
+    assert!(made.status.success(), "{}", text(&made));
+}
+
+#[test]
+fn a_bad_box_fails_file_to_mp4_without_claiming_results() {
+    let s = sandbox();
+    ball_mp4(&s, 10);
+    // not a box, and a box outside the 160x120 frame: strict=true makes either an error
+    for bad in ["10;10;50;50", "900,10,50,50"] {
+        let o = s.run("file-to-mp4.sh", &["in.mp4", bad, "bad.mp4"], &[]);
+        assert!(!o.status.success(), "{bad}: {}", text(&o));
+        assert!(
+            !String::from_utf8_lossy(&o.stdout).contains("results:"),
+            "{bad}: {}",
+            text(&o)
+        );
+    }
+    // the same file with a good box succeeds and says where its results are
+    let o = s.run("file-to-mp4.sh", &["in.mp4", "60,40,40,40", "good.mp4"], &[]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("results: good.csv"));
+}
+
+#[test]
+fn dry_runs_are_shell_quoted_and_the_videos_carry_labels() {
+    let s = sandbox();
+    let o = s.run(
+        "file-to-mp4.sh",
+        &["my clip.mp4", "1,2,3,4", "out dir/x.mp4"],
+        &[("DRY_RUN", "1")],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let cmd = String::from_utf8_lossy(&o.stdout).trim().to_string();
+    assert!(cmd.contains(r"location=my\ clip.mp4"), "{cmd}");
+    // the printed line, run through a shell, gives back the same words
+    let words = Command::new("bash")
+        .arg("-c")
+        .arg(format!("set -- {}; printf '%s\\n' \"$@\"", cmd.trim_start_matches("gst-launch-1.0 ")))
+        .output()
+        .unwrap();
+    let words = String::from_utf8_lossy(&words.stdout);
+    assert!(words.lines().any(|w| w == "location=my clip.mp4"), "{words}");
+    assert!(words.lines().any(|w| w == "location=out dir/x.mp4"), "{words}");
+    assert!(!s.path().join("out dir").exists(), "a dry run made a folder");
+    for (script, args) in [
+        ("file-to-mp4.sh", &["in.mp4", "1,2,3,4"][..]),
+        ("otb-to-csv.sh", &[]),
+        ("infrared-gray16.sh", &[]),
+        ("live-preview.sh", &["1,2,3,4"]),
+        ("network-stream.sh", &["rtsp://camera/main"]),
+    ] {
+        let o = s.run(script, args, &[("DRY_RUN", "1"), ("SINK", "fakesink")]);
+        assert!(o.status.success(), "{script}: {}", text(&o));
+        let cmd = String::from_utf8_lossy(&o.stdout);
+        for want in ["strict=true", "draw-label=true"] {
+            assert!(cmd.contains(want), "{script}: no {want}: {cmd}");
+        }
+    }
+}
+
+/// The first ```bash or ```sh block of README.md that runs gst-launch-1.0.
+fn readme_first_pipeline() -> String {
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let mut rest = readme.as_str();
+    while let Some(i) = rest.find("```") {
+        let after = &rest[i + 3..];
+        let (lang, body) = after.split_once('\n').unwrap();
+        let end = body.find("```").expect("an unclosed code block in README.md");
+        let block = &body[..end];
+        if (lang.trim() == "bash" || lang.trim() == "sh") && block.contains("gst-launch-1.0") {
+            return block.to_string();
+        }
+        rest = &body[end + 3..];
+    }
+    panic!("README.md has no bash block with gst-launch-1.0");
+}
+
+#[test]
+fn the_readme_s_first_pipeline_runs_as_written_from_the_repository_root() {
+    let s = sandbox();
+    let block = readme_first_pipeline();
+    // the README's first screen: within its first 40 lines
+    let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
+    let first = block.lines().next().unwrap();
+    let line = readme.lines().position(|l| l == first).unwrap();
+    assert!(line < 40, "the first pipeline is at line {}", line + 1);
+    assert!(!block.contains("autovideosink"), "{block}");
+    // as written, from the repository root; TMPDIR keeps its outputs in the sandbox
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(&block)
+        .current_dir(repo())
+        .env("GST_PLUGIN_PATH", &s.plugins)
+        .env("GST_REGISTRY", s.path().join(".registry.bin"))
+        .env("TMPDIR", s.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{block}\n{}", text(&o));
+    assert!(
+        !String::from_utf8_lossy(&o.stderr).contains("WARNING"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(csv_rows(&s.path().join("carchase2.csv")), 80);
+    let csv = std::fs::read_to_string(s.path().join("carchase2.csv")).unwrap();
+    let tracked = csv.lines().filter(|l| l.contains(",tracking,")).count();
+    assert_eq!(tracked, 80, "{csv}");
+    assert!(s.path().join("carchase2.mp4").metadata().unwrap().len() > 10_000);
+}
+
+/// The sections a `readelf -S` lists.
+fn sections(file: &Path) -> String {
+    let o = Command::new("readelf")
+        .args(["-S", "-W"])
+        .arg(file)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn install_puts_a_stripped_plugin_where_gstreamer_finds_it_without_a_plugin_path() {
+    let s = sandbox();
+    let data = s.path().join("xdg-data");
+    let built = s.plugins.join("libgstsparsetrack.so");
+    // the test build's plugin stands for the release one: install.sh only strips and copies it
+    let o = Command::new(repo().join("scripts/install.sh"))
+        .arg("--lib")
+        .arg(&built)
+        .current_dir(s.path())
+        .env("XDG_DATA_HOME", &data)
+        .env("GST_REGISTRY", s.path().join("install-registry.bin"))
+        .env_remove("GST_PLUGIN_PATH")
+        .env_remove("GST_PLUGIN_PATH_1_0")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let installed = data.join("gstreamer-1.0/plugins/libgstsparsetrack.so");
+    let size = installed.metadata().unwrap().len();
+    assert!(size <= 8 << 20, "{size} bytes");
+    let secs = sections(&installed);
+    assert!(!secs.contains(".debug_"), "{secs}");
+    assert!(!secs.contains(".symtab"), "{secs}");
+    // a new shell: no GST_PLUGIN_PATH, a registry of its own
+    let o = Command::new("gst-inspect-1.0")
+        .arg("sparsetracker")
+        .env("XDG_DATA_HOME", &data)
+        .env("GST_REGISTRY", s.path().join("fresh-registry.bin"))
+        .env_remove("GST_PLUGIN_PATH")
+        .env_remove("GST_PLUGIN_PATH_1_0")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains(installed.to_str().unwrap()), "{out}");
 }
