@@ -198,7 +198,11 @@ fn readme_is_a_short_guide_whose_links_resolve() {
         "README.md has {} lines: the reference belongs in docs/",
         lines.len()
     );
-    for cmd in ["./scripts/test.sh", "./scripts/demo.sh", "scripts/install.sh"] {
+    for cmd in [
+        "./scripts/test.sh",
+        "./scripts/demo.sh",
+        "scripts/install.sh",
+    ] {
         assert!(readme.contains(cmd), "README.md does not give {cmd}");
     }
     let ci = std::fs::read_to_string(repo_file(".ci/run")).unwrap();
@@ -209,7 +213,10 @@ fn readme_is_a_short_guide_whose_links_resolve() {
         for w in words.windows(2) {
             assert!(
                 !(w[0].trim_start_matches('(') == "update"
-                    && w[1].trim_end_matches([',', ')', ';', '.', ':']).parse::<u32>().is_ok()),
+                    && w[1]
+                        .trim_end_matches([',', ')', ';', '.', ':'])
+                        .parse::<u32>()
+                        .is_ok()),
                 "README.md:{}: an \"update N\" reference: {line}",
                 n + 1
             );

@@ -388,7 +388,10 @@ fn tripwire_path(dir: &Path) -> (std::ffi::OsString, PathBuf) {
         let p = bin.join(prog);
         std::fs::write(
             &p,
-            format!("#!/bin/sh\necho {prog} \"$@\" >> '{}'\nexit 1\n", mark.display()),
+            format!(
+                "#!/bin/sh\necho {prog} \"$@\" >> '{}'\nexit 1\n",
+                mark.display()
+            ),
         )
         .unwrap();
         use std::os::unix::fs::PermissionsExt;
@@ -488,7 +491,11 @@ fn a_bad_box_fails_file_to_mp4_without_claiming_results() {
         );
     }
     // the same file with a good box succeeds and says where its results are
-    let o = s.run("file-to-mp4.sh", &["in.mp4", "60,40,40,40", "good.mp4"], &[]);
+    let o = s.run(
+        "file-to-mp4.sh",
+        &["in.mp4", "60,40,40,40", "good.mp4"],
+        &[],
+    );
     assert!(o.status.success(), "{}", text(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("results: good.csv"));
 }
@@ -507,13 +514,25 @@ fn dry_runs_are_shell_quoted_and_the_videos_carry_labels() {
     // the printed line, run through a shell, gives back the same words
     let words = Command::new("bash")
         .arg("-c")
-        .arg(format!("set -- {}; printf '%s\\n' \"$@\"", cmd.trim_start_matches("gst-launch-1.0 ")))
+        .arg(format!(
+            "set -- {}; printf '%s\\n' \"$@\"",
+            cmd.trim_start_matches("gst-launch-1.0 ")
+        ))
         .output()
         .unwrap();
     let words = String::from_utf8_lossy(&words.stdout);
-    assert!(words.lines().any(|w| w == "location=my clip.mp4"), "{words}");
-    assert!(words.lines().any(|w| w == "location=out dir/x.mp4"), "{words}");
-    assert!(!s.path().join("out dir").exists(), "a dry run made a folder");
+    assert!(
+        words.lines().any(|w| w == "location=my clip.mp4"),
+        "{words}"
+    );
+    assert!(
+        words.lines().any(|w| w == "location=out dir/x.mp4"),
+        "{words}"
+    );
+    assert!(
+        !s.path().join("out dir").exists(),
+        "a dry run made a folder"
+    );
     for (script, args) in [
         ("file-to-mp4.sh", &["in.mp4", "1,2,3,4"][..]),
         ("otb-to-csv.sh", &[]),
@@ -537,7 +556,9 @@ fn readme_first_pipeline() -> String {
     while let Some(i) = rest.find("```") {
         let after = &rest[i + 3..];
         let (lang, body) = after.split_once('\n').unwrap();
-        let end = body.find("```").expect("an unclosed code block in README.md");
+        let end = body
+            .find("```")
+            .expect("an unclosed code block in README.md");
         let block = &body[..end];
         if (lang.trim() == "bash" || lang.trim() == "sh") && block.contains("gst-launch-1.0") {
             return block.to_string();
