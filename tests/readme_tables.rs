@@ -187,8 +187,8 @@ fn reference_tables_match_the_element() {
 }
 
 /// The README is a user guide: short, with a table of contents whose links all lead to a
-/// heading, the test and demo commands CI runs, no lab-note references, and relative links that
-/// point at files in the repository.
+/// heading, the test and demo commands CI runs, no lab-note references (update numbers, commit
+/// hashes, dates), and relative links that point at files in the repository.
 #[test]
 fn readme_is_a_short_guide_whose_links_resolve() {
     let readme = std::fs::read_to_string(repo_file("README.md")).unwrap();
@@ -208,6 +208,26 @@ fn readme_is_a_short_guide_whose_links_resolve() {
     let ci = std::fs::read_to_string(repo_file(".ci/run")).unwrap();
     assert!(ci.contains("./scripts/test.sh") && ci.contains("./scripts/demo.sh"));
     for (n, line) in lines.iter().enumerate() {
+        // commit hashes and dates belong in docs/RESULTS.md
+        for word in line.split(|c: char| !c.is_ascii_alphanumeric()) {
+            let hex = word.len() >= 7 && word.chars().all(|c| c.is_ascii_hexdigit());
+            assert!(
+                !(hex
+                    && word.chars().any(|c| c.is_ascii_digit())
+                    && word.chars().any(|c| c.is_ascii_alphabetic())),
+                "README.md:{}: a commit hash: {line}",
+                n + 1
+            );
+        }
+        for month in [
+            "Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct", "Nov", "Dec",
+        ] {
+            assert!(
+                !line.contains(&format!(" {month} 20")),
+                "README.md:{}: a date: {line}",
+                n + 1
+            );
+        }
         let lower = line.to_lowercase();
         let words: Vec<&str> = lower.split_whitespace().collect();
         for w in words.windows(2) {
