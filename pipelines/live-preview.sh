@@ -9,6 +9,9 @@ USAGE='usage: pipelines/live-preview.sh ["x,y,w,h"] [OUT.csv]
   DRY_RUN=1 prints the gst-launch-1.0 line instead of running it.'
 set -eu
 . "$(dirname "$0")/common.sh"
+case "${1:-}" in
+  -*) usage_error "unknown option: $1" ;;
+esac
 BOX="${1:-}"; CSV="${2:-}"
 SOURCE="${SOURCE:-v4l2src}"
 SINK="$(display_sink)"

@@ -70,11 +70,13 @@ fn default_text(p: &glib::ParamSpec) -> String {
     if let Ok(Some(s)) = v.get::<Option<String>>() {
         return format!("\"{s}\"");
     }
+    // as gst-inspect-1.0 prints them: a string without a default is null; a structure's
+    // default (none: the preset's values) it does not print
     if p.value_type() == String::static_type() {
-        return "\"\"".into();
+        return "null".into();
     }
     if p.value_type() == gst::Structure::static_type() {
-        return "`params`".into();
+        return "null (the preset's values)".into();
     }
     if let Some((_, ev)) = glib::EnumValue::from_value(v) {
         return ev.nick().to_string();

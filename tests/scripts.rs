@@ -549,8 +549,8 @@ fn dry_runs_are_shell_quoted_and_the_videos_carry_labels() {
     }
 }
 
-/// The first ```bash or ```sh block of README.md that runs gst-launch-1.0.
-fn readme_first_pipeline() -> String {
+/// The first ```bash or ```sh block of README.md that holds `needle`.
+fn readme_block(needle: &str) -> String {
     let readme = std::fs::read_to_string(repo().join("README.md")).unwrap();
     let mut rest = readme.as_str();
     while let Some(i) = rest.find("```") {
@@ -560,12 +560,64 @@ fn readme_first_pipeline() -> String {
             .find("```")
             .expect("an unclosed code block in README.md");
         let block = &body[..end];
-        if (lang.trim() == "bash" || lang.trim() == "sh") && block.contains("gst-launch-1.0") {
+        if (lang.trim() == "bash" || lang.trim() == "sh") && block.contains(needle) {
             return block.to_string();
         }
         rest = &body[end + 3..];
     }
-    panic!("README.md has no bash block with gst-launch-1.0");
+    panic!("README.md has no bash block with {needle}");
+}
+
+fn readme_first_pipeline() -> String {
+    readme_block("gst-launch-1.0")
+}
+
+/// A README block run as written from the repository root, its outputs sent to the sandbox
+/// through TMPDIR.
+fn run_readme_block(s: &Sandbox, block: &str) -> Output {
+    Command::new("sh")
+        .arg("-c")
+        .arg(block)
+        .current_dir(repo())
+        .env("GST_PLUGIN_PATH", &s.plugins)
+        .env("GST_REGISTRY", s.path().join(".registry.bin"))
+        .env("TMPDIR", s.path())
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_readme_s_detector_example_gives_two_ids_from_two_cvtrackers() {
+    if Command::new("gst-inspect-1.0")
+        .arg("cvtracker")
+        .output()
+        .map_or(true, |o| !o.status.success())
+    {
+        println!("SKIPPED the_readme_s_detector_example: no cvtracker (gstreamer1.0-opencv)");
+        return;
+    }
+    let s = sandbox();
+    let block = readme_block("cvtracker");
+    let o = run_readme_block(&s, &block);
+    assert!(o.status.success(), "{block}\n{}", text(&o));
+    let mot = std::fs::read_to_string(s.path().join("two.mot.txt")).unwrap();
+    let mut ids = std::collections::BTreeMap::<&str, usize>::new();
+    for r in mot.lines() {
+        *ids.entry(r.split(',').nth(1).unwrap()).or_default() += 1;
+    }
+    // the car and the watermark, each on nearly every one of the 80 frames
+    assert_eq!(ids.keys().copied().collect::<Vec<_>>(), ["1", "2"], "{mot}");
+    assert!(ids.values().all(|&n| n >= 70), "{ids:?}");
+    // the uniq -c line the README promises, one per id
+    let out = String::from_utf8_lossy(&o.stdout);
+    let counts = out
+        .lines()
+        .filter(|l| {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            w.len() == 2 && w.iter().all(|x| x.parse::<u64>().is_ok())
+        })
+        .count();
+    assert_eq!(counts, 2, "{}", text(&o));
 }
 
 #[test]
@@ -579,15 +631,7 @@ fn the_readme_s_first_pipeline_runs_as_written_from_the_repository_root() {
     assert!(line < 40, "the first pipeline is at line {}", line + 1);
     assert!(!block.contains("autovideosink"), "{block}");
     // as written, from the repository root; TMPDIR keeps its outputs in the sandbox
-    let o = Command::new("sh")
-        .arg("-c")
-        .arg(&block)
-        .current_dir(repo())
-        .env("GST_PLUGIN_PATH", &s.plugins)
-        .env("GST_REGISTRY", s.path().join(".registry.bin"))
-        .env("TMPDIR", s.path())
-        .output()
-        .unwrap();
+    let o = run_readme_block(&s, &block);
     assert!(o.status.success(), "{block}\n{}", text(&o));
     assert!(
         !String::from_utf8_lossy(&o.stderr).contains("WARNING"),
