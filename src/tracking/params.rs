@@ -567,8 +567,8 @@ impl TrackerParams {
         }
     }
 
-    /// Sets one parameter from text by its name in [`PARAMS`] (`lambda`, `r1`,
-    /// `motion-translation`, `velocity-gain`, ...). Only the type is checked here; ranges and
+    /// Sets one parameter from text by its name in [`PARAMS`] (`sparsity`, `positive-radius`,
+    /// `motion-translation`, `velocity-gain`, ...) or its paper symbol (`lambda`, `r1`). Only the type is checked here; ranges and
     /// the rules between parameters are [`TrackerParams::validate`]'s.
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), TrackerError> {
         let decl = ParamDecl::find(name)
@@ -616,6 +616,9 @@ impl TrackerParams {
 //
 // Adding a parameter is one line in `declare_params!` below:
 //     "my-knob" => extensions.my_knob: f32 [0.0, 1.0], "What it does for the user", "paper ref";
+// A name says what the parameter does; a parameter the paper names by a symbol gets that
+// symbol as an alias, accepted when set but never listed or read back:
+//     "sparsity" | "lambda" => lambda: f32 [0, 100], ...
 // (the field must exist in `TrackerParams`; its default comes from `TrackerParams::preset`).
 // Booleans and `Model` take no range. A rule that ties two parameters goes into `RULES`.
 // ---------------------------------------------------------------------------------------------
@@ -712,6 +715,9 @@ pub struct ParamDecl {
     /// Kebab-case name: the `tracker-params` field, the element property (for those that have
     /// one) and the name of [`TrackerParams::set`].
     pub name: &'static str,
+    /// The paper's symbol in ASCII (`lambda`, `r1`), accepted in place of `name` when set;
+    /// empty when there is none.
+    pub alias: &'static str,
     /// Type and bounds.
     pub range: ParamRange,
     /// What it does for the user, one sentence.
@@ -733,9 +739,18 @@ impl std::fmt::Debug for ParamDecl {
 }
 
 impl ParamDecl {
-    /// The declaration named `name`.
+    /// The declaration named `name`, or whose [`alias`](Self::alias) `name` is.
     pub fn find(name: &str) -> Option<&'static ParamDecl> {
-        PARAMS.iter().find(|d| d.name == name)
+        PARAMS
+            .iter()
+            .find(|d| d.name == name || (!d.alias.is_empty() && d.alias == name))
+    }
+
+    /// The paper's symbol (`λ`, `r1`, `Np`): the first part of [`paper`](Self::paper) when it
+    /// is a symbol, not a section or an equation.
+    pub fn symbol(&self) -> Option<&'static str> {
+        let first = self.paper.split(',').next()?.trim();
+        (!first.is_empty() && !first.contains(' ')).then_some(first)
     }
 
     /// The parameter's value in `p`.
@@ -848,11 +863,12 @@ impl ParamField for Model {
 }
 
 macro_rules! declare_params {
-    ($($name:literal => $($path:ident).+ : $ty:ty $([$min:expr, $max:expr])?, $doc:literal, $paper:literal;)*) => {
+    ($($name:literal $(| $alias:literal)? => $($path:ident).+ : $ty:ty $([$min:expr, $max:expr])?, $doc:literal, $paper:literal;)*) => {
         /// Every tracker parameter, in the order of the README table.
         pub static PARAMS: &[ParamDecl] = &[$(
             ParamDecl {
                 name: $name,
+                alias: declare_params!(@alias $($alias)?),
                 range: declare_params!(@range $ty $(, $min, $max)?),
                 doc: $doc,
                 paper: $paper,
@@ -866,6 +882,8 @@ macro_rules! declare_params {
     };
     (@range $ty:ty, $min:expr, $max:expr) => { with_bounds(<$ty as ParamField>::RANGE, $min as f64, $max as f64) };
     (@range $ty:ty) => { <$ty as ParamField>::RANGE };
+    (@alias $alias:literal) => { $alias };
+    (@alias) => { "" };
 }
 
 declare_params! {
@@ -878,16 +896,16 @@ declare_params! {
     "template-size" => template_size: usize [4, 64], "Side in pixels of the patch the target is compared at; larger is finer and slower", "q = side²";
     "positive-templates" => positive_templates: usize [1, 64], "How many views of the target are remembered", "Np, Table III";
     "negative-templates" => negative_templates: usize [0, 64], "How many background patches around the target are compared against", "Nn, Table III";
-    "lambda" => lambda: f32 [0, 100], "Sparsity weight: higher explains a candidate with fewer templates", "λ, eq. 17";
-    "gamma" => gamma: f32 [0, 100], "Weight keeping the explanation of a candidate close to the previous frame's", "γ, eq. 9";
-    "tau" => tau_deg: f32 [0, 90], "A template is replaced when the result differs from the templates by more than this angle in degrees", "τ, eq. 28";
-    "xi" => xi: f32 [0, 1], "Templates are not updated when more than this fraction of the target is occluded", "ξ, Table III";
-    "omega" => omega: f32 [1e-6, 1], "Largest weight one template may have; omega x positive-templates must be at least 1", "ω, Table III";
-    "r1" => r1: f32 [0, 1000], "Radius in pixels around the target where its views are sampled", "r1, eq. 3";
-    "r2" => r2: f32 [0, 1000], "Inner radius in pixels of the ring where background patches are sampled; below r3", "r2, eq. 5";
-    "r3" => r3: f32 [0, 1000], "Outer radius in pixels of the ring where background patches are sampled; above r2", "r3, eq. 5";
-    "beta" => beta: f32 [1e-6, 1e6], "Sharpness of the candidate scores: higher trusts the best candidate more", "β, eq. 26";
-    "kappa" => kappa: f32 [0, 100], "How much resembling the background counts against a candidate", "κ, eq. 26";
+    "sparsity" | "lambda" => lambda: f32 [0, 100], "Sparsity weight: higher explains a candidate with fewer templates", "λ, eq. 17";
+    "temporal-weight" | "gamma" => gamma: f32 [0, 100], "Weight keeping the explanation of a candidate close to the previous frame's", "γ, eq. 9";
+    "update-angle" | "tau" => tau_deg: f32 [0, 90], "A template is replaced when the result differs from the templates by more than this angle in degrees", "τ, eq. 28";
+    "update-max-occlusion" | "xi" => xi: f32 [0, 1], "Templates are not updated when more than this fraction of the target is occluded", "ξ, Table III";
+    "max-template-weight" | "omega" => omega: f32 [1e-6, 1], "Largest weight one template may have; max-template-weight x positive-templates must be at least 1", "ω, Table III";
+    "positive-radius" | "r1" => r1: f32 [0, 1000], "Radius in pixels around the target where its views are sampled", "r1, eq. 3";
+    "negative-inner-radius" | "r2" => r2: f32 [0, 1000], "Inner radius in pixels of the ring where background patches are sampled; below negative-outer-radius", "r2, eq. 5";
+    "negative-outer-radius" | "r3" => r3: f32 [0, 1000], "Outer radius in pixels of the ring where background patches are sampled; above negative-inner-radius", "r3, eq. 5";
+    "score-sharpness" | "beta" => beta: f32 [1e-6, 1e6], "Sharpness of the candidate scores: higher trusts the best candidate more", "β, eq. 26";
+    "background-weight" | "kappa" => kappa: f32 [0, 100], "How much resembling the background counts against a candidate", "κ, eq. 26";
     // how the candidates move
     "motion-translation" => motion.translation: f32 [0, 1000], "Spread in pixels of the candidates' position from one frame to the next (a floor when motion-translation-rel is set)", "random walk, eq. 24";
     "motion-translation-rel" => motion.translation_rel: f32 [0, 10], "Position spread as a fraction of the target size sqrt(w x h): large targets move more pixels; 0 = off", "";
@@ -915,8 +933,8 @@ declare_params! {
     "wide-after" => extensions.wide_after: u32 [0, 100_000], "Search wide only after this many low-confidence frames (and while lost); 0 = on every frame", "";
     "lost-widen" => extensions.lost_widen: f32 [1, 100], "Search area multiplier while the target is lost; 1 = off", "";
     "freeze-when-lost" => extensions.freeze_when_lost: bool, "Do not learn new views of the target while its confidence is low, so an occluder is never learnt", "";
-    "relative-radii" => extensions.relative_radii: bool, "Scale r1, r2, r3 with the size of the initial box (relative to 32 px)", "";
-    "r1-fraction" => extensions.r1_fraction: f32 [0, 10], "Sample the target's initial views within at most this fraction of its smaller side (r1 still caps it), so a small target's views are not shifted by a third of its size; 0 = r1 alone", "";
+    "relative-radii" => extensions.relative_radii: bool, "Scale positive-radius and the negative ring's radii with the size of the initial box (relative to 32 px)", "";
+    "positive-radius-fraction" | "r1-fraction" => extensions.r1_fraction: f32 [0, 10], "Sample the target's initial views within at most this fraction of its smaller side (positive-radius still caps it), so a small target's views are not shifted by a third of its size; 0 = positive-radius alone", "";
     "estimate-top" => extensions.estimate_top: usize [0, 100_000], "Report the weighted mean of the best N candidates instead of the best one; 0 = the best; at most particles", "";
     "scale-prior" => extensions.scale_prior: f32 [0, 10], "Damps scale changes: spread of the expected log-scale change per frame; 0 = off", "";
     "refine-particles" => extensions.refine_particles: usize [0, 100_000], "Candidates of a second, finer search around the best one; 0 = off", "";
@@ -947,32 +965,54 @@ declare_params! {
     "coding-ridge" => extensions.coding_ridge: f32 [0, 10], "With exact-coding: weight of a ridge term on the sparse code, the shrinkage that stopping the solver early gave; 0 = the paper's problem as printed", "";
 }
 
-/// A rule that ties parameters together, checked by [`TrackerParams::validate`] after the
+/// A rule that ties two parameters together, checked by [`TrackerParams::validate`] after the
 /// ranges; `name` is the parameter reported when it fails.
 pub struct ParamRule {
     /// The parameter named in the refusal.
     pub name: &'static str,
-    /// The rule, as the refusal states it.
+    /// The other parameter of the rule.
+    pub other: &'static str,
+    /// The rule, as the core's error states it: `says(name, other)`.
     pub text: &'static str,
+    /// The rule in words, given how to write each side (`"estimate-top=50"`, `"particles
+    /// (10)"`): so a refusal can name both parameters and their values.
+    pub says: fn(&str, &str) -> String,
     /// True when `p` keeps the rule.
     pub holds: fn(&TrackerParams) -> bool,
+}
+
+impl ParamRule {
+    /// The broken rule with both values: "estimate-top=50 must be at most particles (10)".
+    pub fn explain(&self, p: &TrackerParams) -> String {
+        let value = |n: &str| ParamDecl::find(n).map_or(f64::NAN, |d| d.get(p).as_f64()) as f32;
+        (self.says)(
+            &format!("{}={}", self.name, value(self.name)),
+            &format!("{} ({})", self.other, value(self.other)),
+        )
+    }
 }
 
 /// Every rule, checked in order.
 pub static RULES: &[ParamRule] = &[
     ParamRule {
-        name: "r3",
-        text: "r3 must exceed r2",
+        name: "negative-outer-radius",
+        other: "negative-inner-radius",
+        text: "negative-outer-radius must exceed negative-inner-radius",
+        says: |a, b| format!("{a} must exceed {b}"),
         holds: |p| p.r3 > p.r2,
     },
     ParamRule {
-        name: "omega",
-        text: "omega x positive-templates must be at least 1 (template weights sum to 1)",
+        name: "max-template-weight",
+        other: "positive-templates",
+        text: "max-template-weight times positive-templates must be at least 1 (the template weights sum to 1)",
+        says: |a, b| format!("{a} times {b} must be at least 1 (the template weights sum to 1)"),
         holds: |p| p.omega * (p.positive_templates as f32) >= 1.0 - 1e-6,
     },
     ParamRule {
         name: "estimate-top",
-        text: "estimate-top must not exceed particles",
+        other: "particles",
+        text: "estimate-top must be at most particles",
+        says: |a, b| format!("{a} must be at most {b}"),
         holds: |p| p.extensions.estimate_top <= p.particles,
     },
 ];
@@ -1028,19 +1068,19 @@ mod tests {
         type Mutation = Box<dyn Fn(&mut TrackerParams)>;
         let cases: Vec<(&str, Mutation)> = vec![
             ("particles", Box::new(|p| p.particles = 0)),
-            ("lambda", Box::new(|p| p.lambda = -1.0)),
-            ("gamma", Box::new(|p| p.gamma = f32::NAN)),
-            ("tau", Box::new(|p| p.tau_deg = 91.0)),
-            ("xi", Box::new(|p| p.xi = 1.5)),
-            ("omega", Box::new(|p| p.omega = 0.0)),
-            ("omega", Box::new(|p| p.omega = 0.05)),
-            ("r3", Box::new(|p| p.r3 = 8.0)),
+            ("sparsity", Box::new(|p| p.lambda = -1.0)),
+            ("temporal-weight", Box::new(|p| p.gamma = f32::NAN)),
+            ("update-angle", Box::new(|p| p.tau_deg = 91.0)),
+            ("update-max-occlusion", Box::new(|p| p.xi = 1.5)),
+            ("max-template-weight", Box::new(|p| p.omega = 0.0)),
+            ("max-template-weight", Box::new(|p| p.omega = 0.05)),
+            ("negative-outer-radius", Box::new(|p| p.r3 = 8.0)),
             ("positive-templates", Box::new(|p| p.positive_templates = 0)),
-            ("beta", Box::new(|p| p.beta = 0.0)),
-            ("kappa", Box::new(|p| p.kappa = -0.1)),
+            ("score-sharpness", Box::new(|p| p.beta = 0.0)),
+            ("background-weight", Box::new(|p| p.kappa = -0.1)),
             ("template-size", Box::new(|p| p.template_size = 2)),
             ("motion-scale", Box::new(|p| p.motion.scale = -1.0)),
-            ("lambda", Box::new(|p| p.lambda = f32::INFINITY)),
+            ("sparsity", Box::new(|p| p.lambda = f32::INFINITY)),
             (
                 "estimate-top",
                 Box::new(|p| p.extensions.estimate_top = 601),
@@ -1071,12 +1111,20 @@ mod tests {
                 assert!(!d.doc.is_empty() && !d.doc.contains("eq."), "{}", d.name);
             }
         }
-        let mut names: Vec<_> = PARAMS.iter().map(|d| d.name).collect();
+        // names and aliases together are unique, so an alias never shadows a name
+        let mut names: Vec<_> = PARAMS
+            .iter()
+            .flat_map(|d| [d.name, d.alias])
+            .filter(|n| !n.is_empty())
+            .collect();
+        let n = names.len();
         names.sort_unstable();
         names.dedup();
-        assert_eq!(names.len(), PARAMS.len(), "duplicate names");
+        assert_eq!(names.len(), n, "duplicate names");
         for r in RULES {
-            assert!(ParamDecl::find(r.name).is_some(), "{}", r.name);
+            assert_eq!(ParamDecl::find(r.name).map(|d| d.name), Some(r.name));
+            assert_eq!(ParamDecl::find(r.other).map(|d| d.name), Some(r.other));
+            assert_eq!((r.says)(r.name, r.other), r.text);
         }
         for m in Model::ALL {
             assert_eq!(Model::from_name(m.name()), Some(m));
@@ -1103,5 +1151,78 @@ mod tests {
                 assert!(p.validate().is_err(), "{}: NaN accepted", d.name);
             }
         }
+    }
+
+    #[test]
+    fn paper_symbols_are_aliases_of_descriptive_names() {
+        // each of the paper's symbols sets the field its descriptive name sets
+        for (alias, name, value) in [
+            ("lambda", "sparsity", "0.01"),
+            ("gamma", "temporal-weight", "0.5"),
+            ("tau", "update-angle", "30"),
+            ("xi", "update-max-occlusion", "0.2"),
+            ("omega", "max-template-weight", "0.5"),
+            ("r1", "positive-radius", "3"),
+            ("r2", "negative-inner-radius", "9"),
+            ("r3", "negative-outer-radius", "25"),
+            ("beta", "score-sharpness", "20"),
+            ("kappa", "background-weight", "0.5"),
+            ("r1-fraction", "positive-radius-fraction", "0.3"),
+        ] {
+            let d = ParamDecl::find(alias).unwrap();
+            assert_eq!((d.name, d.alias), (name, alias));
+            let (mut by_alias, mut by_name) = (TrackerParams::default(), TrackerParams::default());
+            by_alias.set(alias, value).unwrap();
+            by_name.set(name, value).unwrap();
+            assert_eq!(by_alias, by_name, "{alias}");
+            assert_ne!(by_alias, TrackerParams::default(), "{alias} set nothing");
+        }
+        // no name is a Greek letter or a letter and a number ("r1", "r1-fraction")
+        let greek = [
+            "alpha", "beta", "gamma", "delta", "epsilon", "eta", "theta", "kappa", "lambda", "mu",
+            "nu", "xi", "rho", "sigma", "tau", "phi", "psi", "omega",
+        ];
+        for d in PARAMS {
+            let head = d.name.split('-').next().unwrap();
+            let letter_number = head.len() <= 3 && head.chars().skip(1).all(|c| c.is_ascii_digit());
+            assert!(!greek.contains(&head) && !letter_number, "{}", d.name);
+        }
+        assert_eq!(ParamDecl::find("sparsity").unwrap().symbol(), Some("λ"));
+        assert_eq!(
+            ParamDecl::find("positive-radius").unwrap().symbol(),
+            Some("r1")
+        );
+        assert_eq!(ParamDecl::find("motion-scale").unwrap().symbol(), None);
+        assert_eq!(ParamDecl::find("exact-coding").unwrap().symbol(), None);
+    }
+
+    #[test]
+    fn a_broken_rule_names_both_parameters_and_their_values() {
+        let mut p = TrackerParams::default();
+        p.particles = 10;
+        p.extensions.estimate_top = 50;
+        let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
+        assert_eq!(
+            rule.explain(&p),
+            "estimate-top=50 must be at most particles (10)"
+        );
+        match p.validate() {
+            Err(TrackerError::InvalidParameter {
+                name,
+                value,
+                reason,
+            }) => {
+                assert_eq!((name, value, reason), ("estimate-top", 50.0, rule.text))
+            }
+            other => panic!("{other:?}"),
+        }
+        let mut p = TrackerParams::default();
+        p.r2 = 40.0;
+        p.r3 = 20.0;
+        let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
+        assert_eq!(
+            rule.explain(&p),
+            "negative-outer-radius=20 must exceed negative-inner-radius (40)"
+        );
     }
 }
