@@ -19,7 +19,7 @@
  *
  * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
  * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
- * field of the `tracker-params` structure ("params, tau=30.0, velocity-gain=0.5"). Settings
+ * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"). Settings
  * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
  * `start()`.
  *
@@ -161,13 +161,25 @@ impl From<Preset> for SparseTrackerPreset {
 #[enum_type(name = "GstSparseTrackerModel")]
 #[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerModel {
-    #[enum_value(name = "Model A: L1 + temporal consistency + occlusion", nick = "full")]
+    #[enum_value(
+        name = "full: sparse coding + temporal term + occlusion mask (the paper's Model A)",
+        nick = "full"
+    )]
     Full = 0,
-    #[enum_value(name = "Model B: plain non-negative L1", nick = "l1")]
+    #[enum_value(
+        name = "l1: sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
+        nick = "l1"
+    )]
     L1 = 1,
-    #[enum_value(name = "Model C: L1 + temporal consistency", nick = "temporal")]
+    #[enum_value(
+        name = "temporal: sparse coding + temporal term, no occlusion mask (the paper's Model C)",
+        nick = "temporal"
+    )]
     Temporal = 2,
-    #[enum_value(name = "Model D: L1 + contiguous occlusion", nick = "occlusion")]
+    #[enum_value(
+        name = "occlusion: sparse coding + occlusion mask, no temporal term (the paper's Model D)",
+        nick = "occlusion"
+    )]
     Occlusion = 3,
 }
 
