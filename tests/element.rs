@@ -570,17 +570,41 @@ fn tracker_params_are_checked_as_a_whole_when_set() {
         "tracker-params",
         "params, velocity-gain=0.5, freeze-when-lost=false, tau=30",
     );
+    // read back under the fields' own names and types: the paper's tau is update-angle
     let s = e.property::<gst::Structure>("tracker-params");
     assert_eq!(s.name(), "params");
     assert_eq!(s.get::<f64>("velocity-gain").unwrap(), 0.5);
+    assert_eq!(s.get::<f64>("update-angle").unwrap(), 30.0);
+    assert!(!s.has_field("tau"));
+    assert!(!s.get::<bool>("freeze-when-lost").unwrap());
     assert!(drain(&bus).warnings.is_empty());
     // each refusal is one warning naming the field and the rule; the old structure stays
     for (bad, says) in [
-        ("params, omega=0.05", "at least 1"),
-        ("params, r2=40, r3=20", "r3 must exceed r2"),
-        ("params, lambda=500", "lambda=500 is outside 0 – 100"),
-        ("params, lambda=nan", "lambda"),
-        ("params, tau=abc", "tau=abc is not a double"),
+        (
+            "params, omega=0.05",
+            "max-template-weight=0.05 times positive-templates (10) must be at least 1",
+        ),
+        (
+            "params, r2=40, r3=20",
+            "negative-outer-radius=20 must exceed negative-inner-radius (40)",
+        ),
+        (
+            "params, negative-inner-radius=40, negative-outer-radius=20",
+            "negative-outer-radius=20 must exceed negative-inner-radius (40)",
+        ),
+        (
+            "params, lambda=500",
+            "sparsity (lambda)=500 is outside 0 – 100",
+        ),
+        (
+            "params, sparsity=500",
+            "sparsity (lambda)=500 is outside 0 – 100",
+        ),
+        ("params, lambda=nan", "sparsity (lambda)=NaN is outside"),
+        (
+            "params, tau=abc",
+            "update-angle (tau)=abc is not a number (0 – 90)",
+        ),
         ("params, no-such-thing=1", "has no field no-such-thing"),
         (
             "params, particles=77",
@@ -588,7 +612,7 @@ fn tracker_params_are_checked_as_a_whole_when_set() {
         ),
         (
             "params, estimate-top=601",
-            "estimate-top must not exceed particles",
+            "estimate-top=601 must be at most particles (600)",
         ),
     ] {
         e.set_property_from_str("tracker-params", bad);
@@ -598,17 +622,131 @@ fn tracker_params_are_checked_as_a_whole_when_set() {
         let kept = e.property::<gst::Structure>("tracker-params");
         assert_eq!(kept.get::<f64>("velocity-gain").unwrap(), 0.5, "{bad}");
     }
-    // rules that tie a property to a field are checked whichever is set last
-    e.set_property_from_str("tracker-params", "params, estimate-top=500");
-    e.set_property("particles", 400u32);
-    let c = drain(&bus);
-    assert_eq!(c.warnings.len(), 1);
+}
+
+#[test]
+fn a_rule_across_writes_is_refused_while_running_naming_both_values() {
+    // started, a write that breaks a rule with an earlier one is refused whichever came last
+    let r = rig(VideoFormat::Gray8, W, H, &[]);
+    r.elem
+        .set_property_from_str("tracker-params", "params, estimate-top=100");
+    assert!(drain(&r.bus).warnings.is_empty());
+    r.elem.set_property("particles", 50u32);
+    let c = drain(&r.bus);
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
     assert!(
-        c.warnings[0].contains("particles=400 refused: estimate-top must not exceed particles"),
+        c.warnings[0]
+            .contains("particles=50 refused: estimate-top=100 must be at most particles (50)"),
         "{}",
         c.warnings[0]
     );
-    assert_eq!(e.property::<u32>("particles"), 600);
+    assert_eq!(r.elem.property::<u32>("particles"), 120);
+    r.elem
+        .set_property_from_str("tracker-params", "params, estimate-top=200");
+    let c = drain(&r.bus);
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+    assert!(
+        c.warnings[0].contains("estimate-top=200 must be at most particles (120)"),
+        "{}",
+        c.warnings[0]
+    );
+    let kept = r.elem.property::<gst::Structure>("tracker-params");
+    assert_eq!(kept.get::<u32>("estimate-top").unwrap(), 100);
+}
+
+#[test]
+fn the_tracker_params_blurb_gives_each_field_its_meaning_range_and_default() {
+    init();
+    let e = gst::ElementFactory::make("sparsetracker").build().unwrap();
+    let blurb = e
+        .find_property("tracker-params")
+        .unwrap()
+        .blurb()
+        .unwrap()
+        .to_string();
+    let defaults = gstsparsetrack::tracking::TrackerParams::default();
+    // the field lines: "  name: meaning; range; default value [symbol]"
+    let listed: Vec<(&str, &str)> = blurb
+        .lines()
+        .filter_map(|l| l.strip_prefix("  ")?.split_once(": "))
+        .collect();
+    let fields: Vec<_> = gstsparsetrack::tracking::params::PARAMS
+        .iter()
+        .filter(|d| e.find_property(d.name).is_none())
+        .collect();
+    assert_eq!(listed.len(), fields.len(), "{blurb}");
+    for ((name, rest), d) in listed.iter().zip(&fields) {
+        assert_eq!(*name, d.name);
+        assert!(rest.starts_with(d.doc), "{name}: {rest}");
+        assert!(rest.contains(&d.range.describe()), "{name}: {rest}");
+        assert!(
+            rest.contains(&format!("; default {}", d.get(&defaults))),
+            "{name}: {rest}"
+        );
+        if let Some(sym) = d.symbol() {
+            assert!(rest.contains(&format!("[{sym}")), "{name}: {rest}");
+        }
+    }
+    // no paper symbol is a field name, the symbols only mark the fields they set
+    for alias in [
+        "lambda",
+        "gamma",
+        "tau",
+        "xi",
+        "omega",
+        "r1",
+        "r2",
+        "r3",
+        "beta",
+        "kappa",
+        "r1-fraction",
+    ] {
+        assert!(
+            listed.iter().all(|(n, _)| *n != alias),
+            "{alias} is listed as a field"
+        );
+        assert!(
+            blurb.contains(&format!("alias {alias}]")) || blurb.contains(&format!("[{alias}]"))
+        );
+    }
+    assert!(blurb.contains("Worth turning: small targets"), "{blurb}");
+    for turned in [
+        "positive-radius-fraction",
+        "motion-translation-rel",
+        "frame-interval",
+    ] {
+        assert!(fields.iter().any(|d| d.name == turned), "{turned}");
+    }
+    // the model's values say what each one does
+    let model = e.find_property("model").unwrap();
+    let model = model.downcast_ref::<glib::ParamSpecEnum>().unwrap();
+    let names: Vec<_> = model
+        .enum_class()
+        .values()
+        .iter()
+        .map(|v| v.name().to_string())
+        .collect();
+    assert!(names[0].starts_with("full: sparse coding + temporal term + occlusion mask"));
+    assert!(names.iter().all(|n| !n.starts_with("Model")), "{names:?}");
+    let nick = |e: &gst::Element| {
+        let v = e.property_value("model");
+        glib::EnumValue::from_value(&v)
+            .unwrap()
+            .1
+            .nick()
+            .to_string()
+    };
+    for (value, written) in ["occlusion", "temporal", "l1", "full"]
+        .iter()
+        .zip(names.iter().rev())
+    {
+        e.set_property_from_str("model", "l1");
+        e.set_property_from_str("model", value);
+        assert_eq!(nick(&e), *value);
+        e.set_property_from_str("model", "occlusion");
+        e.set_property_from_str("model", written);
+        assert_eq!(nick(&e), *value, "{written}");
+    }
 }
 
 #[test]

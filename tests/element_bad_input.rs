@@ -394,3 +394,119 @@ fn absurd_mouse_coordinates_are_clamped_to_the_frame() {
     let c = drain(&r.bus);
     assert!(c.errors.is_empty() && c.warnings.is_empty(), "{c:?}");
 }
+
+/// Runs three frames through `sparsetracker name=t <props>` from a launch line and returns
+/// what was posted and the element.
+fn launch_with(props: &str) -> (Collected, gst::Element) {
+    init();
+    let p = gst::parse::launch(&format!(
+        "videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=64,height=48 \
+         ! sparsetracker name=t particles=40 {props} ! fakesink"
+    ))
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let c = run_pipeline(&p);
+    let t = p.by_name("t").unwrap();
+    (c, t)
+}
+
+#[test]
+fn tracker_params_that_do_not_parse_whole_or_are_misnamed_are_refused_saying_why() {
+    for (props, says) in [
+        // GStreamer's parser stops at the ';' and leaves a structure without fields
+        (
+            "tracker-params=\"params; tau=30.0\"",
+            "tracker-params \"params\" refused: it sets no field. Separate fields with ','",
+        ),
+        (
+            "tracker-params=\"tracker, tau=30.0\"",
+            "the structure is named tracker, where params is expected",
+        ),
+        (
+            "tracker-params=\"params, template-size=(int)-16\"",
+            "template-size=-16 is negative: it must be at least 4 (4 – 64)",
+        ),
+        (
+            "tracker-params=\"params, coast-frames=2.5\"",
+            "coast-frames=2.5 is not a whole number",
+        ),
+        (
+            "tracker-params=\"params, tau=20, update-angle=30\"",
+            "update-angle (tau) is given twice",
+        ),
+    ] {
+        let (c, t) = launch_with(props);
+        assert_eq!(c.warnings.len(), 1, "{props}: {:?}", c.warnings);
+        assert!(c.warnings[0].contains(says), "{props}: {}", c.warnings[0]);
+        assert_eq!(
+            t.property::<gst::Structure>("tracker-params").n_fields(),
+            0,
+            "{props}"
+        );
+        assert_eq!(c.frames.len(), 3);
+    }
+}
+
+#[test]
+fn a_rule_between_a_property_and_a_field_does_not_depend_on_their_order() {
+    let orders = [
+        "particles=10 tracker-params=\"params, estimate-top=50, velocity-gain=0.2\"",
+        "tracker-params=\"params, estimate-top=50, velocity-gain=0.2\" particles=10",
+    ];
+    for props in orders {
+        let (c, t) = launch_with(props);
+        // one warning naming both sides and their values, the same for either order
+        assert_eq!(c.warnings.len(), 1, "{props}: {:?}", c.warnings);
+        assert_eq!(
+            c.warnings[0],
+            "tracker-params estimate-top refused: estimate-top=50 must be at most particles (10); \
+             the preset's estimate-top=0 is used",
+            "{props}"
+        );
+        // the property wins, the field is dropped, the other fields stay
+        assert_eq!(t.property::<u32>("particles"), 10, "{props}");
+        let tp = t.property::<gst::Structure>("tracker-params");
+        assert!(!tp.has_field("estimate-top"), "{props}: {tp}");
+        assert_eq!(tp.get::<f64>("velocity-gain").unwrap(), 0.2, "{props}");
+        assert_eq!(c.frames.len(), 3);
+    }
+    // a rule broken by one write alone (the other side is the preset's) is refused when set
+    let (c, t) = launch_with("tracker-params=\"params, omega=0.05\"");
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+    assert!(
+        c.warnings[0].contains(
+            "tracker-params \"params, omega=0.05\" refused: max-template-weight=0.05 times \
+             positive-templates (10) must be at least 1"
+        ),
+        "{}",
+        c.warnings[0]
+    );
+    assert_eq!(t.property::<gst::Structure>("tracker-params").n_fields(), 0);
+}
+
+#[test]
+fn the_paper_symbols_set_the_fields_named_for_users() {
+    let (c, t) = launch_with(
+        "tracker-params=\"params, lambda=0.01, r1-fraction=0.3, kappa=0.5, update-angle=20\"",
+    );
+    assert!(c.warnings.is_empty(), "{:?}", c.warnings);
+    let tp = t.property::<gst::Structure>("tracker-params");
+    let names: Vec<_> = tp.fields().map(|f| f.to_string()).collect();
+    assert_eq!(
+        names,
+        [
+            "sparsity",
+            "positive-radius-fraction",
+            "background-weight",
+            "update-angle"
+        ]
+    );
+    assert_eq!(tp.get::<f64>("sparsity").unwrap(), 0.01);
+    assert_eq!(tp.get::<f64>("positive-radius-fraction").unwrap(), 0.3);
+    assert_eq!(tp.get::<f64>("background-weight").unwrap(), 0.5);
+    assert_eq!(tp.get::<f64>("update-angle").unwrap(), 20.0);
+    // what is read back can be set again as it is
+    t.set_property("tracker-params", &tp);
+    assert_eq!(t.property::<gst::Structure>("tracker-params"), tp);
+}

@@ -1830,13 +1830,25 @@ impl BaseTransformImpl for SparseTracker {
         for m in std::mem::take(&mut *self.undelivered.lock().unwrap()) {
             let _ = self.obj().post_message(m);
         }
-        let settings = self.settings.lock().unwrap().clone();
-        settings.check().map_err(|why| {
-            gst::error_msg!(
-                gst::LibraryError::Settings,
-                ("Invalid tracker settings: {}", why)
-            )
-        })?;
+        // rules that two writes broke together are settled here, the same for either order
+        let settled = {
+            let mut s = self.settings.lock().unwrap();
+            s.settle().map(|warnings| (s.clone(), warnings))
+        };
+        let settings = match settled {
+            Ok((settings, warnings)) => {
+                for w in warnings {
+                    self.post(self.warning(gst::LibraryError::Settings, &w));
+                }
+                settings
+            }
+            Err(why) => {
+                return Err(gst::error_msg!(
+                    gst::LibraryError::Settings,
+                    ("Invalid tracker settings: {}", why)
+                ))
+            }
+        };
         let mut state = State::new();
         // the one pool of the element (issue 10): built here, shared by every tracker
         let params = settings.params();
@@ -1881,6 +1893,7 @@ impl BaseTransformImpl for SparseTracker {
     fn stop(&self) -> Result<(), gst::ErrorMessage> {
         // rows are flushed as they are written: dropping the state closes the CSV
         self.state.lock().unwrap().take();
+        self.settings.lock().unwrap().started = false;
         self.publish(PublishedStatus::default());
         gst::info!(CAT, imp = self, "stopped");
         Ok(())

@@ -12,7 +12,8 @@ use gst::prelude::*;
 
 use super::{EnumNick, SparseTrackerModel, SparseTrackerPreset, SparseTrackerState};
 use crate::tracking::params::{
-    frame_interval_for, frame_interval_for_gap, ParamDecl, ParamRange, ParamValue, PARAMS,
+    frame_interval_for, frame_interval_for_gap, ParamDecl, ParamRange, ParamRule, ParamValue,
+    PARAMS, RULES,
 };
 use crate::tracking::targets::{TargetsConfig, MAX_TARGETS};
 use crate::tracking::{BBox, Preset, TrackerError, TrackerParams};
@@ -68,6 +69,8 @@ pub(super) fn structure_params() -> impl Iterator<Item = &'static ParamDecl> {
 pub(super) struct Settings {
     pub(super) init_box: Option<BBox>,
     pub(super) preset: SparseTrackerPreset,
+    /// Between [`settle`](Self::settle) at start and stop: writes are then checked alone.
+    pub(super) started: bool,
     /// Named parameter properties the user set (they win over the preset whatever the order).
     named: BTreeMap<&'static str, ParamValue>,
     /// `tracker-params` as set, and its fields read into values.
@@ -104,6 +107,7 @@ impl Default for Settings {
         Settings {
             init_box: None,
             preset: Preset::default().into(),
+            started: false,
             named: BTreeMap::new(),
             tracker_params: gst::Structure::new_empty(TRACKER_PARAMS_NAME),
             structure_fields: Vec::new(),
@@ -191,19 +195,100 @@ impl Settings {
 
     /// Checks the parameters these settings give, naming the setting and the rule broken.
     pub(super) fn check(&self) -> Result<(), String> {
-        self.params().validate().map_err(|e| explain(&e))
+        let p = self.params();
+        p.validate().map_err(|e| explain(&e, &p))
     }
 
     /// Applies a property write to a copy of the settings and returns it if the result is
     /// valid; otherwise the text of the refusal (the caller keeps the old settings).
+    ///
+    /// Before the element has started, a write that breaks a rule only together with another
+    /// write (`particles=10` and `tracker-params="params, estimate-top=50"`) is kept: refusing
+    /// it would refuse whichever of the two came last on the launch line, so [`settle`]
+    /// (Self::settle) decides at start, the same way for either order.
     pub(super) fn with(&self, name: &str, value: &glib::Value) -> Result<Settings, String> {
         let mut s = self.clone();
         s.set(name, value)?;
         if s.touches_params(name) {
-            s.check()
-                .map_err(|why| format!("{} refused: {why}", describe_write(name, value)))?;
+            if let Some(why) = s.refusal(name) {
+                return Err(format!("{} refused: {why}", describe_write(name, value)));
+            }
         }
         Ok(s)
+    }
+
+    /// Why the parameters are refused after a write of `name`: a value out of range, or a
+    /// broken rule that is not left to [`settle`](Self::settle) (see [`with`](Self::with)).
+    fn refusal(&self, name: &str) -> Option<String> {
+        let p = self.params();
+        let e = p.validate().err()?;
+        let broken_rule = matches!(e, TrackerError::InvalidParameter { reason, .. }
+            if RULES.iter().any(|r| r.text == reason));
+        if !broken_rule {
+            return Some(explain(&e, &p));
+        }
+        RULES
+            .iter()
+            .filter(|r| !(r.holds)(&p))
+            .find(|r| self.started || !self.across_writes(r, name))
+            .map(|r| r.explain(&p))
+    }
+
+    /// True when a side of `rule` comes from an earlier write than `name`'s (a side that no
+    /// write gave is the preset's, which no write order changes).
+    fn across_writes(&self, rule: &ParamRule, name: &str) -> bool {
+        [rule.name, rule.other].into_iter().any(|side| {
+            let in_structure = self.structure_fields.iter().any(|(d, _)| d.name == side);
+            let by_property = self.named.contains_key(side);
+            let by_this_write = if name == "tracker-params" {
+                in_structure
+            } else {
+                side == name
+            };
+            (in_structure || by_property) && !by_this_write
+        })
+    }
+
+    /// At start: settles each rule that two writes broke together (kept by [`with`]
+    /// (Self::with)) by dropping the `tracker-params` fields of the rule, so the properties
+    /// win whatever the order they were set in. Returns a warning per rule settled; `Err`
+    /// when the parameters are still refused.
+    pub(super) fn settle(&mut self) -> Result<Vec<String>, String> {
+        let mut warnings = Vec::new();
+        loop {
+            let p = self.params();
+            let Some(rule) = RULES.iter().find(|r| !(r.holds)(&p)) else {
+                self.check()?;
+                self.started = true;
+                return Ok(warnings);
+            };
+            let dropped: Vec<_> = self
+                .structure_fields
+                .iter()
+                .filter(|(d, _)| d.name == rule.name || d.name == rule.other)
+                .map(|(d, _)| d.name)
+                .collect();
+            if dropped.is_empty() {
+                return Err(rule.explain(&p));
+            }
+            self.structure_fields
+                .retain(|(d, _)| !dropped.contains(&d.name));
+            self.tracker_params = canonical_structure(&self.structure_fields);
+            let preset = TrackerParams::preset(self.preset.into());
+            let kept: Vec<_> = dropped
+                .iter()
+                .map(|n| {
+                    let d = ParamDecl::find(n).expect("a declared name");
+                    format!("{n}={}", d.get(&preset))
+                })
+                .collect();
+            warnings.push(format!(
+                "tracker-params {} refused: {}; the preset's {} is used",
+                dropped.join(", "),
+                rule.explain(&p),
+                kept.join(", ")
+            ));
+        }
     }
 
     fn touches_params(&self, name: &str) -> bool {
@@ -221,12 +306,17 @@ impl Settings {
         match name {
             "preset" => s.preset = value.get().expect("type checked upstream"),
             "tracker-params" => {
-                let st = value
+                // NULL is the preset's values; a structure is read field by field
+                s.structure_fields = match value
                     .get::<Option<gst::Structure>>()
                     .expect("type checked upstream")
-                    .unwrap_or_else(|| gst::Structure::new_empty(TRACKER_PARAMS_NAME));
-                s.structure_fields = read_structure(&st)?;
-                s.tracker_params = st;
+                {
+                    Some(st) => read_structure(&st)
+                        .map_err(|why| format!("{} refused: {why}", describe_write(name, value)))?,
+                    None => Vec::new(),
+                };
+                // read back with the fields' own names and types (an alias gives its name)
+                s.tracker_params = canonical_structure(&s.structure_fields);
             }
             n if is_named(n) => {
                 let decl = ParamDecl::find(n).expect("a declared name");
@@ -360,27 +450,95 @@ fn plain(v: &glib::Value) -> String {
     v.serialize().map(|s| s.to_string()).unwrap_or_default()
 }
 
-/// A validation error in the user's words: the setting, its value and the rule.
-fn explain(e: &TrackerError) -> String {
+/// A validation error in the user's words: the setting, its value and the rule (a rule with
+/// both sides' values, as `p` has them).
+fn explain(e: &TrackerError, p: &TrackerParams) -> String {
     match e {
         TrackerError::InvalidParameter {
             name,
             value,
             reason,
-        } => match ParamDecl::find(name) {
-            Some(d) if *reason == "out of range" => {
-                format!("{name}={} is outside {}", *value as f32, d.range.describe())
+        } => {
+            if let Some(rule) = RULES.iter().find(|r| r.text == *reason) {
+                return rule.explain(p);
             }
-            _ => format!("{reason} (it is {name}={})", *value as f32),
-        },
+            match ParamDecl::find(name) {
+                Some(d) => format!(
+                    "{}={} is outside {}",
+                    label(d),
+                    *value as f32,
+                    d.range.describe()
+                ),
+                None => format!("{reason} (it is {name}={})", *value as f32),
+            }
+        }
         other => other.to_string(),
     }
 }
 
-/// Reads the fields of a `tracker-params` structure; refuses unknown names, parameters that
-/// have their own property, and values of the wrong type.
+/// A field's name for messages, with the paper's symbol it is also known by: `update-angle
+/// (tau)`.
+fn label(d: &ParamDecl) -> String {
+    if d.alias.is_empty() {
+        d.name.to_string()
+    } else {
+        format!("{} ({})", d.name, d.alias)
+    }
+}
+
+/// Why `text` is not a value of `d`: the number is negative, not whole or too large for a
+/// count, or not a number at all.
+fn bad_value(d: &ParamDecl, text: &str) -> String {
+    let range = d.range.describe();
+    let why = match d.range {
+        ParamRange::Int { min, max } => match text.trim().parse::<f64>() {
+            Ok(v) if v < 0.0 => format!("is negative: it must be at least {min} ({range})"),
+            Ok(v) if v > max as f64 => format!("is too large: it must be at most {max}"),
+            _ => format!("is not a whole number ({range})"),
+        },
+        ParamRange::Float { .. } => format!("is not a number ({range})"),
+        ParamRange::Bool => "is not true or false".to_string(),
+        ParamRange::Choice(_) => format!("is not one of {range}"),
+    };
+    format!("{}={text} {why}", label(d))
+}
+
+/// The structure `tracker-params` reads back: each field under its name (not the alias it
+/// was set by) and as its type (double, uint, uint64, boolean, string).
+fn canonical_structure(fields: &[(&'static ParamDecl, ParamValue)]) -> gst::Structure {
+    let mut st = gst::Structure::new_empty(TRACKER_PARAMS_NAME);
+    for (d, v) in fields {
+        let value = match (d.range, *v) {
+            (_, ParamValue::Float(f)) => f.to_send_value(),
+            (ParamRange::Int { max, .. }, ParamValue::Int(i)) if max > u32::MAX as u64 => {
+                i.to_send_value()
+            }
+            (_, ParamValue::Int(i)) => (i as u32).to_send_value(),
+            (_, ParamValue::Bool(b)) => b.to_send_value(),
+            (_, ParamValue::Choice(c)) => c.to_send_value(),
+        };
+        st.set_value(d.name, value);
+    }
+    st
+}
+
+/// Reads the fields of a `tracker-params` structure: refuses another structure name, a
+/// structure without fields (what GStreamer leaves of "params; a=1"), unknown names,
+/// parameters that have their own property, a field given twice, and values of the wrong
+/// type. Each refusal says why in the user's words.
 fn read_structure(st: &gst::StructureRef) -> Result<Vec<(&'static ParamDecl, ParamValue)>, String> {
-    let mut out = Vec::new();
+    if st.name() != TRACKER_PARAMS_NAME {
+        return Err(format!(
+            "the structure is named {}, where {TRACKER_PARAMS_NAME} is expected (\"{TRACKER_PARAMS_NAME}, update-angle=30\")",
+            st.name()
+        ));
+    }
+    if st.n_fields() == 0 {
+        return Err(format!(
+            "it sets no field. Separate fields with ',' (\"{TRACKER_PARAMS_NAME}, update-angle=30, velocity-gain=0.5\"): a ';' ends the structure, and GStreamer drops what follows it. To go back to the preset's values, set tracker-params to NULL"
+        ));
+    }
+    let mut out: Vec<(&'static ParamDecl, ParamValue)> = Vec::new();
     for (field, value) in st.iter() {
         let name = field.as_str();
         if is_named(name) {
@@ -395,6 +553,9 @@ fn read_structure(st: &gst::StructureRef) -> Result<Vec<(&'static ParamDecl, Par
                 known.join(", ")
             )
         })?;
+        if out.iter().any(|(d, _)| d.name == decl.name) {
+            return Err(format!("{} is given twice", label(decl)));
+        }
         // numbers and booleans arrive typed, words as strings: read them all as text
         let text = match value.get::<String>() {
             Ok(v) => v,
@@ -403,13 +564,7 @@ fn read_structure(st: &gst::StructureRef) -> Result<Vec<(&'static ParamDecl, Par
                 .map(|t| t.to_string())
                 .map_err(|_| format!("tracker-params field {name} has an unusable value"))?,
         };
-        let v = decl.parse(&text).ok_or_else(|| {
-            format!(
-                "tracker-params {name}={text} is not a {} ({})",
-                decl.range.type_name(),
-                decl.range.describe()
-            )
-        })?;
+        let v = decl.parse(&text).ok_or_else(|| bad_value(decl, &text))?;
         out.push((decl, v));
     }
     Ok(out)
@@ -502,9 +657,40 @@ fn param_spec(name: &str, nick: &str) -> glib::ParamSpec {
     }
 }
 
+/// The first line of the `tracker-params` blurb: what the structure is and how to write it.
+pub(super) const TRACKER_PARAMS_SUMMARY: &str = "Fine-tuning of the tracker over the preset, e.g. \"params, update-angle=30.0, velocity-gain=0.5\" (fields separated by ','); checked as a whole when set; fields not given keep the preset's value; NULL = the preset's values (applies at the next target, resize or flush). A field marked with a paper symbol also takes that symbol's name (lambda, tau, r1, ...)";
+
+/// Which few fields to turn first, by the kind of target (what docs/RESULTS.md measured).
+pub(super) const WORTH_TURNING: &str = "Worth turning: small targets (under about 20 px): positive-radius-fraction (0.2 helped a 12 px truck; 0 = the paper's fixed radius), min-size; fast or jumping targets: motion-translation-rel and motion-translation (the search's reach), velocity-gain, wide-fraction with wide-after (the particles property: more candidates, slower); low frame rate: frame-interval (set from the caps or timestamps with the uav preset; give it when they are wrong, e.g. 3 for 10 frames/s announced as 30/1)";
+
+/// The `tracker-params` blurb (what gst-inspect prints): the summary, the fields worth
+/// turning, then one line per field with its meaning, range, default and paper symbol.
+pub(super) fn tracker_params_blurb() -> String {
+    let mut text = format!(
+        "{TRACKER_PARAMS_SUMMARY}.\n{WORTH_TURNING}.\nFields (meaning; range; default; [the paper's symbol]):"
+    );
+    for d in structure_params() {
+        text.push_str(&format!(
+            "\n  {}: {}; {}; default {}",
+            d.name,
+            d.doc,
+            d.range.describe(),
+            d.get(&DEFAULTS)
+        ));
+        // the paper's symbol, and the alias it is set by where that is not the symbol itself
+        let alias = (!d.alias.is_empty() && d.symbol() != Some(d.alias)).then_some(d.alias);
+        match (d.symbol(), alias) {
+            (Some(sym), Some(alias)) => text.push_str(&format!(" [{sym}, alias {alias}]")),
+            (Some(sym), None) => text.push_str(&format!(" [{sym}]")),
+            (None, Some(alias)) => text.push_str(&format!(" [alias {alias}]")),
+            (None, None) => {}
+        }
+    }
+    text
+}
+
 /// Every property of the element, in gst-inspect order.
 pub(super) fn specs() -> Vec<glib::ParamSpec> {
-    let fields: Vec<_> = structure_params().map(|d| d.name).collect();
     let mut v = vec![
         glib::ParamSpecString::builder("init-box")
             .nick("Initial box")
@@ -527,10 +713,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
     v.extend([
         glib::ParamSpecBoxed::builder::<gst::Structure>("tracker-params")
             .nick("Tracker parameters")
-            .blurb(&format!(
-                "Fine-tuning of the tracker over the preset, e.g. \"params, tau=30.0, velocity-gain=0.5\"; checked as a whole when set; fields not given keep the preset's value (applies at the next target, resize or flush). Fields: {}",
-                fields.join(", ")
-            ))
+            .blurb(&tracker_params_blurb())
             .mutable_playing()
             .build(),
         glib::ParamSpecBoolean::builder("draw")
