@@ -117,8 +117,10 @@ fn tracker_elements(
             if any {
                 let s = params.build();
                 t.set_property("tracker-params", &s);
+                // the element reads back each field under its own name and type (a paper
+                // symbol as its descriptive name), so a refusal shows as fields missing
                 let kept = t.property::<gst::Structure>("tracker-params");
-                if kept != s {
+                if kept.n_fields() != s.n_fields() {
                     return Err(format!("sparsetracker refused tracker-params {s}"));
                 }
             }
