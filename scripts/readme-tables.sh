@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the README's property and tracker-params tables from the element's ParamSpecs
+# Regenerates the reference tables (docs/properties.md, docs/tracker-params.md) from the element's ParamSpecs
 # and the core's parameter declaration (tests/readme_tables.rs checks they are current).
 set -euo pipefail
 cd "$(dirname "$0")/.."

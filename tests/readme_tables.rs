@@ -1,13 +1,14 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! The README's property table and `tracker-params` table are generated from the element's
-//! ParamSpecs and the core's parameter declaration; this test fails when the README is stale.
-//! `SPARSETRACK_REGENERATE_README=1 cargo test --test readme_tables` (or
+//! The reference tables are generated from the element's ParamSpecs and the core's parameter
+//! declaration: the property table in docs/properties.md, the `tracker-params` fields, the
+//! paper's symbols and the rules in docs/tracker-params.md. This test fails when they are
+//! stale; `SPARSETRACK_REGENERATE_README=1 cargo test --test readme_tables` (or
 //! `scripts/readme-tables.sh`) rewrites them.
 
 use gst::glib;
 use gst::prelude::*;
 
-use gstsparsetrack::tracking::params::{ParamRange, PARAMS};
+use gstsparsetrack::tracking::params::{ParamRange, PARAMS, RULES};
 use gstsparsetrack::tracking::{Preset, TrackerParams};
 
 fn init() {
@@ -57,7 +58,7 @@ fn type_and_range(p: &glib::ParamSpec) -> (String, String) {
         return ("string".into(), String::new());
     }
     if p.value_type() == gst::Structure::static_type() {
-        return ("structure".into(), "see below".into());
+        return ("structure".into(), "see tracker-params.md".into());
     }
     (p.value_type().name().to_string(), String::new())
 }
@@ -95,7 +96,17 @@ fn properties_table() -> String {
             continue;
         }
         let (ty, range) = type_and_range(p);
-        let mut blurb = cell(p.blurb().unwrap_or_default());
+        // tracker-params lists its fields on further lines: they are the fields' own table
+        let mut blurb = cell(
+            p.blurb()
+                .unwrap_or_default()
+                .lines()
+                .next()
+                .unwrap_or_default(),
+        );
+        if p.name() == "tracker-params" {
+            blurb.push_str(" Fields: see [tracker-params.md](tracker-params.md)");
+        }
         if !p.flags().contains(glib::ParamFlags::WRITABLE) {
             blurb.push_str(" (read-only)");
         } else if !p.flags().contains(gst::PARAM_FLAG_MUTABLE_PLAYING) && p.name() != "qos" {
@@ -133,6 +144,10 @@ fn params_table() -> String {
             ParamRange::Bool => "boolean",
             ParamRange::Choice(_) => "string",
         };
+        let mut source = d.paper.to_string();
+        if !d.alias.is_empty() {
+            source.push_str(&format!(" (also `{}`)", d.alias));
+        }
         lines.push(format!(
             "| `{}` | {ty} | {} | {} | {} | {} | {} |",
             d.name,
@@ -140,10 +155,60 @@ fn params_table() -> String {
             d.get(&uav),
             d.get(&paper),
             cell(d.doc),
-            cell(d.paper)
+            cell(source.trim())
         ));
     }
     lines.join("\n")
+}
+
+/// The paper's symbols and the field each one sets.
+fn symbols_table() -> String {
+    let mut lines = vec![
+        "| Paper | Field or property | Also accepted as |".to_string(),
+        "|---|---|---|".to_string(),
+    ];
+    for d in PARAMS
+        .iter()
+        .filter(|d| !d.paper.is_empty() || !d.alias.is_empty())
+    {
+        let alias = if d.alias.is_empty() {
+            String::new()
+        } else {
+            format!("`{}`", d.alias)
+        };
+        lines.push(format!(
+            "| {} | `{}` | {alias} |",
+            cell(if d.paper.is_empty() {
+                "(none)"
+            } else {
+                d.paper
+            }),
+            d.name
+        ));
+    }
+    lines.join("\n")
+}
+
+/// The rules between parameters, as a refusal states them.
+fn rules_list() -> String {
+    RULES
+        .iter()
+        .map(|r| format!("- {}", r.text))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The blurb's line on which fields to turn first.
+fn worth_turning() -> String {
+    init();
+    let e = gst::ElementFactory::make("sparsetracker").build().unwrap();
+    let spec = e.find_property("tracker-params").unwrap();
+    spec.blurb()
+        .unwrap()
+        .lines()
+        .find(|l| l.starts_with("Worth turning"))
+        .expect("the blurb says which fields to turn")
+        .to_string()
 }
 
 /// Replaces the text between `<!-- NAME:begin -->` and `<!-- NAME:end -->`.
@@ -154,28 +219,40 @@ fn splice(readme: &str, name: &str, table: &str) -> String {
     );
     let (pre, rest) = readme
         .split_once(&begin)
-        .unwrap_or_else(|| panic!("README.md has no {begin} marker"));
+        .unwrap_or_else(|| panic!("no {begin} marker"));
     let (_, post) = rest
         .split_once(&end)
-        .unwrap_or_else(|| panic!("README.md has no {end} marker"));
+        .unwrap_or_else(|| panic!("no {end} marker"));
     format!("{pre}{begin}\n{table}\n{end}{post}")
 }
 
-#[test]
-fn readme_tables_match_the_element() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
-    let readme = std::fs::read_to_string(&path).unwrap();
-    let fresh = splice(
-        &splice(&readme, "properties", &properties_table()),
-        "tracker-params",
-        &params_table(),
-    );
+/// Rewrites (with SPARSETRACK_REGENERATE_README) or checks the generated parts of `file`.
+fn check_generated(file: &str, parts: &[(&str, String)]) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let fresh = parts
+        .iter()
+        .fold(text.clone(), |t, (name, table)| splice(&t, name, table));
     if std::env::var_os("SPARSETRACK_REGENERATE_README").is_some() {
         std::fs::write(&path, &fresh).unwrap();
         return;
     }
     assert!(
-        fresh == readme,
-        "README.md's tables are stale: run scripts/readme-tables.sh"
+        fresh == text,
+        "{file}'s tables are stale: run scripts/readme-tables.sh"
+    );
+}
+
+#[test]
+fn reference_tables_match_the_element() {
+    check_generated("docs/properties.md", &[("properties", properties_table())]);
+    check_generated(
+        "docs/tracker-params.md",
+        &[
+            ("worth-turning", worth_turning()),
+            ("symbols", symbols_table()),
+            ("rules", rules_list()),
+            ("tracker-params", params_table()),
+        ],
     );
 }
