@@ -420,7 +420,7 @@ impl Settings {
     }
 }
 
-/// "particles=5", "tracker-params \"params, r3=2\"": what the user wrote, for messages.
+/// "particles=5", "tracker-params \"params, r3=2\"" (as written, alias and all): for messages.
 fn describe_write(name: &str, value: &glib::Value) -> String {
     if let Ok(Some(st)) = value.get::<Option<gst::Structure>>() {
         let fields: Vec<String> = st
@@ -873,6 +873,138 @@ pub(super) fn format_box(b: &Option<BBox>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::str::FromStr;
+
+    fn structure(text: &str) -> glib::Value {
+        gst::init().unwrap();
+        gst::Structure::from_str(text).unwrap().to_value()
+    }
+
+    #[test]
+    fn tracker_params_refusals_say_what_was_not_understood() {
+        let s = Settings::default();
+        for (text, says) in [
+            ("params", "it sets no field. Separate fields with ','"),
+            (
+                "p, tau=30",
+                "the structure is named p, where params is expected",
+            ),
+            (
+                "params, template-size=(int)-16",
+                "template-size=-16 is negative: it must be at least 4 (4 – 64)",
+            ),
+            (
+                "params, coast-frames=1e30",
+                "is too large: it must be at most 100000",
+            ),
+            (
+                "params, coast-frames=1e9",
+                "coast-frames=1000000000 is outside 0 – 100000",
+            ),
+            (
+                "params, tau=x",
+                "update-angle (tau)=x is not a number (0 – 90)",
+            ),
+            (
+                "params, redetect=maybe",
+                "redetect=maybe is not true or false",
+            ),
+            (
+                "params, r1=2, positive-radius=3",
+                "positive-radius (r1) is given twice",
+            ),
+            ("params, particles=5", "particles has a property of its own"),
+        ] {
+            let e = s.with("tracker-params", &structure(text)).unwrap_err();
+            assert!(e.contains(says), "{text}: {e}");
+            assert!(e.starts_with("tracker-params \""), "{text}: {e}");
+        }
+        // NULL goes back to the preset without a word
+        let set = s
+            .with("tracker-params", &structure("params, tau=30"))
+            .unwrap();
+        let none = set
+            .with("tracker-params", &None::<gst::Structure>.to_value())
+            .unwrap();
+        assert_eq!(none.params(), TrackerParams::default());
+        assert_eq!(none.tracker_params.n_fields(), 0);
+    }
+
+    #[test]
+    fn aliases_set_the_field_and_read_back_under_its_name() {
+        let s = Settings::default()
+            .with(
+                "tracker-params",
+                &structure("params, lambda=0.01, r1-fraction=0.3, coast-frames=4"),
+            )
+            .unwrap();
+        let p = s.params();
+        assert_eq!((p.lambda, p.extensions.r1_fraction), (0.01, 0.3));
+        assert_eq!(p.extensions.coast_frames, 4);
+        let back = s.get("tracker-params").get::<gst::Structure>().unwrap();
+        assert_eq!(back.get::<f64>("sparsity").unwrap(), 0.01);
+        assert_eq!(back.get::<f64>("positive-radius-fraction").unwrap(), 0.3);
+        assert_eq!(back.get::<u32>("coast-frames").unwrap(), 4);
+        assert!(!back.has_field("lambda") && !back.has_field("r1-fraction"));
+    }
+
+    #[test]
+    fn a_rule_two_writes_break_waits_for_start_in_either_order() {
+        let particles = 10u32.to_value();
+        let field = structure("params, estimate-top=50, velocity-gain=0.2");
+        let writes = [("particles", &particles), ("tracker-params", &field)];
+        for order in [[0, 1], [1, 0]] {
+            let mut s = Settings::default();
+            for i in order {
+                s = s.with(writes[i].0, writes[i].1).unwrap();
+            }
+            let warnings = s.settle().unwrap();
+            assert_eq!(
+                warnings,
+                [
+                    "tracker-params estimate-top refused: estimate-top=50 must be at most \
+                  particles (10); the preset's estimate-top=0 is used"
+                ]
+            );
+            let p = s.params();
+            assert_eq!((p.particles, p.extensions.estimate_top), (10, 0));
+            assert_eq!(p.extensions.velocity_gain, 0.2);
+            assert!(s.started && s.check().is_ok());
+            // once started, the same write is refused, naming both values
+            let e = s
+                .with("tracker-params", &structure("params, estimate-top=50"))
+                .unwrap_err();
+            assert!(
+                e.ends_with("refused: estimate-top=50 must be at most particles (10)"),
+                "{e}"
+            );
+        }
+        // one write that breaks a rule with the preset's value is refused at once
+        let e = Settings::default()
+            .with("tracker-params", &structure("params, estimate-top=601"))
+            .unwrap_err();
+        assert!(
+            e.ends_with("refused: estimate-top=601 must be at most particles (600)"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_blurb_lists_fields_by_name_never_by_symbol() {
+        let blurb = tracker_params_blurb();
+        let names: Vec<_> = blurb
+            .lines()
+            .filter_map(|l| l.strip_prefix("  ")?.split_once(':'))
+            .map(|(n, _)| n)
+            .collect();
+        let fields: Vec<_> = structure_params().map(|d| d.name).collect();
+        assert_eq!(names, fields);
+        for d in PARAMS.iter().filter(|d| !d.alias.is_empty()) {
+            assert!(!names.contains(&d.alias), "{}", d.alias);
+        }
+        assert!(blurb.contains("  update-angle: ") && blurb.contains("[τ, alias tau]"));
+        assert!(blurb.contains("[alias r1-fraction]"));
+    }
 
     #[test]
     fn init_box_text() {
