@@ -1,11 +1,11 @@
 #!/usr/bin/env bash
-# Regenerates docs/REFERENCE.md's property and tracker-params tables from the element's ParamSpecs
+# Regenerates the reference tables (docs/properties.md, docs/tracker-params.md) from the element's ParamSpecs
 # and the core's parameter declaration (tests/readme_tables.rs checks they are current).
 set -euo pipefail
 case "${1:-}" in
   -h|--help)
     echo "usage: scripts/readme-tables.sh"
-    echo "  rewrites the property and tracker-params tables of docs/REFERENCE.md from the element"
+    echo "  rewrites the generated tables of docs/properties.md and docs/tracker-params.md from the element"
     exit 0 ;;
 esac
 cd "$(dirname "$0")/.."
