@@ -16,7 +16,7 @@ use serde::Serialize;
 struct Line<'a> {
     pts_ns: Option<u64>,
     roi_type: &'a str,
-    track_id: i32,
+    track_id: u64,
     x: u32,
     y: u32,
     w: u32,
@@ -29,7 +29,7 @@ struct Line<'a> {
 struct EventLine {
     event: &'static str,
     frame: u64,
-    track_id: i32,
+    track_id: u64,
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -104,7 +104,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     let line = Line {
                         pts_ns: buf.pts().map(|t| t.nseconds()),
                         roi_type: m.roi_type(),
-                        track_id: m.id(),
+                        track_id: p.get::<u64>("track-id").unwrap_or(0),
                         x,
                         y,
                         w,

@@ -28,7 +28,7 @@ fn run_to_eos(launch: &str) {
     p.set_state(gst::State::Null).unwrap();
 }
 
-/// `SOURCE ! sparsetracker ... ! fakesink` from the clip's first box; the CSV's boxes, each
+/// `SOURCE ! sparsetracker post-messages=true ... ! fakesink` from the clip's first box; the CSV's boxes, each
 /// checked inside the 640x360 frame, and the truth.
 fn track(source: &str, tag: &str) -> (Vec<Option<BBox>>, Vec<Option<BBox>>) {
     gst::init().unwrap();
@@ -38,7 +38,7 @@ fn track(source: &str, tag: &str) -> (Vec<Option<BBox>>, Vec<Option<BBox>>) {
     let csv =
         std::env::temp_dir().join(format!("sparsetrack-clip-{tag}-{}.csv", std::process::id()));
     run_to_eos(&format!(
-        "{source} ! sparsetracker init-box={},{},{},{} particles=300 seed=3 \
+        "{source} ! sparsetracker post-messages=true init-box={},{},{},{} particles=300 seed=3 \
          results-location={} post-messages=false ! fakesink",
         init.x,
         init.y,

@@ -35,13 +35,14 @@ fn property_surface_defaults_and_blurbs() {
     assert_eq!(e.property::<i64>("max-lateness"), 100_000_000);
     assert!(!e.property::<bool>("draw"));
     assert!(!e.property::<bool>("draw-label"));
-    assert!(e.property::<bool>("post-messages"));
+    // per-frame messages are asked for (30 a second would bury everything else)
+    assert!(!e.property::<bool>("post-messages"));
     assert!(!e.property::<bool>("qos"), "qos must default to false");
     assert_eq!(
         e.property::<SparseTrackerState>("state"),
         SparseTrackerState::Idle
     );
-    assert_eq!(e.property::<i32>("track-id"), 0);
+    assert_eq!(e.property::<u64>("track-id"), 0);
     assert_eq!(e.property::<u32>("max-targets"), 1);
     assert_eq!(e.property::<u32>("probation-frames"), 5);
     assert_eq!(e.property::<i64>("lost-timeout"), 5_000_000_000);
@@ -216,7 +217,7 @@ fn meta_and_messages_on_every_frame() {
         r.elem.property::<SparseTrackerState>("state"),
         SparseTrackerState::Tracking
     );
-    assert_eq!(r.elem.property::<i32>("track-id"), 1);
+    assert_eq!(r.elem.property::<u64>("track-id"), 1);
     assert_eq!(notified.load(std::sync::atomic::Ordering::SeqCst), 1);
 
     // post-messages=false keeps only state-change messages
@@ -506,7 +507,7 @@ fn follows_a_moving_target() {
 fn ready_to_playing_twice_restarts_cleanly() {
     init();
     let p = gst::parse::launch(
-        "videotestsrc num-buffers=6 pattern=ball ! video/x-raw,format=I420,width=96,height=72 ! sparsetracker name=t init-box=30,20,24,24 particles=100 ! fakesink",
+        "videotestsrc num-buffers=6 pattern=ball ! video/x-raw,format=I420,width=96,height=72 ! sparsetracker post-messages=true name=t init-box=30,20,24,24 particles=100 ! fakesink",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -705,7 +706,13 @@ fn a_lost_target_is_drawn_dashed_and_the_label_shows_id_and_confidence() {
                 .iter()
                 .rev()
                 .find(|e| e.kind == TrackerEventKind::Lost)
-                .and_then(|e| e.bbox)
+                .and_then(|e| {
+                    assert!(
+                        e.bbox.is_none(),
+                        "a lost event's box is NaN, as its frame's"
+                    );
+                    e.last_bbox
+                })
                 .expect("lost event with the last box");
             let (bx, by, bw) = (b.x.round() as u32, b.y.round() as u32, b.w.round() as u32);
             let edge = row(&img, by);

@@ -34,10 +34,13 @@ fn bad_boxes_warn_and_pass_frames_untouched() {
         ("nonsense", "init-box \"nonsense\" is not a box"),
         ("10,10,50", "init-box \"10,10,50\" is not a box"),
         ("abc", "init-box \"abc\" is not a box"),
-        ("10;10;50;50", "init-box \"10;10;50;50\" is not a box"),
+        (
+            "10;10;50;50",
+            "init-box \"10\" (in \"10;10;50;50\") is not a box",
+        ),
         ("10,10,50,50,5", "init-box \"10,10,50,50,5\" is not a box"),
         ("nan,10,50,50", "init-box \"nan,10,50,50\" is not a box"),
-        ("draw=true", "write an empty box as init-box=\"\""),
+        ("draw=true", "write init-box=none"),
     ] {
         let mut r = rig(VideoFormat::I420, W, H, &[("draw", true.to_value())]);
         r.elem.set_property("init-box", bad);
@@ -134,13 +137,19 @@ fn refusals_on_a_gst_launch_line_are_posted_when_the_element_starts() {
     // parse::launch sets the properties before the element is in a bin with a bus
     let p = gst::parse::launch(
         "videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=64,height=48 \
-         ! sparsetracker tracker-params=\"params, omega=0.05\" init-box= draw=true ! fakesink",
+         ! sparsetracker post-messages=true tracker-params=\"params, omega=0.05\" init-box= draw=true ! fakesink",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
     .unwrap();
     let c = run_pipeline(&p);
-    assert_eq!(c.warnings.len(), 2, "{:?}", c.warnings);
+    // the third: the stream ended with nothing tracked
+    assert_eq!(c.warnings.len(), 3, "{:?}", c.warnings);
+    assert!(
+        c.warnings[2].contains("nothing was tracked"),
+        "{}",
+        c.warnings[2]
+    );
     assert!(
         c.warnings[0].contains("tracker-params \"params, omega=0.05\" refused"),
         "{}",
@@ -266,7 +275,7 @@ fn bad_values_of_the_named_properties_on_a_gst_launch_line_keep_the_defaults() {
         // keeps its default and the pipeline runs
         let line = format!(
             "videotestsrc num-buffers=2 ! video/x-raw,format=GRAY8,width=64,height=48 \
-             ! sparsetracker name=t {name}={bad} ! fakesink"
+             ! sparsetracker post-messages=true name=t {name}={bad} ! fakesink"
         );
         let p = match gst::parse::launch_full(&line, None, gst::ParseFlags::empty()) {
             Ok(p) => p.downcast::<gst::Pipeline>().unwrap(),
@@ -357,14 +366,36 @@ fn extreme_geometry_from_1x1_to_8k_with_boxes_at_every_edge() {
     ] {
         for pad in [0, 24] {
             let c = geometry_case(VideoFormat::I420, w, h, pad, &init);
-            assert!(c.warnings.is_empty(), "{init} pad {pad}: {:?}", c.warnings);
+            // a box partly outside is tracked clamped, with one warning that says so
+            let b: Vec<f32> = init.split(',').map(|v| v.parse().unwrap()).collect();
+            let outside = b[0] < 0.0 || b[1] < 0.0 || b[0] + b[2] > fw || b[1] + b[3] > fh;
+            assert_eq!(
+                c.warnings.len(),
+                usize::from(outside),
+                "{init} pad {pad}: {:?}",
+                c.warnings
+            );
+            if outside {
+                assert!(
+                    c.warnings[0]
+                        .contains("partly outside the 641x481 frame: tracking the part inside"),
+                    "{:?}",
+                    c.warnings
+                );
+            }
             assert!(c.frames.iter().all(|f| f.track_id == 1), "{init}");
         }
     }
     // 8K: one frame at 7680x4320, padded, a box larger than the frame and an 8 px one
     for init in ["-10,-10,8000,5000", "4000,2000,8,8"] {
         let c = geometry_case(VideoFormat::Gray8, 7680, 4320, 64, init);
-        assert!(c.warnings.is_empty(), "8K {init}: {:?}", c.warnings);
+        let outside = init.starts_with('-');
+        assert_eq!(
+            c.warnings.len(),
+            usize::from(outside),
+            "8K {init}: {:?}",
+            c.warnings
+        );
     }
 }
 

@@ -34,7 +34,7 @@ fn targets_resets_and_property_writes_from_four_threads_while_playing() {
     init();
     let p = gst::parse::launch(
         "videotestsrc num-buffers=60 pattern=ball ! video/x-raw,format=NV12,width=96,height=72 \
-         ! sparsetracker name=t particles=60 ! fakesink",
+         ! sparsetracker post-messages=true name=t particles=60 ! fakesink",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -60,7 +60,7 @@ fn targets_resets_and_property_writes_from_four_threads_while_playing() {
                         _ => t.emit_by_name::<()>("reset", &[]),
                     }
                     let _ = t.property::<SparseTrackerState>("state");
-                    let _ = t.property::<i32>("track-id");
+                    let _ = t.property::<u64>("track-id");
                     std::thread::yield_now();
                 }
             })
@@ -85,7 +85,7 @@ fn two_hundred_state_cycles_with_and_without_a_target() {
         };
         let p = gst::parse::launch(&format!(
             "videotestsrc pattern=ball ! video/x-raw,format=I420,width=64,height=48 \
-             ! sparsetracker name=t particles=20 {boxed} ! fakesink"
+             ! sparsetracker post-messages=true name=t particles=20 {boxed} ! fakesink"
         ))
         .unwrap();
         let t = p.downcast_ref::<gst::Bin>().unwrap().by_name("t").unwrap();
@@ -99,7 +99,7 @@ fn two_hundred_state_cycles_with_and_without_a_target() {
                 t.property::<SparseTrackerState>("state"),
                 SparseTrackerState::Idle
             );
-            assert_eq!(t.property::<i32>("track-id"), 0);
+            assert_eq!(t.property::<u64>("track-id"), 0);
         }
         let bus = p.bus().unwrap();
         while let Some(m) = bus.pop() {
@@ -116,8 +116,8 @@ fn two_drawing_trackers_behind_a_tee_draw_on_their_own_copies() {
     init();
     let p = gst::parse::launch(
         "videotestsrc num-buffers=10 pattern=ball ! video/x-raw,format=I420,width=96,height=72 ! tee name=tee \
-         tee. ! queue ! sparsetracker name=a init-box=30,20,24,24 particles=60 draw=true ! appsink name=sa sync=false \
-         tee. ! queue ! sparsetracker name=b init-box=10,10,30,30 particles=60 draw=true draw-label=true ! appsink name=sb sync=false \
+         tee. ! queue ! sparsetracker post-messages=true name=a init-box=30,20,24,24 particles=60 draw=true ! appsink name=sa sync=false \
+         tee. ! queue ! sparsetracker post-messages=true name=b init-box=10,10,30,30 particles=60 draw=true draw-label=true ! appsink name=sb sync=false \
          tee. ! queue ! appsink name=raw sync=false",
     )
     .unwrap()

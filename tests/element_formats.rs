@@ -100,7 +100,7 @@ fn videoconvert_boxes(format: &str, w: u32, h: u32, frames: u32) -> Vec<(f64, f6
         "videotestsrc pattern=ball foreground-color=0xffe8b020 background-color=0xff304090 \
          num-buffers={frames} ! video/x-raw,format=RGB,width={w},height={h} ! videoconvert \
          ! video/x-raw,format={format} \
-         ! sparsetracker init-box={bx},{by},{bs},{bs} particles=100 seed=5 ! fakesink"
+         ! sparsetracker post-messages=true init-box={bx},{by},{bs},{bs} particles=100 seed=5 ! fakesink"
     ))
     .unwrap()
     .downcast::<gst::Pipeline>()

@@ -14,7 +14,7 @@
 
 use gst::prelude::*;
 use gst_video::VideoFormat;
-use gstsparsetrack::sparsetracker::{is_direct, TrackerMessage};
+use gstsparsetrack::sparsetracker::{is_direct, SparseTrackerState, TrackerMessage};
 use gstsparsetrack::tracking::BBox;
 use proptest::prelude::*;
 
@@ -207,7 +207,16 @@ fn check_message(m: &TrackerMessage, w: u32, h: u32) -> Result<(), TestCaseError
         (0.0..=1.0).contains(&m.confidence) || m.bbox.is_none(),
         "{m:?}"
     );
+    // a message that says tracking gives the box it tracks (also on a skipped buffer)
+    prop_assert!(
+        m.state != SparseTrackerState::Tracking || m.bbox.is_some(),
+        "tracking with a NaN box: {m:?}"
+    );
     for t in &m.targets {
+        prop_assert!(
+            t.state != SparseTrackerState::Tracking || t.bbox.is_some(),
+            "target tracking with a NaN box: {t:?}"
+        );
         if let Some(b) = &t.bbox {
             check_box(b, w, h, "target box")?;
             prop_assert!((0.0..=1.0).contains(&t.confidence), "{t:?}");

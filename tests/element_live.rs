@@ -18,7 +18,7 @@ fn the_latency_query_is_answered_on_a_live_pipeline() {
     init();
     let p = gst::parse::launch(
         "videotestsrc is-live=true pattern=ball ! video/x-raw,format=I420,width=96,height=72,framerate=30/1 \
-         ! sparsetracker name=t init-box=30,20,24,24 particles=20 ! fakesink sync=true",
+         ! sparsetracker post-messages=true name=t init-box=30,20,24,24 particles=20 ! fakesink sync=true",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -41,6 +41,7 @@ fn clocked_rig(props: &[(&str, gst::glib::Value)], live: bool) -> Rig {
     init();
     let elem = gst::ElementFactory::make("sparsetracker")
         .property("particles", 60u32)
+        .property("post-messages", true)
         .property("seed", 3u64)
         .build()
         .unwrap();
@@ -119,10 +120,10 @@ fn buffers_too_late_on_a_live_source_pass_untracked_and_tracking_catches_up() {
             None
         ]
     );
-    // a skipped buffer keeps the track: same id, no lost/reacquired, a NaN box
+    // a skipped buffer keeps the track: same id, no lost/reacquired, the last tracked box
     for m in &c.frames[3..5] {
         assert_eq!((m.state, m.track_id), (SparseTrackerState::Tracking, 1));
-        assert!(m.bbox.is_none());
+        assert_eq!(m.bbox, c.frames[2].bbox);
     }
     assert_eq!(
         c.events.iter().map(|e| e.kind).collect::<Vec<_>>(),

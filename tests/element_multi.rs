@@ -178,7 +178,7 @@ fn three_objects_keep_their_ids_and_a_detection_after_a_loss_restores_the_id() {
             "two ids for object {o}"
         );
     }
-    let ids: BTreeSet<i32> = id_of.values().copied().collect();
+    let ids: BTreeSet<u64> = id_of.values().copied().collect();
     assert_eq!(ids, BTreeSet::from([1, 2, 3]), "ids from 1, one per object");
 
     // every ROI we output sits on the object its id was given to; parent = that object's ROI
@@ -187,7 +187,7 @@ fn three_objects_keep_their_ids_and_a_detection_after_a_loss_restores_the_id() {
         for (b, id, parent) in rois {
             let o = *id_of
                 .iter()
-                .find(|(_, v)| **v == *id)
+                .find(|(_, v)| **v == *id as u64)
                 .unwrap_or_else(|| panic!("frame {k}: unknown id {id}"))
                 .0;
             let iou = b.iou(&truth(o, k));
@@ -296,7 +296,7 @@ fn add_and_remove_targets_with_n_targets_and_ids_never_reused() {
     r.push_scene(1);
     assert_eq!(r.elem.property::<u32>("n-targets"), 3);
     let d = drain(&r.bus);
-    let acquired: Vec<i32> = d
+    let acquired: Vec<u64> = d
         .events_of(TrackerEventKind::Acquired)
         .iter()
         .map(|e| e.track_id)

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! Re-detection through the element in a pipeline (`appsrc ! sparsetracker ! appsink`, GRAY8):
+//! Re-detection through the element in a pipeline (`appsrc ! sparsetracker post-messages=true ! appsink`, GRAY8):
 //! a target hidden for 30 frames that reappears 200 px away gives a `sparsetracker-lost`
 //! message, then `sparsetracker-reacquired` within 5 frames of its return, and ROI meta at the
 //! new place; a track held by a look-alike while the target stands 600 px away gives one
@@ -15,7 +15,7 @@ const W: usize = 640;
 const H: usize = 480;
 const SIDE: f32 = 40.0;
 
-/// Pushes `frames` (GRAY8, `w x h`) through `appsrc ! sparsetracker ! appsink` from the box of
+/// Pushes `frames` (GRAY8, `w x h`) through `appsrc ! sparsetracker post-messages=true ! appsink` from the box of
 /// side SIDE at `a`, seed 1; returns the tracker's events and each buffer's ROI.
 #[allow(clippy::type_complexity)]
 fn run(

@@ -44,7 +44,7 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
         assert_eq!(
             *l,
             format!(
-                "{},{},NaN,NaN,NaN,NaN,0.0000,0.0000,idle,,0",
+                "{},{},NaN,NaN,NaN,NaN,NaN,NaN,idle,,0",
                 i + 1,
                 i as u64 * 33_000_000
             )
@@ -68,11 +68,11 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
         assert_eq!(f.len(), 11);
         assert!(f[2].parse::<f64>().unwrap().is_finite());
     }
-    assert!(
-        lines[9].ends_with(",NaN,NaN,NaN,NaN,0.0000,0.0000,tracking,corrupted,1"),
-        "{}",
-        lines[9]
-    );
+    // a skipped buffer's row has the box the track was last tracked at
+    let last: Vec<&str> = lines[8].split(',').collect();
+    let row: Vec<&str> = lines[9].split(',').collect();
+    assert_eq!(row[2..6], last[2..6], "{}", lines[9]);
+    assert!(lines[9].ends_with(",tracking,corrupted,1"), "{}", lines[9]);
     assert!(drain(&r.bus).warnings.is_empty());
 }
 
@@ -128,7 +128,7 @@ fn an_unusable_results_path_gives_one_warning_and_tracking_goes_on() {
         init();
         let p = gst::parse::launch(&format!(
             "videotestsrc num-buffers=20 pattern=ball ! video/x-raw,format=GRAY8,width=96,height=72 \
-             ! sparsetracker init-box=30,20,24,24 particles=60 results-location=\"{path}\" ! fakesink"
+             ! sparsetracker post-messages=true init-box=30,20,24,24 particles=60 results-location=\"{path}\" ! fakesink"
         ))
         .unwrap()
         .downcast::<gst::Pipeline>()

@@ -235,10 +235,10 @@ fn interlaced_frames_are_tracked_on_their_top_field_with_one_warning() {
 }
 
 #[test]
-fn eos_before_any_target_is_no_error() {
+fn eos_before_any_target_warns_once_and_is_no_error() {
     init();
     let p = gst::parse::launch(
-        "videotestsrc num-buffers=5 ! video/x-raw,width=64,height=48 ! sparsetracker ! fakesink",
+        "videotestsrc num-buffers=5 ! video/x-raw,width=64,height=48 ! sparsetracker post-messages=true ! fakesink",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -249,7 +249,31 @@ fn eos_before_any_target_is_no_error() {
         .frames
         .iter()
         .all(|m| m.state == SparseTrackerState::Idle && m.bbox.is_none()));
-    assert!(c.warnings.is_empty());
+    assert!(c.errors.is_empty(), "{:?}", c.errors);
+    assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+    assert!(
+        c.warnings[0].contains("nothing was tracked"),
+        "{:?}",
+        c.warnings
+    );
+}
+
+#[test]
+fn strict_makes_a_run_that_tracked_nothing_an_error() {
+    init();
+    let p = gst::parse::launch(
+        "videotestsrc num-buffers=5 ! video/x-raw,width=64,height=48 ! sparsetracker strict=true ! fakesink",
+    )
+    .unwrap()
+    .downcast::<gst::Pipeline>()
+    .unwrap();
+    let c = run_pipeline_to_end(&p);
+    assert_eq!(c.errors.len(), 1, "{:?}", c.errors);
+    assert!(
+        c.errors[0].contains("nothing was tracked"),
+        "{:?}",
+        c.errors
+    );
 }
 
 #[test]
@@ -273,10 +297,12 @@ fn corrupted_buffers_pass_untracked_and_tracking_resumes() {
     }
     let c = drain(&r.bus);
     assert_eq!(c.errors.len(), 0);
-    // the message of the corrupted buffer says so: skipped, no box, the track unchanged
+    // the message of the corrupted buffer says so: skipped, the track unchanged, where it
+    // was last tracked (never `tracking` with a NaN box)
     let m = &c.frames[2];
     assert_eq!(m.skipped, Some(SkipReason::Corrupted));
-    assert!(m.bbox.is_none());
+    assert_eq!(m.bbox, c.frames[1].bbox);
+    assert!(m.bbox.is_some());
     assert_eq!((m.state, m.track_id), (SparseTrackerState::Tracking, 1));
     assert!(c
         .frames
@@ -581,7 +607,7 @@ fn flushing_seeks_in_a_loop_while_playing() {
     init();
     let p = gst::parse::launch(
         "videotestsrc pattern=ball num-buffers=400 ! video/x-raw,format=I420,width=96,height=72 \
-         ! sparsetracker init-box=30,20,24,24 particles=40 ! fakesink sync=false",
+         ! sparsetracker post-messages=true init-box=30,20,24,24 particles=40 ! fakesink sync=false",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -638,7 +664,7 @@ fn a_segment_seek_ends_with_segment_done() {
     init();
     let p = gst::parse::launch(
         "videotestsrc pattern=ball ! video/x-raw,format=GRAY8,width=96,height=72 \
-         ! sparsetracker init-box=30,20,24,24 particles=40 ! fakesink sync=false",
+         ! sparsetracker post-messages=true init-box=30,20,24,24 particles=40 ! fakesink sync=false",
     )
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -773,7 +799,7 @@ fn truncated_and_garbled_files_through_decodebin_are_the_decoders_problem() {
     let run = |path: &std::path::Path| {
         let p = gst::parse::launch(&format!(
             "filesrc location={} ! decodebin ! videoconvert ! video/x-raw,format=I420 \
-             ! sparsetracker init-box=60,40,40,40 particles=40 ! fakesink",
+             ! sparsetracker post-messages=true init-box=60,40,40,40 particles=40 ! fakesink",
             path.display()
         ))
         .unwrap()
@@ -819,7 +845,7 @@ fn truncated_and_garbled_files_through_decodebin_are_the_decoders_problem() {
     let p = gst::parse::launch(&format!(
         "multifilesrc location={}/%03d.jpg caps=image/jpeg,framerate=30/1 ! decodebin \
          ! videoconvert ! video/x-raw,format=I420 \
-         ! sparsetracker init-box=60,40,40,40 particles=40 ! fakesink",
+         ! sparsetracker post-messages=true init-box=60,40,40,40 particles=40 ! fakesink",
         jpegs.display()
     ))
     .unwrap()

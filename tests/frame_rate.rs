@@ -181,7 +181,7 @@ fn thinned_pipeline_boxes(
     let b = frames::rounded_init(&truth[0].unwrap());
     let launch = format!(
         "multifilesrc location={}/%04d.jpg index=1 caps=image/jpeg,framerate={fps}/1 ! jpegdec \
-         {} ! identity name=thin ! sparsetracker init-box={},{},{},{} seed=1 \
+         {} ! identity name=thin ! sparsetracker post-messages=true init-box={},{},{},{} seed=1 \
          results-location={} post-messages=false {extra} ! fakesink",
         dir.path().display(),
         match thinning {

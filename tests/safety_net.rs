@@ -31,7 +31,7 @@ fn run(fault_frames: &str) -> Run {
     init();
     let p = gst::parse::launch(&format!(
         "videotestsrc pattern=ball num-buffers=30 ! video/x-raw,format=I420,width=160,height=120 \
-         ! sparsetracker name=t init-box=60,40,40,40 particles=80 seed=1 fault-frames={fault_frames} \
+         ! sparsetracker post-messages=true name=t init-box=60,40,40,40 particles=80 seed=1 fault-frames={fault_frames} \
          ! fakesink name=sink signal-handoffs=true"
     ))
     .unwrap()

@@ -18,14 +18,14 @@ use gst_video::subclass::prelude::*;
 use super::analytics::{self, AnalyticsTrack};
 use super::meta::{self, MotRow, ResultsRow, ResultsWriter, RoiOutput};
 use super::overlay::{self, Rect};
-use super::settings::{self, parse_box, Settings};
+use super::settings::{self, parse_boxes, Settings};
 use super::{
     frame, EnumNick, SkipReason, SparseTrackerState, TargetEntry, TargetSource, TrackerEvent,
     TrackerEventKind, TrackerMessage,
 };
 use crate::tracking::build_pool;
 use crate::tracking::targets::{
-    EventKind, FrameTimes, TargetStatus, Targets, TerminateReason, TrackSource,
+    EventKind, FrameTimes, TargetStatus, Targets, TerminateReason, TrackSource, MAX_TARGETS,
 };
 use crate::tracking::{BBox, TrackOutput, TrackState, Tracker, TrackerError, MIN_FRAME_SIDE};
 
@@ -84,7 +84,12 @@ struct Drag {
 /// Requests from application threads, taken by the streaming thread at the next buffer.
 #[derive(Debug, Default)]
 struct PendingRequests {
-    target: Option<Request>,
+    /// New targets, in the order asked; with max-targets=1 the last one wins (the first of
+    /// an `init-box` list).
+    targets: Vec<Request>,
+    /// `add-target` boxes from before the element started, added first when it starts (so
+    /// they get the ids the signal returned).
+    early_adds: Vec<BBox>,
     reset: bool,
     drag: Option<Drag>,
     /// The negotiated frame size, to clamp mouse coordinates to.
@@ -96,7 +101,7 @@ struct PendingRequests {
 #[derive(Debug, Default, Clone, Copy, PartialEq)]
 struct PublishedStatus {
     state: SparseTrackerState,
-    track_id: i32,
+    track_id: u64,
     n_targets: u32,
 }
 
@@ -120,6 +125,9 @@ struct Multi {
     /// What kind of upstream detection started each live track a detection started (an ROI
     /// meta or an object-detection Mtd), for its `acquired` message.
     started_by: HashMap<u64, TargetSource>,
+    /// The boxes of each tentative track, written to the MOT file once it is confirmed, so
+    /// that its rows start on the frame the detection started it.
+    probation: HashMap<u64, Vec<MotRow>>,
 }
 
 impl Multi {
@@ -128,6 +136,7 @@ impl Multi {
         self.sources.clear();
         self.seen.clear();
         self.started_by.clear();
+        self.probation.clear();
     }
 }
 
@@ -171,15 +180,21 @@ struct State {
     /// tracker runs on it, so re-targeting does not start threads.
     pool: Option<(usize, Arc<rayon::ThreadPool>)>,
     status: SparseTrackerState,
-    track_id: i32,
+    track_id: u64,
     parent_id: i32,
-    next_track_id: i32,
+    next_track_id: u64,
     /// Last box reported as tracked, for the flush policy, resizes and drawing while lost.
     last_box: Option<BBox>,
-    /// Re-initialisation asked by the stream itself (resize, flush, recovery).
-    reinit: Option<Request>,
-    /// A request that arrived on a skipped buffer, kept for the first tracked one.
-    deferred: Option<Request>,
+    /// Re-initialisation asked by the stream itself (resize, flush, recovery), or init-box
+    /// again after a flush or a new stream.
+    reinit: Vec<Request>,
+    /// Requests that arrived on a skipped buffer, kept for the first tracked one.
+    deferred: Vec<Request>,
+    /// Whether any target was accepted since the element started (the end of a stream
+    /// with none is worth a warning).
+    tracked_any: bool,
+    /// A buffer could not be read once: later ones are only logged.
+    unreadable_warned: bool,
     /// The report of the last tracked buffer, repeated on GAP buffers (`videorate`'s
     /// duplicates); `None` after a reset or a size change.
     last_report: Option<FrameReport>,
@@ -216,8 +231,10 @@ impl State {
             parent_id: 0,
             next_track_id: 1,
             last_box: None,
-            reinit: None,
-            deferred: None,
+            reinit: Vec::new(),
+            deferred: Vec::new(),
+            tracked_any: false,
+            unreadable_warned: false,
             last_report: None,
             frame: 0,
             last_pts: None,
@@ -244,8 +261,8 @@ impl State {
         self.track_id = 0;
         self.parent_id = 0;
         self.last_box = None;
-        self.reinit = None;
-        self.deferred = None;
+        self.reinit.clear();
+        self.deferred.clear();
         self.last_report = None;
         self.last_picture.clear();
     }
@@ -287,6 +304,7 @@ impl State {
         let mut e = TrackerEvent::new(kind);
         e.frame = self.frame;
         e.track_id = self.track_id;
+        e.state = self.status;
         e.parent_id = self.parent_id;
         e.bbox = self.last_box;
         (e.frame_width, e.frame_height) = self.frame_size();
@@ -332,7 +350,7 @@ struct FrameReport {
     confidence: f32,
     occlusion: f32,
     status: SparseTrackerState,
-    track_id: i32,
+    track_id: u64,
     parent_id: i32,
     skipped: Option<SkipReason>,
     /// The report of the last tracked buffer, carried by one that repeats its picture.
@@ -340,6 +358,8 @@ struct FrameReport {
     /// max-targets > 1: every reported target (the fields above then describe the first
     /// tracked one).
     targets: Option<Vec<TargetOut>>,
+    /// MOT rows of tracks confirmed on this frame, for the frames they were tentative.
+    backfill: Vec<MotRow>,
     /// The tracks as GstAnalytics tracking Mtds (empty on skipped buffers).
     #[cfg(feature = "analytics")]
     analytics: Vec<AnalyticsTrack>,
@@ -359,6 +379,7 @@ impl FrameReport {
             skipped: None,
             repeat: false,
             targets: None,
+            backfill: Vec::new(),
             #[cfg(feature = "analytics")]
             analytics: Vec::new(),
         }
@@ -378,6 +399,7 @@ impl FrameReport {
         #[cfg_attr(not(feature = "analytics"), allow(unused_mut))]
         let mut r = self.clone();
         r.repeat = true;
+        r.backfill.clear();
         #[cfg(feature = "analytics")]
         for t in &mut r.analytics {
             t.upstream_od = None;
@@ -394,7 +416,7 @@ impl FrameReport {
             return Vec::new();
         }
         vec![TargetEntry {
-            id: self.track_id as u64,
+            id: self.track_id,
             state: self.status,
             bbox: self.bbox,
             confidence: self.confidence as f64,
@@ -418,6 +440,23 @@ struct FrameOutcome {
     failed: bool,
     events: Vec<TrackerEvent>,
     warnings: Vec<gst::Message>,
+    /// `strict`: refusals become `fatal` instead of warnings.
+    strict: bool,
+    /// With `strict`, the first refusal: posted as an element error, and the stream stops.
+    fatal: Option<String>,
+}
+
+impl FrameOutcome {
+    fn new(state: &State, settings: &Settings) -> Self {
+        FrameOutcome {
+            report: FrameReport::of(state),
+            failed: false,
+            events: Vec::new(),
+            warnings: Vec::new(),
+            strict: settings.strict,
+            fatal: None,
+        }
+    }
 }
 
 #[derive(Default)]
@@ -431,6 +470,8 @@ pub struct SparseTracker {
     /// Messages that could not be posted yet (no bus: e.g. properties set on a gst-launch
     /// line), posted when the element starts.
     undelivered: Mutex<Vec<gst::Message>>,
+    /// Settings refused before the element started: with `strict`, `start()` fails on them.
+    refused: Mutex<Vec<String>>,
 }
 
 // Requests: what application threads ask for, and the messages that answer them.
@@ -444,19 +485,46 @@ impl SparseTracker {
         e.source = Some(req.source);
         e.reason = Some(reason.to_string());
         out.events.push(e);
-        out.warnings
-            .push(self.warning(gst::LibraryError::Settings, reason));
+        self.refuse(out, gst::LibraryError::Settings, reason);
+    }
+
+    /// A refusal of what the user asked (a box, a setting, the results file): one warning,
+    /// or with `strict` the error that stops the stream after this buffer.
+    fn refuse<T: gst::MessageErrorDomain>(&self, out: &mut FrameOutcome, error: T, text: &str) {
+        if out.strict {
+            gst::error!(CAT, imp = self, "{}", text);
+            if out.fatal.is_none() {
+                out.fatal = Some(text.to_string());
+            }
+        } else {
+            out.warnings.push(self.warning(error, text));
+        }
+    }
+
+    /// Queues new targets for the next buffer; `replace_init_box` drops the boxes an earlier
+    /// `init-box` value queued (a new value replaces the old one).
+    fn request_all(&self, reqs: Vec<Request>, replace_init_box: bool) {
+        for req in &reqs {
+            gst::info!(
+                CAT,
+                imp = self,
+                "target requested from {}: {:?}",
+                req.source.nick(),
+                req.target
+            );
+        }
+        let mut r = self.requests.lock().unwrap();
+        if replace_init_box {
+            r.targets.retain(|q| q.source != TargetSource::InitBox);
+        }
+        r.targets.extend(reqs);
+        // an application asking faster than buffers come keeps the newest ones
+        let excess = r.targets.len().saturating_sub(MAX_TARGETS);
+        r.targets.drain(..excess);
     }
 
     fn request(&self, req: Request) {
-        gst::info!(
-            CAT,
-            imp = self,
-            "target requested from {}: {:?}",
-            req.source.nick(),
-            req.target
-        );
-        self.requests.lock().unwrap().target = Some(req);
+        self.request_all(vec![req], false);
     }
 
     /// Posts `msg`, or keeps it for `start()` when the element has no bus yet.
@@ -480,6 +548,20 @@ impl SparseTracker {
             .build()
     }
 
+    /// A refused property write: a warning; with `strict`, an element error once the element
+    /// runs, and a failed `start()` before (refusals from a launch line come before it).
+    fn refused_setting(&self, strict: bool, text: &str) {
+        let running = self.state.lock().unwrap().is_some();
+        if strict && running {
+            gst::element_imp_error!(self, gst::LibraryError::Settings, ("{}", text));
+            return;
+        }
+        self.post(self.warning(gst::LibraryError::Settings, text));
+        if !running {
+            self.refused.lock().unwrap().push(text.to_string());
+        }
+    }
+
     fn publish(&self, p: PublishedStatus) {
         let old = std::mem::replace(&mut *self.published.lock().unwrap(), p);
         if old.state != p.state {
@@ -490,6 +572,29 @@ impl SparseTracker {
         }
         if old.n_targets != p.n_targets {
             self.obj().notify("n-targets");
+        }
+    }
+
+    /// The end of a stream in which no target was ever accepted: one warning (an error with
+    /// `strict`), since a run that tracked nothing is rarely what was meant.
+    fn end_of_stream(&self) {
+        let nothing = self
+            .state
+            .lock()
+            .unwrap()
+            .as_ref()
+            .is_some_and(|s| !s.tracked_any);
+        if !nothing {
+            return;
+        }
+        let text =
+            "the stream ended and nothing was tracked: no init-box, set-target, add-target, \
+                    mouse selection or upstream region-of-interest meta gave a target that could \
+                    be tracked";
+        if self.settings.lock().unwrap().strict {
+            gst::element_imp_error!(self, gst::StreamError::Failed, ("strict: {}", text));
+        } else {
+            self.post(self.warning(gst::StreamError::Failed, text));
         }
     }
 
@@ -547,14 +652,30 @@ impl SparseTracker {
     }
 }
 
+/// The requests of an `init-box` value, one a box.
+fn init_box_requests(boxes: &[BBox]) -> Vec<Request> {
+    boxes
+        .iter()
+        .map(|b| Request::new(*b, TargetSource::InitBox, 0))
+        .collect()
+}
+
 /// "900,10,50,50"
 fn box_text(b: &BBox) -> String {
     format!("{},{},{},{}", b.x, b.y, b.w, b.h)
 }
 
+/// A box that can be tracked, and the warning to give when it had to be clamped to the frame.
+struct Checked {
+    bbox: BBox,
+    clamped: Option<String>,
+}
+
 /// Why a target cannot be tracked on a `w`×`h` frame, in the user's words; the same checks
-/// for every way of giving a box.
-fn check_target(req: &Request, w: u32, h: u32, min_size: f32) -> Result<BBox, String> {
+/// for every way of giving a box. A box partly outside the frame is tracked clamped, with a
+/// warning: a box meant for another frame size is the usual cause, and it tracks the wrong
+/// patch without a word otherwise.
+fn check_target(req: &Request, w: u32, h: u32, min_size: f32) -> Result<Checked, String> {
     let source = req.source.nick();
     let b = match &req.target {
         Target::Unparsable(reason) => return Err(reason.clone()),
@@ -581,7 +702,15 @@ fn check_target(req: &Request, w: u32, h: u32, min_size: f32) -> Result<BBox, St
             "{source} {text} is smaller than min-size ({min_size} px) inside the {w}x{h} frame"
         ));
     }
-    Ok(b)
+    let outside = b.x < 0.0 || b.y < 0.0 || b.x + b.w > w as f32 || b.y + b.h > h as f32;
+    // the stream's own re-initialisations (resize, flush, recovery) are clamped already
+    let clamped = (outside && !req.continues_track()).then(|| {
+        format!(
+            "{source} {text} lies partly outside the {w}x{h} frame: tracking the part inside, {}",
+            box_text(&c)
+        )
+    });
+    Ok(Checked { bbox: b, clamped })
 }
 
 // Tracking: one buffer through the tracker, under the state lock.
@@ -593,17 +722,12 @@ impl SparseTracker {
         state: &mut State,
         settings: &Settings,
         buf: &gst::BufferRef,
-        pending: Option<Request>,
+        pending: Vec<Request>,
         reset: bool,
         late: bool,
         times: &BufferTimes,
     ) -> Result<FrameOutcome, gst::FlowError> {
-        let mut out = FrameOutcome {
-            report: FrameReport::of(state),
-            failed: false,
-            events: Vec::new(),
-            warnings: Vec::new(),
-        };
+        let mut out = FrameOutcome::new(state, settings);
         let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
         state.frame += 1;
         if reset {
@@ -612,7 +736,13 @@ impl SparseTracker {
         }
         self.follow_resize(state, &info);
 
-        let request = pending.or(state.deferred.take()).or(state.reinit.take());
+        let mut requests = pending;
+        if requests.is_empty() {
+            requests = std::mem::take(&mut state.deferred);
+        }
+        if requests.is_empty() {
+            requests = std::mem::take(&mut state.reinit);
+        }
         // nothing of a skipped buffer (a decoder's concealed frame, a repeated one, or too
         // late on a live source) reaches the tracker; a request that lands on it waits for
         // the next one. A repeat is skipped because tracking it would show the motion model
@@ -627,25 +757,40 @@ impl SparseTracker {
             None
         };
         if let Some(reason) = skipped {
-            self.skip(state, reason, request, &mut out);
+            self.skip(state, reason, requests, &mut out);
             return Ok(out);
         }
 
-        let vframe =
-            gst_video::VideoFrameRef::from_buffer_ref_readable(buf, &info).map_err(|_| {
-                gst::element_imp_error!(
-                    self,
-                    gst::CoreError::Failed,
-                    ("Failed to map a buffer readable")
-                );
-                gst::FlowError::Error
-            })?;
+        // a buffer that does not hold the frame its caps describe (a broken upstream) is
+        // passed on untracked, as a CORRUPTED one, and the stream goes on
+        let Ok(vframe) = gst_video::VideoFrameRef::from_buffer_ref_readable(buf, &info) else {
+            let why = format!(
+                "a buffer of {} bytes does not hold a {}x{} {:?} frame ({} bytes)",
+                buf.size(),
+                info.width(),
+                info.height(),
+                info.format(),
+                info.size()
+            );
+            self.unreadable(state, &why, requests, &mut out);
+            return Ok(out);
+        };
         // taken out of the state for the frame so the rest of the state stays borrowable
         let mut scratch = std::mem::take(&mut state.scratch);
-        let luma = frame::luma_view(&vframe, &mut scratch).map_err(|e| {
-            gst::element_imp_error!(self, gst::CoreError::Failed, ("Cannot read a frame: {}", e));
-            gst::FlowError::Error
-        })?;
+        let luma = match frame::luma_view(&vframe, &mut scratch) {
+            Ok(l) => l,
+            Err(e) => {
+                drop(vframe);
+                state.scratch = scratch;
+                self.unreadable(
+                    state,
+                    &format!("a frame cannot be read: {e}"),
+                    requests,
+                    &mut out,
+                );
+                return Ok(out);
+            }
+        };
         if settings.skip_repeats {
             // a repeat of the picture the last boxes were found in, with a track running and
             // nothing new asked of this buffer: as a GAP buffer. While no track runs, the
@@ -656,14 +801,14 @@ impl SparseTracker {
                 None => state.tracker.is_some(),
             };
             let repeat = running
-                && request.is_none()
+                && requests.is_empty()
                 && state.last_report.is_some()
                 && !buf.flags().contains(gst::BufferFlags::DISCONT)
                 && state.last_picture.repeats(&luma);
             if repeat {
                 drop(vframe);
                 state.scratch = scratch;
-                self.skip(state, SkipReason::Repeat, request, &mut out);
+                self.skip(state, SkipReason::Repeat, requests, &mut out);
                 return Ok(out);
             }
             state.last_picture.keep(&luma);
@@ -678,13 +823,13 @@ impl SparseTracker {
             m.targets.set_frame_interval(k);
         }
         if state.multi.is_some() {
-            self.track_multi(state, settings, buf, &luma, request, times, &mut out);
+            self.track_multi(state, settings, buf, &luma, requests, times, &mut out);
             drop(vframe);
             state.scratch = scratch;
             return Ok(out);
         }
 
-        let request = request.or_else(|| {
+        let request = self.single_request(requests, &mut out).or_else(|| {
             if state.tracker.is_some() {
                 return None;
             }
@@ -741,7 +886,7 @@ impl SparseTracker {
         &self,
         state: &mut State,
         reason: SkipReason,
-        request: Option<Request>,
+        requests: Vec<Request>,
         out: &mut FrameOutcome,
     ) {
         gst::log!(
@@ -751,20 +896,68 @@ impl SparseTracker {
             state.frame,
             reason
         );
-        out.report = match (&state.last_report, &request) {
+        out.report = match &state.last_report {
             // the picture the last boxes were found in, shown again
-            (Some(last), None) if reason.repeats_last() => last.repeated(),
+            Some(last) if requests.is_empty() && reason.repeats_last() => last.repeated(),
             _ => {
                 let mut r = FrameReport::of(state);
                 if let Some(m) = &state.multi {
                     // the tracks stay as they were: their state, nothing tracked
                     r.targets = Some(multi_outs_untracked(m));
+                } else if r.status == SparseTrackerState::Tracking {
+                    // not searched on this buffer: the track is where it was last seen, as
+                    // sure as it was there
+                    r.bbox = state.last_box;
+                    if let Some(last) = &state.last_report {
+                        (r.confidence, r.occlusion) = (last.confidence, last.occlusion);
+                    }
                 }
                 r
             }
         };
-        state.deferred = request;
+        state.deferred = requests;
         out.report.skipped = Some(reason);
+    }
+
+    /// A buffer that cannot be read as its caps say: passed on untracked (`corrupted`), with
+    /// one warning a stream (the rest are logged).
+    fn unreadable(
+        &self,
+        state: &mut State,
+        why: &str,
+        requests: Vec<Request>,
+        out: &mut FrameOutcome,
+    ) {
+        if std::mem::replace(&mut state.unreadable_warned, true) {
+            gst::debug!(CAT, imp = self, "{}", why);
+        } else {
+            out.warnings.push(self.warning(
+                gst::StreamError::Decode,
+                &format!("{why}: passed on untracked (later ones are logged only)"),
+            ));
+        }
+        self.skip(state, SkipReason::Corrupted, requests, out);
+    }
+
+    /// The one request a single-target element takes from those queued: the last one asked,
+    /// or the first box of an `init-box` list (whose other boxes need max-targets > 1).
+    fn single_request(
+        &self,
+        mut requests: Vec<Request>,
+        out: &mut FrameOutcome,
+    ) -> Option<Request> {
+        let all_init_box =
+            requests.len() > 1 && requests.iter().all(|r| r.source == TargetSource::InitBox);
+        if !all_init_box {
+            return requests.pop();
+        }
+        let text = format!(
+            "init-box gives {} boxes but max-targets is 1: only the first is tracked (set max-targets={} to track them all)",
+            requests.len(),
+            requests.len()
+        );
+        self.refuse(out, gst::LibraryError::Settings, &text);
+        requests.into_iter().next()
     }
 
     /// The `frame-interval` for this buffer from the gap to the last tracked buffer's
@@ -802,10 +995,10 @@ impl SparseTracker {
         let (w, h) = (info.width(), info.height());
         if let Some(t) = &state.tracker {
             let (tw, th) = t.frame_size();
-            if (tw, th) != (w as usize, h as usize) && state.reinit.is_none() {
+            if (tw, th) != (w as usize, h as usize) && state.reinit.is_empty() {
                 let b = state.last_box.unwrap_or_else(|| t.bbox());
                 let scaled = b.scaled(w as f32 / tw as f32, h as f32 / th as f32);
-                state.reinit = Some(Request::new(scaled, TargetSource::Resize, state.parent_id));
+                state.reinit = vec![Request::new(scaled, TargetSource::Resize, state.parent_id)];
             }
         }
     }
@@ -835,7 +1028,13 @@ impl SparseTracker {
             }
         };
         let bbox = match check_target(&req, w, h, params.min_box_size) {
-            Ok(b) => b,
+            Ok(c) => {
+                if let Some(text) = &c.clamped {
+                    out.warnings
+                        .push(self.warning(gst::LibraryError::Settings, text));
+                }
+                c.bbox
+            }
             Err(reason) => {
                 refused(state, out, reason);
                 return None;
@@ -978,7 +1177,7 @@ impl SparseTracker {
         match retry {
             Some(bbox) => {
                 state.status = SparseTrackerState::Lost;
-                state.reinit = Some(Request::new(bbox, TargetSource::Recovery, state.parent_id));
+                state.reinit = vec![Request::new(bbox, TargetSource::Recovery, state.parent_id)];
             }
             None => state.go_idle(),
         }
@@ -1060,9 +1259,10 @@ fn target_event(
 ) -> TrackerEvent {
     let mut e = TrackerEvent::new(kind);
     e.frame = frame;
-    e.track_id = id_i32(id);
+    e.track_id = id;
     (e.frame_width, e.frame_height) = (fw, fh);
     if let Some(t) = target {
+        e.state = t.status;
         e.bbox = Some(t.bbox);
         e.confidence = t.confidence as f64;
         e.parent_id = t.parent_id;
@@ -1080,7 +1280,7 @@ impl SparseTracker {
         settings: &Settings,
         buf: &gst::BufferRef,
         luma: &crate::tracking::LumaView<'_>,
-        request: Option<Request>,
+        requests: Vec<Request>,
         times: &BufferTimes,
         out: &mut FrameOutcome,
     ) {
@@ -1089,17 +1289,24 @@ impl SparseTracker {
         let Some(m) = state.multi.as_mut() else {
             return;
         };
-        // set-target, init-box and the mouse add a target (the box is checked as for one)
-        if let Some(req) = request {
+        // set-target, init-box and the mouse add targets (each box checked as for one)
+        for req in requests {
             let min = m.targets.params().min_box_size;
-            let added = check_target(&req, size.0, size.1, min).and_then(|b| {
+            let added = check_target(&req, size.0, size.1, min).and_then(|c| {
                 m.targets
-                    .add_target(b)
-                    .map_err(|e| format!("{} {} refused: {e}", req.source.nick(), box_text(&b)))
+                    .add_target(c.bbox)
+                    .map(|id| (id, c.clamped))
+                    .map_err(|e| {
+                        format!("{} {} refused: {e}", req.source.nick(), box_text(&c.bbox))
+                    })
             });
             match added {
-                Ok(id) => {
+                Ok((id, clamped)) => {
                     m.sources.insert(id, req.source);
+                    if let Some(text) = clamped {
+                        out.warnings
+                            .push(self.warning(gst::LibraryError::Settings, &text));
+                    }
                 }
                 Err(reason) => {
                     let e = target_event(frame, size, TrackerEventKind::InitRejected, 0, None);
@@ -1164,6 +1371,28 @@ impl SparseTracker {
                 } else {
                     TargetSource::ObjectDetection
                 });
+            }
+        }
+        // a tentative track's boxes wait for its confirmation, then go to the MOT file
+        m.probation
+            .retain(|id, _| report.tracks.iter().any(|t| t.id == *id));
+        let mut backfill = Vec::new();
+        for t in &report.tracks {
+            if t.status == TargetStatus::Tentative {
+                m.probation.entry(t.id).or_default().push(MotRow {
+                    frame,
+                    id: t.id,
+                    bbox: t.bbox,
+                    confidence: if t.confidence.is_finite() {
+                        t.confidence
+                    } else {
+                        0.0
+                    },
+                });
+            } else if let Some(rows) = m.probation.remove(&t.id) {
+                if t.status == TargetStatus::Tracking {
+                    backfill.extend(rows);
+                }
             }
         }
         let outs: Vec<TargetOut> = report
@@ -1249,6 +1478,7 @@ impl SparseTracker {
             out.events.push(e);
         }
         self.summarise(state, outs, out);
+        out.report.backfill = backfill;
         #[cfg(feature = "analytics")]
         {
             let class = class_quark(&settings.label);
@@ -1272,7 +1502,7 @@ impl SparseTracker {
             .or_else(|| outs.first())
             .copied();
         state.status = first.map_or(SparseTrackerState::Idle, |t| t.status);
-        state.track_id = first.map_or(0, |t| id_i32(t.id));
+        state.track_id = first.map_or(0, |t| t.id);
         state.parent_id = first.map_or(0, |t| t.parent_id);
         let mut r = FrameReport::of(state);
         if let Some(t) = first {
@@ -1299,7 +1529,10 @@ impl SparseTracker {
         let added = {
             let mut guard = self.state.lock().unwrap();
             match guard.as_mut().map(|s| s.multi.as_mut()) {
-                None => Err("the element is not started".to_string()),
+                None => {
+                    drop(guard);
+                    self.add_before_start(bbox)
+                }
                 Some(None) => Err("max-targets is 1: use set-target".to_string()),
                 Some(Some(m)) => m
                     .targets
@@ -1319,6 +1552,21 @@ impl SparseTracker {
         }
     }
 
+    /// `add-target` before the element starts: kept, and added first when it starts. Ids
+    /// count from 1 in a started element, so the one returned is the one the track gets.
+    fn add_before_start(&self, bbox: BBox) -> Result<u64, String> {
+        let max = self.settings.lock().unwrap().max_targets as usize;
+        if max <= 1 {
+            return Err("max-targets is 1: use set-target (or set max-targets first)".to_string());
+        }
+        let mut r = self.requests.lock().unwrap();
+        if r.early_adds.len() >= max.min(MAX_TARGETS) {
+            return Err(format!("max-targets ({max}) boxes are already waiting"));
+        }
+        r.early_adds.push(bbox);
+        Ok(r.early_adds.len() as u64)
+    }
+
     /// `remove-target`: ends track `id` (terminated with the next frame); with max-targets=1,
     /// removing the current track is a reset. False when there is no such track.
     fn remove_target(&self, id: u64) -> bool {
@@ -1332,12 +1580,12 @@ impl SparseTracker {
                 m.targets.remove_target(id)
             }
             None => {
-                let current = state.tracker.is_some() && id != 0 && id == state.track_id as u64;
+                let current = state.tracker.is_some() && id != 0 && id == state.track_id;
                 drop(guard);
                 if current {
                     let mut r = self.requests.lock().unwrap();
                     r.reset = true;
-                    r.target = None;
+                    r.targets.clear();
                 }
                 current
             }
@@ -1370,7 +1618,13 @@ impl SparseTracker {
             }
             return;
         }
-        if let Some(b) = report.bbox {
+        // a buffer skipped with nothing to repeat was not searched: no ROI, nothing drawn
+        let (bbox, lost_box) = if report.carries_boxes() {
+            (report.bbox, report.lost_box)
+        } else {
+            (None, None)
+        };
+        if let Some(b) = bbox {
             meta::add_roi(
                 buf,
                 &RoiOutput {
@@ -1385,14 +1639,14 @@ impl SparseTracker {
             );
         }
         // idle frames (and every frame without draw) pass untouched: no writable map
-        if !settings.draw || (report.bbox.is_none() && report.lost_box.is_none() && drag.is_none())
-        {
+        if !settings.draw || (bbox.is_none() && lost_box.is_none() && drag.is_none()) {
             return;
         }
         self.draw(buf, info, drag, |vf| {
             let t = overlay::thickness(fw, fh);
-            let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * (t / 2).max(1) - t).max(0));
-            if let Some(b) = report.bbox {
+            let scale = overlay::label_scale(fw, fh);
+            let label_at = |r: &Rect| (r.x0, (r.y0 - 10 * scale - t).max(0));
+            if let Some(b) = bbox {
                 let r = Rect::covering(&b, fw, fh);
                 for c in &report.mask_cells {
                     overlay::fill_rect(vf, Rect::covering(c, fw, fh), &overlay::OCCLUSION);
@@ -1401,15 +1655,15 @@ impl SparseTracker {
                 if settings.draw_label {
                     let (x, y) = label_at(&r);
                     let text = format!("#{} {:.2}", report.track_id, report.confidence);
-                    overlay::text(vf, x, y, (t / 2).max(1), &text, &overlay::BOX);
+                    overlay::text(vf, x, y, scale, &text, &overlay::BOX);
                 }
-            } else if let Some(b) = report.lost_box {
+            } else if let Some(b) = lost_box {
                 let r = Rect::covering(&b, fw, fh);
                 overlay::dashed_outline(vf, r, t, 4 * t, &overlay::LOST);
                 if settings.draw_label {
                     let (x, y) = label_at(&r);
                     let text = format!("#{} lost", report.track_id);
-                    overlay::text(vf, x, y, (t / 2).max(1), &text, &overlay::LOST);
+                    overlay::text(vf, x, y, scale, &text, &overlay::LOST);
                 }
             }
         });
@@ -1435,7 +1689,7 @@ impl SparseTracker {
                 &RoiOutput {
                     label: &settings.label,
                     rect: meta::roi_rect(&t.bbox, fw, fh),
-                    track_id: id_i32(t.id),
+                    track_id: t.id,
                     parent_id: t.parent_id,
                     confidence: t.confidence,
                     occlusion: t.occlusion,
@@ -1448,20 +1702,27 @@ impl SparseTracker {
         }
         self.draw(buf, info, drag, |vf| {
             let t = overlay::thickness(fw, fh);
-            let scale = (t / 2).max(1);
+            let scale = overlay::label_scale(fw, fh);
             for target in targets {
                 let r = Rect::covering(&target.bbox, fw, fh);
                 let colour = overlay::track_colour(target.id);
-                let text = if target.status == SparseTrackerState::Tracking {
+                if target.status == SparseTrackerState::Tracking {
                     overlay::outline(vf, r, t, &colour);
-                    format!("#{} {:.2}", target.id, target.confidence)
                 } else {
                     overlay::dashed_outline(vf, r, t, 4 * t, &colour);
-                    format!("#{} lost", target.id)
-                };
-                if settings.draw_label {
+                }
+            }
+            // labels after every box, so no box is drawn over another track's label
+            if settings.draw_label {
+                for target in targets {
+                    let r = Rect::covering(&target.bbox, fw, fh);
+                    let text = if target.status == SparseTrackerState::Tracking {
+                        format!("#{} {:.2}", target.id, target.confidence)
+                    } else {
+                        format!("#{} lost", target.id)
+                    };
                     let (x, y) = (r.x0, (r.y0 - 10 * scale - t).max(0));
-                    overlay::text(vf, x, y, scale, &text, &colour);
+                    overlay::text(vf, x, y, scale, &text, &overlay::track_colour(target.id));
                 }
             }
         });
@@ -1510,8 +1771,7 @@ impl SparseTracker {
         out: &mut FrameOutcome,
     ) {
         if let Some(text) = state.switch_results(&settings.results_location) {
-            out.warnings
-                .push(self.warning(gst::ResourceError::OpenWrite, &text));
+            self.refuse(out, gst::ResourceError::OpenWrite, &text);
         }
         let Some(w) = state.results.as_mut() else {
             return;
@@ -1521,23 +1781,39 @@ impl SparseTracker {
             // MOT layout: a row per tracked target, none for a frame without one or skipped
             // (a repeated picture has the rows of the last one)
             Some(_) if !r.carries_boxes() => Ok(()),
-            Some(targets) => targets
+            // a track confirmed on this frame first gets the rows of its probation
+            Some(targets) => r
+                .backfill
                 .iter()
-                .filter(|t| t.status == SparseTrackerState::Tracking)
-                .try_for_each(|t| {
-                    w.mot_row(&MotRow {
-                        frame: state.frame,
-                        id: t.id,
-                        bbox: t.bbox,
-                        confidence: t.confidence,
-                    })
+                .try_for_each(|row| w.mot_row(row))
+                .and_then(|()| {
+                    targets
+                        .iter()
+                        .filter(|t| t.status == SparseTrackerState::Tracking)
+                        .try_for_each(|t| {
+                            w.mot_row(&MotRow {
+                                frame: state.frame,
+                                id: t.id,
+                                bbox: t.bbox,
+                                confidence: t.confidence,
+                            })
+                        })
                 }),
             None => w.row(&ResultsRow {
                 frame: state.frame,
                 pts: times.pts,
                 bbox: r.bbox,
-                confidence: r.confidence,
-                occlusion: r.occlusion,
+                // nothing to be confident about while idle
+                confidence: if r.status == SparseTrackerState::Idle {
+                    f32::NAN
+                } else {
+                    r.confidence
+                },
+                occlusion: if r.status == SparseTrackerState::Idle {
+                    f32::NAN
+                } else {
+                    r.occlusion
+                },
                 state: r.status,
                 skipped: r.skipped,
                 track_id: if r.status == SparseTrackerState::Idle {
@@ -1549,10 +1825,11 @@ impl SparseTracker {
         };
         if let Err(e) = written {
             state.results = None;
-            out.warnings.push(self.warning(
+            self.refuse(
+                out,
                 gst::ResourceError::Write,
                 &format!("{e}; no more rows are written"),
-            ));
+            );
         }
     }
 
@@ -1560,25 +1837,49 @@ impl SparseTracker {
         &self,
         out: FrameOutcome,
         settings: &Settings,
+        info: &gst_video::VideoInfo,
         times: &BufferTimes,
         frame: u64,
     ) {
         for w in out.warnings {
             self.post(w);
         }
+        let r = &out.report;
         for mut e in out.events {
             e.timestamp = times.pts;
             e.running_time = times.running_time;
+            e.stream_time = times.stream_time;
+            e.state = match e.kind {
+                TrackerEventKind::Acquired
+                | TrackerEventKind::Reacquired
+                | TrackerEventKind::Relocated => SparseTrackerState::Tracking,
+                TrackerEventKind::Lost => SparseTrackerState::Lost,
+                TrackerEventKind::Reset | TrackerEventKind::Terminated => SparseTrackerState::Idle,
+                // a refusal leaves the target as it was; so do a size change and a failure
+                // (after which the element says what it does next)
+                _ if r.targets.is_some() => e.state,
+                _ => r.status,
+            };
+            if matches!(
+                e.kind,
+                TrackerEventKind::Lost | TrackerEventKind::Terminated
+            ) {
+                // nothing is tracked on this frame (its message has NaN): the last box
+                // tracked goes in the last-* fields
+                e.last_bbox = e.bbox.take();
+            }
             self.post_event(e);
         }
-        let r = &out.report;
         if settings.post_messages {
+            let (frame_width, frame_height) = (info.width(), info.height());
             let m = TrackerMessage {
                 timestamp: times.pts,
                 stream_time: times.stream_time,
                 running_time: times.running_time,
                 duration: times.duration,
                 frame,
+                frame_width,
+                frame_height,
                 track_id: r.track_id,
                 bbox: r.bbox,
                 confidence: r.confidence as f64,
@@ -1634,7 +1935,7 @@ fn single_track_analytics(
         (1.., Some(b)) if r.status != SparseTrackerState::Idle => b,
         _ => return Vec::new(),
     };
-    let id = r.track_id as u64;
+    let id = r.track_id;
     let (first_seen, last_seen) = state.track_times.update(id, times.running_time, tracked);
     vec![AnalyticsTrack {
         id,
@@ -1721,7 +2022,7 @@ impl ObjectImpl for SparseTracker {
                         gst::info!(CAT, imp = imp, "reset requested");
                         let mut r = imp.requests.lock().unwrap();
                         r.reset = true;
-                        r.target = None;
+                        r.targets.clear();
                         None
                     })
                     .build(),
@@ -1744,29 +2045,47 @@ impl ObjectImpl for SparseTracker {
                 .expect("type checked upstream")
                 .unwrap_or_default();
             // a box that is not one is refused at the next buffer, like every refused box
-            match parse_box(&text) {
-                Ok(b) => {
-                    gst::info!(CAT, imp = self, "init-box -> {:?}", b);
-                    self.settings.lock().unwrap().init_box = b;
-                    if let Some(bbox) = b {
-                        self.request(Request::new(bbox, TargetSource::InitBox, 0));
-                    }
+            let reqs = match parse_boxes(&text) {
+                Ok(boxes) => {
+                    gst::info!(CAT, imp = self, "init-box -> {:?}", boxes);
+                    self.settings.lock().unwrap().init_box = boxes.clone();
+                    init_box_requests(&boxes)
                 }
-                Err(reason) => self.request(Request {
+                Err(reason) => vec![Request {
                     target: Target::Unparsable(reason),
                     source: TargetSource::InitBox,
                     parent_id: 0,
-                }),
-            }
+                }],
+            };
+            self.request_all(reqs, true);
             return;
         }
         let checked = {
             let mut s = self.settings.lock().unwrap();
-            s.with(name, value).map(|new| *s = new)
+            s.with(name, value).map(|new| {
+                *s = new;
+                s.strict
+            })
         };
         match checked {
-            Ok(()) => gst::info!(CAT, imp = self, "{} -> {:?}", name, value),
-            Err(reason) => self.post(self.warning(gst::LibraryError::Settings, &reason)),
+            Ok(strict) => {
+                gst::info!(CAT, imp = self, "{} -> {:?}", name, value);
+                if name == "max-targets" {
+                    let n = value.get::<u32>().expect("type checked upstream");
+                    if n as usize > MAX_TARGETS {
+                        self.refused_setting(
+                            strict,
+                            &format!(
+                                "max-targets={n} is more than the {MAX_TARGETS} targets the element tracks at once: at most {MAX_TARGETS} are tracked"
+                            ),
+                        );
+                    }
+                }
+            }
+            Err(reason) => {
+                let strict = self.settings.lock().unwrap().strict;
+                self.refused_setting(strict, &reason);
+            }
         }
     }
 
@@ -1775,7 +2094,9 @@ impl ObjectImpl for SparseTracker {
             "state" => self.published.lock().unwrap().state.to_value(),
             "track-id" => self.published.lock().unwrap().track_id.to_value(),
             "n-targets" => self.published.lock().unwrap().n_targets.to_value(),
-            "init-box" => settings::format_box(&self.settings.lock().unwrap().init_box).to_value(),
+            "init-box" => {
+                settings::format_boxes(&self.settings.lock().unwrap().init_box).to_value()
+            }
             name => self.settings.lock().unwrap().get(name),
         }
     }
@@ -1789,8 +2110,9 @@ impl ElementImpl for SparseTracker {
             gst::subclass::ElementMetadata::new(
                 "Sparse-representation tracker",
                 "Filter/Analyzer/Video",
-                "Follows one target with sparse coding over positive and negative templates, \
-                 attaching region-of-interest meta and posting messages",
+                "Follows one or several targets through video (UAV, visible or infrared) with \
+                 sparse coding over positive and negative templates, attaching \
+                 region-of-interest meta, writing CSV/MOT results and posting messages",
                 "sparsetrack developers",
             )
         });
@@ -1831,6 +2153,13 @@ impl BaseTransformImpl for SparseTracker {
             let _ = self.obj().post_message(m);
         }
         let settings = self.settings.lock().unwrap().clone();
+        let refused = std::mem::take(&mut *self.refused.lock().unwrap());
+        if settings.strict && !refused.is_empty() {
+            return Err(gst::error_msg!(
+                gst::LibraryError::Settings,
+                ("strict: refused settings: {}", refused.join("; "))
+            ));
+        }
         settings.check().map_err(|why| {
             gst::error_msg!(
                 gst::LibraryError::Settings,
@@ -1838,28 +2167,62 @@ impl BaseTransformImpl for SparseTracker {
             )
         })?;
         let mut state = State::new();
-        // the one pool of the element (issue 10): built here, shared by every tracker
+        // the one pool of the element: built here, shared by every tracker
         let params = settings.params();
         let pool = state.pool_for(params.threads);
+        let early_adds = std::mem::take(&mut self.requests.lock().unwrap().early_adds);
+        let mut add_refusals = Vec::new();
         if settings.max_targets > 1 {
-            let targets =
+            let mut targets =
                 Targets::with_pool(params, settings.targets_config(), pool).map_err(|why| {
                     gst::error_msg!(
                         gst::LibraryError::Settings,
                         ("Invalid tracker settings: {}", why)
                     )
                 })?;
+            let mut sources = HashMap::new();
+            // add-target before start: first, so they get the ids the signal returned
+            for b in early_adds {
+                match targets.add_target(b) {
+                    Ok(id) => {
+                        sources.insert(id, TargetSource::AddTarget);
+                    }
+                    Err(e) => add_refusals.push(format!(
+                        "add-target {} (before start) refused: {e}",
+                        box_text(&b)
+                    )),
+                }
+            }
             state.multi = Some(Multi {
                 targets,
-                sources: HashMap::new(),
+                sources,
                 seen: HashMap::new(),
                 started_by: HashMap::new(),
+                probation: HashMap::new(),
             });
+        } else {
+            add_refusals.extend(early_adds.iter().map(|b| {
+                format!(
+                    "add-target {} (before start) refused: max-targets is 1: use set-target",
+                    box_text(b)
+                )
+            }));
         }
         let results_error = state.switch_results(&settings.results_location);
+        if settings.strict {
+            if let Some(text) = add_refusals.first().or(results_error.as_ref()) {
+                return Err(gst::error_msg!(
+                    gst::ResourceError::Settings,
+                    ("strict: {}", text)
+                ));
+            }
+        }
         *self.state.lock().unwrap() = Some(state);
         if let Some(text) = results_error {
             self.post(self.warning(gst::ResourceError::OpenWrite, &text));
+        }
+        for text in add_refusals {
+            self.post(self.warning(gst::LibraryError::Settings, &text));
         }
         {
             // a set-target (or a refused init-box) from before start is kept; otherwise
@@ -1867,10 +2230,8 @@ impl BaseTransformImpl for SparseTracker {
             let mut r = self.requests.lock().unwrap();
             r.reset = false;
             r.drag = None;
-            if r.target.is_none() {
-                r.target = settings
-                    .init_box
-                    .map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
+            if r.targets.is_empty() {
+                r.targets = init_box_requests(&settings.init_box);
             }
         }
         self.publish(PublishedStatus::default());
@@ -1879,6 +2240,7 @@ impl BaseTransformImpl for SparseTracker {
     }
 
     fn stop(&self) -> Result<(), gst::ErrorMessage> {
+        self.refused.lock().unwrap().clear();
         // rows are flushed as they are written: dropping the state closes the CSV
         self.state.lock().unwrap().take();
         self.publish(PublishedStatus::default());
@@ -1899,7 +2261,7 @@ impl BaseTransformImpl for SparseTracker {
                 }
             }
             gst::EventView::FlushStop(_) => {
-                let init_box = self.settings.lock().unwrap().init_box;
+                let init_box = self.settings.lock().unwrap().init_box.clone();
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
                     // policy: re-initialise from the last reported box (same track id), or from
                     // init-box when there is none; no motion prior crosses the flush
@@ -1910,32 +2272,31 @@ impl BaseTransformImpl for SparseTracker {
                             m.targets.reinitialise(1.0, 1.0);
                         }
                     }
-                    state.reinit = match (state.last_box, init_box) {
-                        _ if multi_tracks == Some(true) => None,
-                        (Some(bbox), _) if state.tracker.is_some() => {
-                            Some(Request::new(bbox, TargetSource::Flush, state.parent_id))
+                    state.reinit = match state.last_box {
+                        _ if multi_tracks == Some(true) => Vec::new(),
+                        Some(bbox) if state.tracker.is_some() => {
+                            vec![Request::new(bbox, TargetSource::Flush, state.parent_id)]
                         }
-                        (_, Some(bbox)) => Some(Request::new(bbox, TargetSource::InitBox, 0)),
-                        _ => None,
+                        _ => init_box_requests(&init_box),
                     };
                     gst::info!(CAT, imp = self, "flush: re-init request {:?}", state.reinit);
                 }
             }
             gst::EventView::StreamStart(ss) => {
                 let id = ss.stream_id().to_string();
-                let init_box = self.settings.lock().unwrap().init_box;
+                let init_box = self.settings.lock().unwrap().init_box.clone();
                 if let Some(state) = self.state.lock().unwrap().as_mut() {
                     if state.stream_id.as_deref().is_some_and(|old| old != id) {
                         gst::info!(CAT, imp = self, "new stream {}: reset", id);
                         reset = Some(state.event(TrackerEventKind::Reset));
                         state.go_idle();
-                        state.reinit =
-                            init_box.map(|bbox| Request::new(bbox, TargetSource::InitBox, 0));
+                        state.reinit = init_box_requests(&init_box);
                         state.upstream = Upstream::Unknown;
                     }
                     state.stream_id = Some(id);
                 }
             }
+            gst::EventView::Eos(_) => self.end_of_stream(),
             _ => (),
         }
         if let Some(e) = reset {
@@ -1973,7 +2334,11 @@ impl BaseTransformImpl for SparseTracker {
         let settings = self.settings.lock().unwrap().clone();
         let (pending, reset, drag) = {
             let mut r = self.requests.lock().unwrap();
-            (r.target.take(), std::mem::take(&mut r.reset), r.drag)
+            (
+                std::mem::take(&mut r.targets),
+                std::mem::take(&mut r.reset),
+                r.drag,
+            )
         };
         let times = self.buffer_times(buf);
         let known = self.state.lock().unwrap().as_ref().map(|s| s.upstream);
@@ -2000,12 +2365,21 @@ impl BaseTransformImpl for SparseTracker {
             if outcome.report.skipped.is_none() {
                 state.last_report = Some(outcome.report.clone());
             }
+            state.tracked_any |= outcome
+                .events
+                .iter()
+                .any(|e| e.kind == TrackerEventKind::Acquired);
             self.write_results(state, &settings, &times, &mut outcome);
             let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
             (outcome, info, state.frame)
         };
         self.annotate(buf, &info, &settings, &outcome.report, drag);
-        self.post_outcome(outcome, &settings, &times, frame);
+        let fatal = outcome.fatal.clone();
+        self.post_outcome(outcome, &settings, &info, &times, frame);
+        if let Some(text) = fatal {
+            gst::element_imp_error!(self, gst::LibraryError::Settings, ("strict: {}", text));
+            return Err(gst::FlowError::Error);
+        }
         Ok(gst::FlowSuccess::Ok)
     }
 }
@@ -2055,7 +2429,7 @@ impl VideoFilterImpl for SparseTracker {
                 }
                 if let Some(t) = &state.tracker {
                     let b = state.last_box.unwrap_or_else(|| t.bbox());
-                    state.reinit = Some(Request::new(b, TargetSource::Resize, state.parent_id));
+                    state.reinit = vec![Request::new(b, TargetSource::Resize, state.parent_id)];
                 }
                 state.info = Some(in_info.clone());
                 let mut e = state.event(TrackerEventKind::Resized);

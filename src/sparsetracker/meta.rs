@@ -27,7 +27,7 @@ pub fn roi_rect(b: &BBox, width: u32, height: u32) -> (u32, u32, u32, u32) {
 pub struct RoiOutput<'a> {
     pub label: &'a str,
     pub rect: (u32, u32, u32, u32),
-    pub track_id: i32,
+    pub track_id: u64,
     pub parent_id: i32,
     pub confidence: f32,
     pub occlusion: f32,
@@ -36,7 +36,8 @@ pub struct RoiOutput<'a> {
 
 pub fn add_roi(buffer: &mut gst::BufferRef, out: &RoiOutput<'_>) {
     let mut meta = VideoRegionOfInterestMeta::add(buffer, out.label, out.rect);
-    meta.set_id(out.track_id);
+    // the meta's id is a gint: ids past i32::MAX saturate there (the params carry the id)
+    meta.set_id(i32::try_from(out.track_id).unwrap_or(i32::MAX));
     meta.set_parent_id(out.parent_id);
     meta.add_param(
         gst::Structure::builder(MESSAGE_NAME)
@@ -115,7 +116,7 @@ pub struct ResultsRow {
     pub state: SparseTrackerState,
     pub skipped: Option<SkipReason>,
     /// 0 while idle.
-    pub track_id: i32,
+    pub track_id: u64,
 }
 
 /// One MOT Challenge row (`max-targets` > 1): a tracked target on a frame.

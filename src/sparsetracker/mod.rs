@@ -283,7 +283,11 @@ pub struct TrackerMessage {
     /// Buffer number since the element started, from 1.
     pub frame: u64,
     /// 0 while idle.
-    pub track_id: i32,
+    pub track_id: u64,
+    /// Frame width, pixels.
+    pub frame_width: u32,
+    /// Frame height, pixels.
+    pub frame_height: u32,
     /// `None` (NaN fields) while not tracking.
     pub bbox: Option<BBox>,
     /// The tracker's confidence in [0, 1].
@@ -364,6 +368,8 @@ impl From<TrackerMessage> for gst::Structure {
             .field("duration", m.duration)
             .field("frame", m.frame)
             .field("track-id", m.track_id)
+            .field("frame-width", m.frame_width)
+            .field("frame-height", m.frame_height)
             .field("x", x)
             .field("y", y)
             .field("width", w)
@@ -407,6 +413,12 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
             track_id: s
                 .get("track-id")
                 .map_err(|e| glib::bool_error!("field track-id: {e}"))?,
+            frame_width: s
+                .get("frame-width")
+                .map_err(|e| glib::bool_error!("field frame-width: {e}"))?,
+            frame_height: s
+                .get("frame-height")
+                .map_err(|e| glib::bool_error!("field frame-height: {e}"))?,
             bbox: box_from_structure(s)?,
             confidence: s
                 .get("confidence")
@@ -608,12 +620,19 @@ pub struct TrackerEvent {
     pub timestamp: Option<gst::ClockTime>,
     /// The same in running time.
     pub running_time: Option<gst::ClockTime>,
+    /// The same in stream time.
+    pub stream_time: Option<gst::ClockTime>,
     /// Buffer number since the element started, from 1.
     pub frame: u64,
-    /// The track's id (saturating at 2^31 - 1; the targets list carries the full id).
-    pub track_id: i32,
-    /// The new or last box; for init-rejected the refused box (as given, unclamped).
+    /// The track's id (0: none, e.g. a refused box).
+    pub track_id: u64,
+    /// The target's state after the event.
+    pub state: SparseTrackerState,
+    /// The new box; NaN for `lost` (as that frame's message; the last tracked box is
+    /// `last_bbox`) and `terminated`; for init-rejected the refused box (as given, unclamped).
     pub bbox: Option<BBox>,
+    /// lost and terminated: where the target was last tracked.
+    pub last_bbox: Option<BBox>,
     /// The tracker's confidence, NaN where there is none.
     pub confidence: f64,
     /// Frame width, pixels.
@@ -637,9 +656,12 @@ impl TrackerEvent {
             kind,
             timestamp: None,
             running_time: None,
+            stream_time: None,
             frame: 0,
             track_id: 0,
+            state: SparseTrackerState::Idle,
             bbox: None,
+            last_bbox: None,
             confidence: f64::NAN,
             frame_width: 0,
             frame_height: 0,
@@ -656,9 +678,11 @@ impl From<TrackerEvent> for gst::Structure {
         let [x, y, w, h] = box_fields(e.bbox);
         let mut b = gst::Structure::builder(e.kind.structure_name())
             .field("timestamp", e.timestamp)
+            .field("stream-time", e.stream_time)
             .field("running-time", e.running_time)
             .field("frame", e.frame)
             .field("track-id", e.track_id)
+            .field("state", e.state.nick())
             .field("x", x)
             .field("y", y)
             .field("width", w)
@@ -667,6 +691,14 @@ impl From<TrackerEvent> for gst::Structure {
             .field("frame-width", e.frame_width)
             .field("frame-height", e.frame_height)
             .field("parent-id", e.parent_id);
+        if let Some(l) = e.last_bbox {
+            let [x, y, w, h] = box_fields(Some(l));
+            b = b
+                .field("last-x", x)
+                .field("last-y", y)
+                .field("last-width", w)
+                .field("last-height", h);
+        }
         if let Some(src) = e.source {
             b = b.field("source", src.nick());
         }
@@ -705,9 +737,20 @@ impl TryFrom<&gst::StructureRef> for TrackerEvent {
             kind,
             timestamp: time_field(s, "timestamp")?,
             running_time: time_field(s, "running-time")?,
+            stream_time: time_field(s, "stream-time")?,
             frame: s.get("frame").map_err(|_| req("frame"))?,
             track_id: s.get("track-id").map_err(|_| req("track-id"))?,
+            state: SparseTrackerState::from_nick(s.get::<&str>("state").map_err(|_| req("state"))?)
+                .ok_or_else(|| req("state"))?,
             bbox: box_from_structure(s)?,
+            last_bbox: match s.get_optional::<f64>("last-x") {
+                Ok(Some(x)) => {
+                    let get = |f: &str| s.get::<f64>(f).map_err(|_| req(f));
+                    let (y, w, h) = (get("last-y")?, get("last-width")?, get("last-height")?);
+                    Some(BBox::new(x as f32, y as f32, w as f32, h as f32))
+                }
+                _ => None,
+            },
             confidence: s.get("confidence").map_err(|_| req("confidence"))?,
             frame_width: s.get("frame-width").map_err(|_| req("frame-width"))?,
             frame_height: s.get("frame-height").map_err(|_| req("frame-height"))?,
@@ -746,6 +789,8 @@ mod tests {
             running_time: None,
             duration: Some(gst::ClockTime::from_mseconds(33)),
             frame: 2,
+            frame_width: 64,
+            frame_height: 48,
             track_id: 1,
             bbox: Some(BBox::new(1.5, 2.0, 30.0, 20.0)),
             confidence: 0.8,
@@ -778,6 +823,8 @@ mod tests {
             running_time: None,
             duration: None,
             frame: 1,
+            frame_width: 64,
+            frame_height: 48,
             track_id: 0,
             bbox: None,
             confidence: 0.0,
@@ -802,6 +849,12 @@ mod tests {
             e.frame_height = 48;
             e.confidence = 0.5;
             e.bbox = Some(BBox::new(1.0, 2.0, 3.0, 4.0));
+            e.state = SparseTrackerState::Lost;
+            e.stream_time = Some(gst::ClockTime::from_mseconds(5));
+            if kind == TrackerEventKind::Lost {
+                e.bbox = None;
+                e.last_bbox = Some(BBox::new(1.0, 2.0, 3.0, 4.0));
+            }
             if kind == TrackerEventKind::InitRejected {
                 e.source = Some(TargetSource::SetTarget);
                 e.reason = Some("box outside".into());

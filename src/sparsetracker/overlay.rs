@@ -439,6 +439,12 @@ pub fn thickness(width: u32, height: u32) -> i64 {
     (width.max(height) as i64 / 400).max(2)
 }
 
+/// The glyph scale of labels (8 px glyphs times this): 16 px at 720p, 24 px at 1080p, so a
+/// label reads at the size the video is watched at.
+pub fn label_scale(width: u32, height: u32) -> i64 {
+    (width.min(height) as i64 / 360).max(1)
+}
+
 /// The tracked box; with `occlusion` a red gauge along the inside of the top edge whose
 /// length is the occluded fraction of the target template.
 pub fn draw_target(frame: &mut Surface, r: Rect, occlusion: Option<f32>) {

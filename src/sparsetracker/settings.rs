@@ -23,7 +23,8 @@ static DEFAULTS: LazyLock<TrackerParams> = LazyLock::new(TrackerParams::default)
 const DEFAULT_DRAW: bool = false;
 const DEFAULT_DRAW_MASK: bool = false;
 const DEFAULT_DRAW_LABEL: bool = false;
-const DEFAULT_POST_MESSAGES: bool = true;
+const DEFAULT_POST_MESSAGES: bool = false;
+const DEFAULT_STRICT: bool = false;
 const DEFAULT_SKIP_REPEATS: bool = true;
 const DEFAULT_LABEL: &str = "object";
 const DEFAULT_SEED_ROI_TYPE: &str = "";
@@ -66,7 +67,8 @@ pub(super) fn structure_params() -> impl Iterator<Item = &'static ParamDecl> {
 
 #[derive(Debug, Clone)]
 pub(super) struct Settings {
-    pub(super) init_box: Option<BBox>,
+    /// `init-box`: one box, or several (`;`) with max-targets > 1.
+    pub(super) init_box: Vec<BBox>,
     pub(super) preset: SparseTrackerPreset,
     /// Named parameter properties the user set (they win over the preset whatever the order).
     named: BTreeMap<&'static str, ParamValue>,
@@ -78,6 +80,9 @@ pub(super) struct Settings {
     pub(super) draw_label: bool,
     pub(super) results_location: Option<String>,
     pub(super) post_messages: bool,
+    /// `strict`: what would be a warning (a refused box, setting or results file, a stream
+    /// that ends with nothing tracked) is an element error.
+    pub(super) strict: bool,
     pub(super) label: String,
     pub(super) seed_roi_type: String,
     /// `max-lateness`; `None` = track every buffer however late.
@@ -102,7 +107,7 @@ pub(super) struct Settings {
 impl Default for Settings {
     fn default() -> Self {
         Settings {
-            init_box: None,
+            init_box: Vec::new(),
             preset: Preset::default().into(),
             named: BTreeMap::new(),
             tracker_params: gst::Structure::new_empty(TRACKER_PARAMS_NAME),
@@ -112,6 +117,7 @@ impl Default for Settings {
             draw_label: DEFAULT_DRAW_LABEL,
             results_location: None,
             post_messages: DEFAULT_POST_MESSAGES,
+            strict: DEFAULT_STRICT,
             label: DEFAULT_LABEL.to_string(),
             seed_roi_type: DEFAULT_SEED_ROI_TYPE.to_string(),
             max_lateness: Some(gst::ClockTime::from_nseconds(
@@ -178,7 +184,7 @@ impl Settings {
     /// restarted where it was last tracked after a flush, as the single target always was.
     pub(super) fn targets_config(&self) -> TargetsConfig {
         TargetsConfig {
-            max_targets: self.max_targets as usize,
+            max_targets: (self.max_targets as usize).min(MAX_TARGETS),
             probation_frames: self.probation_frames,
             lost_timeout: self.lost_timeout,
             min_confidence: self.min_detection_confidence as f32,
@@ -237,6 +243,7 @@ impl Settings {
             "draw-label" => s.draw_label = boolean(),
             "results-location" => s.results_location = string().filter(|p| !p.is_empty()),
             "post-messages" => s.post_messages = boolean(),
+            "strict" => s.strict = boolean(),
             "label" => s.label = string().unwrap_or_default(),
             "seed-roi-type" => s.seed_roi_type = string().unwrap_or_default(),
             "max-lateness" => {
@@ -244,7 +251,18 @@ impl Settings {
                 s.max_lateness = u64::try_from(ns).ok().map(gst::ClockTime::from_nseconds);
             }
             "skip-repeats" => s.skip_repeats = boolean(),
-            "max-targets" => s.max_targets = value.get().expect("type checked upstream"),
+            "max-targets" => {
+                // the spec's range is wide so that a count out of range reaches this check
+                // (GLib would drop it with a bare warning and leave single-target mode on)
+                let n: u32 = value.get().expect("type checked upstream");
+                if n == 0 {
+                    return Err(format!(
+                        "max-targets=0 refused: at least 1 (1 = one target, more = several); kept {}",
+                        s.max_targets
+                    ));
+                }
+                s.max_targets = n;
+            }
             "probation-frames" => s.probation_frames = value.get().expect("type checked upstream"),
             "lost-timeout" => {
                 let ns = value.get::<i64>().expect("type checked upstream");
@@ -294,6 +312,7 @@ impl Settings {
             "draw-label" => s.draw_label.to_value(),
             "results-location" => s.results_location.to_value(),
             "post-messages" => s.post_messages.to_value(),
+            "strict" => s.strict.to_value(),
             "label" => s.label.to_value(),
             "seed-roi-type" => s.seed_roi_type.to_value(),
             "max-lateness" => s
@@ -508,7 +527,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
     let mut v = vec![
         glib::ParamSpecString::builder("init-box")
             .nick("Initial box")
-            .blurb("Target box \"x,y,w,h\" in frame pixels (top-left origin, fractions allowed); setting it while PLAYING re-targets on the next frame; empty = none")
+            .blurb("Target box \"x,y,w,h\" in frame pixels (top-left origin, fractions allowed); with max-targets > 1 several boxes separated by ';' (\"x,y,w,h;x,y,w,h\"), each a track from the first frame; a box partly outside the frame is clamped, with a warning; setting it while PLAYING re-targets on the next frame; leave it unset (or \"none\") for no box")
             .mutable_playing()
             .build(),
         glib::ParamSpecString::builder("seed-roi-type")
@@ -568,6 +587,12 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .default_value(DEFAULT_POST_MESSAGES)
             .mutable_playing()
             .build(),
+        glib::ParamSpecBoolean::builder("strict")
+            .nick("Strict")
+            .blurb("For batch jobs: an unusable box, setting or results file, or a stream that ends with nothing tracked, is an element error (the pipeline stops, gst-launch exits non-zero) instead of a warning")
+            .default_value(DEFAULT_STRICT)
+            .mutable_playing()
+            .build(),
         glib::ParamSpecInt64::builder("max-lateness")
             .nick("Maximum lateness")
             .blurb("On a live source, pass on untracked any buffer that reaches the tracker more than this many nanoseconds late, so the tracker catches up instead of falling behind; -1 = track every buffer")
@@ -583,9 +608,9 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecUInt::builder("max-targets")
             .nick("Maximum targets")
-            .blurb("Most targets tracked at once (tentative, tracking and lost), each by its own tracker; above 1, upstream region-of-interest metas are detections that start and correct tracks on every frame, and add-target/remove-target manage targets (applies when the element starts); 1 = one target, seeded from an ROI only while idle")
-            .minimum(1)
-            .maximum(MAX_TARGETS as u32)
+            .blurb("Most targets tracked at once (tentative, tracking and lost), each by its own tracker; above 1, upstream region-of-interest metas are detections that start and correct tracks on every frame, and add-target/remove-target manage targets (applies when the element starts); 1 = one target, seeded from an ROI only while idle; at most 1024 (more is clamped to 1024, with a warning; 0 is refused)")
+            .minimum(0)
+            .maximum(u32::MAX)
             .default_value(DEFAULT_MAX_TARGETS)
             .mutable_ready()
             .build(),
@@ -623,11 +648,9 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .blurb("What the tracker is doing (notified on change)")
             .read_only()
             .build(),
-        glib::ParamSpecInt::builder("track-id")
+        glib::ParamSpecUInt64::builder("track-id")
             .nick("Track id")
             .blurb("Id of the current track, counted from 1 since the element started; 0 = none (notified on change)")
-            .minimum(0)
-            .maximum(i32::MAX)
             .default_value(0)
             .read_only()
             .build(),
@@ -656,35 +679,51 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
     v
 }
 
-/// Why `init-box` text is not a box. Empty text means "no box" and is not an error.
-pub(super) fn parse_box(s: &str) -> Result<Option<BBox>, String> {
-    let s = s.trim();
-    if s.is_empty() {
-        return Ok(None);
+/// The boxes of `init-box` text ("x,y,w,h", or several separated by `;`), or why it is not
+/// one. Empty text and `none` mean "no box" and are not errors.
+pub(super) fn parse_boxes(s: &str) -> Result<Vec<BBox>, String> {
+    let all = s.trim();
+    if all.is_empty() || all.eq_ignore_ascii_case("none") {
+        return Ok(Vec::new());
     }
+    all.split(';')
+        .map(str::trim)
+        .filter(|t| !t.is_empty())
+        .map(|t| parse_one(t, all))
+        .collect()
+}
+
+fn parse_one(s: &str, all: &str) -> Result<BBox, String> {
     let v: Option<Vec<f32>> = s
         .split(|c: char| c == ',' || c.is_whitespace())
         .filter(|t| !t.is_empty())
         .map(|t| t.parse::<f32>().ok())
         .collect();
+    let of = if s == all {
+        String::new()
+    } else {
+        format!(" (in \"{all}\")")
+    };
     match v.as_deref() {
         Some(&[x, y, w, h]) if [x, y, w, h].iter().all(|v| v.is_finite()) => {
-            Ok(Some(BBox::new(x, y, w, h)))
+            Ok(BBox::new(x, y, w, h))
         }
-        _ if s.contains('=') => Err(format!(
-            "init-box \"{s}\" is not a box \"x,y,w,h\"; on a gst-launch line, write an empty box as init-box=\"\" (a bare init-box= takes the next word as its value)"
+        // what a shell leaves of init-box="" on a gst-launch line: the next word
+        _ if s.contains('=') || s == "!" => Err(format!(
+            "init-box \"{s}\" is not a box \"x,y,w,h\"; for no box, leave init-box out or write init-box=none (a shell turns init-box=\"\" into a bare init-box=, which takes the next word)"
         )),
         _ => Err(format!(
-            "init-box \"{s}\" is not a box: expected four finite numbers \"x,y,w,h\""
+            "init-box \"{s}\"{of} is not a box: expected four finite numbers \"x,y,w,h\", several separated by ';'"
         )),
     }
 }
 
-pub(super) fn format_box(b: &Option<BBox>) -> String {
-    match b {
-        Some(b) => format!("{},{},{},{}", b.x, b.y, b.w, b.h),
-        None => String::new(),
-    }
+pub(super) fn format_boxes(boxes: &[BBox]) -> String {
+    boxes
+        .iter()
+        .map(|b| format!("{},{},{},{}", b.x, b.y, b.w, b.h))
+        .collect::<Vec<_>>()
+        .join(";")
 }
 
 #[cfg(test)]
@@ -693,10 +732,15 @@ mod tests {
 
     #[test]
     fn init_box_text() {
-        assert_eq!(parse_box(" ").unwrap(), None);
+        assert_eq!(parse_boxes(" ").unwrap(), vec![]);
+        assert_eq!(parse_boxes("none").unwrap(), vec![]);
         assert_eq!(
-            parse_box("1.5, 2 30 40").unwrap(),
-            Some(BBox::new(1.5, 2.0, 30.0, 40.0))
+            parse_boxes("1.5, 2 30 40").unwrap(),
+            vec![BBox::new(1.5, 2.0, 30.0, 40.0)]
+        );
+        assert_eq!(
+            parse_boxes("1,2,3,4; 5,6,7,8;").unwrap(),
+            vec![BBox::new(1.0, 2.0, 3.0, 4.0), BBox::new(5.0, 6.0, 7.0, 8.0)]
         );
         for bad in [
             "10,10,50",
@@ -705,12 +749,17 @@ mod tests {
             "10,10,50,50,5",
             "nan,1,2,3",
             "1,2,inf,4",
+            "1,2,3,4;5,6,7",
         ] {
-            let e = parse_box(bad).unwrap_err();
+            let e = parse_boxes(bad).unwrap_err();
             assert!(e.contains(bad) && e.contains("x,y,w,h"), "{e}");
         }
-        assert!(parse_box("draw=true")
-            .unwrap_err()
-            .contains("init-box=\"\""));
+        for shell_leftover in ["draw=true", "!"] {
+            assert!(parse_boxes(shell_leftover)
+                .unwrap_err()
+                .contains("init-box=none"));
+        }
+        let two = parse_boxes("1,2,3,4;5,6,7,8").unwrap();
+        assert_eq!(parse_boxes(&format_boxes(&two)).unwrap(), two);
     }
 }

@@ -199,9 +199,11 @@ pub fn padded_buffer(
 }
 
 pub fn tracker(props: &[(&str, glib::Value)]) -> gst::Element {
+    // the per-frame messages (off by default) are what most tests read
     let e = gst::ElementFactory::make("sparsetracker")
         .property("particles", 120u32)
         .property("seed", 7u64)
+        .property("post-messages", true)
         .build()
         .unwrap();
     for (k, v) in props {
@@ -295,7 +297,7 @@ pub fn rois(buf: &gst::BufferRef, w: u32, h: u32) -> Vec<(u32, u32, u32, u32, i3
             assert!((0.0..=1.0).contains(&conf));
             assert!(p.get::<f64>("occlusion").unwrap().is_finite());
             assert_eq!(p.get::<&str>("state").unwrap(), "tracking");
-            assert_eq!(p.get::<i32>("track-id").unwrap(), m.id());
+            assert_eq!(p.get::<u64>("track-id").unwrap(), m.id() as u64);
             (
                 x,
                 y,
