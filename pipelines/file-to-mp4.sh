@@ -10,6 +10,10 @@ set -eu
 [ $# -ge 2 ] || usage_error "need an input file and a box"
 IN="$1"; BOX="$2"
 OUT="$(strip_ext "${3:-annotated.mp4}")"
+# filesink would truncate the input while filesrc reads it
+if [ -e "$IN" ] && [ "$(realpath -m "$IN")" = "$(realpath -m "$OUT.mp4")" ]; then
+  usage_error "the output $OUT.mp4 is the input: give another OUT.mp4"
+fi
 out_dir "$OUT"
 launch -e filesrc location="$IN" ! decodebin ! videoconvert \
   ! sparsetracker strict=true init-box="$BOX" draw=true draw-label=true draw-mask=true \

@@ -452,6 +452,18 @@ fn file_to_mp4_without_arguments_prints_its_usage_not_the_shell_s() {
     }
     let o = s.run("network-stream.sh", &["--bogus"], &[]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    // the output over the input would truncate it while it is read: refused, the file kept
+    std::fs::write(s.path().join("same.mp4"), b"not empty").unwrap();
+    let o = s.run(
+        "file-to-mp4.sh",
+        &["same.mp4", "1,2,3,4", "./same.mp4"],
+        &[],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert_eq!(
+        std::fs::read(s.path().join("same.mp4")).unwrap(),
+        b"not empty"
+    );
 }
 
 /// A small H.264 file of a moving ball, 160x120, made in the sandbox.
