@@ -9,7 +9,8 @@ use element_support::*;
 use gst::prelude::*;
 use gst_video::VideoFormat;
 
-const HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id";
+const HEADER: &str =
+    "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id,loss_threshold";
 
 #[test]
 fn csv_has_one_row_per_buffer_written_as_it_goes() {
@@ -44,7 +45,7 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
         assert_eq!(
             *l,
             format!(
-                "{},{},NaN,NaN,NaN,NaN,NaN,NaN,idle,,0",
+                "{},{},NaN,NaN,NaN,NaN,NaN,NaN,idle,,0,NaN",
                 i + 1,
                 i as u64 * 33_000_000
             )
@@ -62,17 +63,20 @@ fn csv_has_one_row_per_buffer_written_as_it_goes() {
             "24.00".into()
         ]
     );
-    assert_eq!(&f[8..], &["tracking", "", "1"]);
+    assert_eq!(&f[8..11], &["tracking", "", "1"]);
+    // the threshold a tracked row's confidence is held to, in (0, 1)
+    let lt: f64 = f[11].parse().unwrap();
+    assert!(lt > 0.0 && lt < 1.0, "{lt}");
     for l in &lines[5..9] {
         let f: Vec<&str> = l.split(',').collect();
-        assert_eq!(f.len(), 11);
+        assert_eq!(f.len(), 12);
         assert!(f[2].parse::<f64>().unwrap().is_finite());
     }
     // a skipped buffer's row has the box the track was last tracked at
     let last: Vec<&str> = lines[8].split(',').collect();
     let row: Vec<&str> = lines[9].split(',').collect();
     assert_eq!(row[2..6], last[2..6], "{}", lines[9]);
-    assert!(lines[9].ends_with(",tracking,corrupted,1"), "{}", lines[9]);
+    assert_eq!(row[8..11], ["tracking", "corrupted", "1"], "{}", lines[9]);
     assert!(drain(&r.bus).warnings.is_empty());
 }
 

@@ -349,6 +349,8 @@ struct FrameReport {
     mask_cells: Vec<BBox>,
     confidence: f32,
     occlusion: f32,
+    /// The confidence under which a frame counts towards loss (NaN without a tracker).
+    loss_threshold: f32,
     status: SparseTrackerState,
     track_id: u64,
     parent_id: i32,
@@ -373,6 +375,7 @@ impl FrameReport {
             mask_cells: Vec::new(),
             confidence: 0.0,
             occlusion: 0.0,
+            loss_threshold: f32::NAN,
             status: state.status,
             track_id: state.track_id,
             parent_id: state.parent_id,
@@ -910,6 +913,7 @@ impl SparseTracker {
                     r.bbox = state.last_box;
                     if let Some(last) = &state.last_report {
                         (r.confidence, r.occlusion) = (last.confidence, last.occlusion);
+                        r.loss_threshold = last.loss_threshold;
                     }
                 }
                 r
@@ -1111,6 +1115,7 @@ impl SparseTracker {
         let finite_or_0 = |v: f32| if v.is_finite() { v } else { 0.0 };
         report.confidence = finite_or_0(o.confidence);
         report.occlusion = finite_or_0(o.occlusion);
+        report.loss_threshold = t.loss_threshold();
         if settings.draw && settings.draw_mask && sane {
             report.mask_cells = t.occluded_cells();
         }
@@ -1814,6 +1819,7 @@ impl SparseTracker {
                 } else {
                     r.occlusion
                 },
+                loss_threshold: r.loss_threshold,
                 state: r.status,
                 skipped: r.skipped,
                 track_id: if r.status == SparseTrackerState::Idle {
@@ -1884,6 +1890,7 @@ impl SparseTracker {
                 bbox: r.bbox,
                 confidence: r.confidence as f64,
                 occlusion: r.occlusion as f64,
+                loss_threshold: r.loss_threshold as f64,
                 state: r.status,
                 skipped: r.skipped,
                 targets: r.entries(),

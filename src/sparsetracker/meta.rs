@@ -103,7 +103,8 @@ pub fn detections(buffer: &gst::BufferRef, roi_type: &str) -> Vec<Detection> {
         .collect()
 }
 
-pub const CSV_HEADER: &str = "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id";
+pub const CSV_HEADER: &str =
+    "frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id,loss_threshold";
 
 /// One CSV row: what the element reported for a buffer.
 #[derive(Debug, Clone, Copy)]
@@ -113,6 +114,8 @@ pub struct ResultsRow {
     pub bbox: Option<BBox>,
     pub confidence: f32,
     pub occlusion: f32,
+    /// A tracking row whose confidence is under this counts towards loss (NaN: no tracker).
+    pub loss_threshold: f32,
     pub state: SparseTrackerState,
     pub skipped: Option<SkipReason>,
     /// 0 while idle.
@@ -177,14 +180,14 @@ impl ResultsWriter {
         let (frame, conf, occ) = (r.frame, r.confidence, r.occlusion);
         let state = r.state.nick();
         let skipped = r.skipped.map(|s| s.nick()).unwrap_or_default();
-        let id = r.track_id;
+        let (id, lt) = (r.track_id, r.loss_threshold);
         match r.bbox {
             Some(b) => self.line(format_args!(
-                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{conf:.4},{occ:.4},{state},{skipped},{id}",
+                "{frame},{pts},{:.2},{:.2},{:.2},{:.2},{conf:.4},{occ:.4},{state},{skipped},{id},{lt:.4}",
                 b.x, b.y, b.w, b.h
             )),
             None => self.line(format_args!(
-                "{frame},{pts},NaN,NaN,NaN,NaN,{conf:.4},{occ:.4},{state},{skipped},{id}"
+                "{frame},{pts},NaN,NaN,NaN,NaN,{conf:.4},{occ:.4},{state},{skipped},{id},{lt:.4}"
             )),
         }
     }

@@ -294,6 +294,9 @@ pub struct TrackerMessage {
     pub confidence: f64,
     /// Occluded fraction of the template.
     pub occlusion: f64,
+    /// A tracked frame whose confidence is under this counts towards loss (`lost-frames` in
+    /// a row turn the track lost); it adapts to the target, NaN without a tracker.
+    pub loss_threshold: f64,
     /// The track's state; on a skipped buffer the state the track stays in.
     pub state: SparseTrackerState,
     /// Why this buffer was passed on untracked, `None` when it was tracked (or idle).
@@ -376,6 +379,7 @@ impl From<TrackerMessage> for gst::Structure {
             .field("height", h)
             .field("confidence", m.confidence)
             .field("occlusion", m.occlusion)
+            .field("loss-threshold", m.loss_threshold)
             .field("state", m.state.nick())
             .field(
                 "skipped",
@@ -426,6 +430,9 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
             occlusion: s
                 .get("occlusion")
                 .map_err(|e| glib::bool_error!("field occlusion: {e}"))?,
+            loss_threshold: s
+                .get("loss-threshold")
+                .map_err(|e| glib::bool_error!("field loss-threshold: {e}"))?,
             state: SparseTrackerState::from_nick(state)
                 .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
             skipped: match s.get_optional::<&str>("skipped") {
@@ -795,6 +802,7 @@ mod tests {
             bbox: Some(BBox::new(1.5, 2.0, 30.0, 20.0)),
             confidence: 0.8,
             occlusion: 0.1,
+            loss_threshold: 0.3,
             state: SparseTrackerState::Tracking,
             skipped: None,
             targets: vec![TargetEntry {
@@ -829,6 +837,7 @@ mod tests {
             bbox: None,
             confidence: 0.0,
             occlusion: 0.0,
+            loss_threshold: 0.25,
             state: SparseTrackerState::Idle,
             skipped: Some(SkipReason::Corrupted),
             targets: Vec::new(),

@@ -538,7 +538,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecEnum::builder_with_default("preset", SparseTrackerPreset::from(Preset::default()))
             .nick("Preset")
-            .blurb("Set of tracker parameters to start from; parameters set explicitly win over it whatever the order (applies at the next target, resize or flush)")
+            .blurb("Set of tracker parameters to start from: uav (the default: the paper's model with motion prediction, a correlation filter, re-detection and loss handling) or paper (the published tracker of Wan et al. as printed); parameters set explicitly win over it whatever the order (applies at the next target, resize or flush)")
             .mutable_playing()
             .build(),
     ];
@@ -578,12 +578,12 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecString::builder("results-location")
             .nick("Results location")
-            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id), written as it goes; with max-targets > 1 the MOT Challenge layout instead (frame,id,x,y,w,h,conf,-1,-1,-1, a row per tracked target); changing it while PLAYING starts the new file at the next buffer; empty = none")
+            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id,loss_threshold: a tracking row whose confidence is under loss_threshold counts towards loss, lost-frames in a row make it lost), written as it goes; with max-targets > 1 the MOT Challenge layout instead (frame,id,x,y,w,h,conf,-1,-1,-1, a row per tracked target); changing it while PLAYING starts the new file at the next buffer; empty = none")
             .mutable_playing()
             .build(),
         glib::ParamSpecBoolean::builder("post-messages")
             .nick("Post messages")
-            .blurb("Post a sparsetracker element message for every buffer (state changes are always posted)")
+            .blurb("Post a sparsetracker element message for every buffer, with the frame size, the boxes and the loss threshold (off by default: 30 a second would bury the rest of the bus; the state-change events are always posted)")
             .default_value(DEFAULT_POST_MESSAGES)
             .mutable_playing()
             .build(),
