@@ -5,17 +5,22 @@
  * SECTION:element-sparsetracker
  * @see_also: cvtracker, facedetect
  *
- * Follows one target through a video with the sparse-representation tracker of the
- * [`tracking`](crate::tracking) core, in place: pixels are only written when `draw=true`.
+ * Follows one target, or several, through a video with the sparse-representation tracker
+ * of the [`tracking`](crate::tracking) core, in place: pixels are only written when
+ * `draw=true`.
  *
  * The target is given by the `init-box` property ("x,y,w,h", frame pixels, top-left origin;
+ * with `max-targets` > 1 several boxes separated by `;`, each a track from the first frame;
  * settable while PLAYING, applied on the next frame), the `set-target` action signal
  * (four doubles x, y, w, h), an upstream `GstVideoRegionOfInterestMeta` of type `seed-roi-type`
  * while the element is idle, or a mouse drag (button 1 press, move, release) in a video sink
  * window. `reset` drops the target. Every box goes through the same checks at the next
  * buffer: one that is not four finite numbers, empty, outside the frame or smaller than
  * `min-size` is refused with a warning saying what and why and a
- * `sparsetracker-init-rejected` message; frames then pass through untouched.
+ * `sparsetracker-init-rejected` message; frames then pass through untouched. A box partly
+ * outside the frame is tracked clamped, with one warning giving the box before and after.
+ * With `strict=true` (batch jobs) a refused box, setting or results file, and a stream that
+ * ends with nothing tracked, are element errors; otherwise the last is one warning at EOS.
  *
  * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
  * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
@@ -25,8 +30,9 @@
  *
  * With `max-targets` > 1 the element tracks many targets, each with its own tracker: every
  * upstream ROI of type `seed-roi-type` is a detection that starts (after `probation-frames`),
- * corrects or reacquires a track; `add-target` (x, y, w, h → guint64 id, 0 when refused) and
- * `remove-target` (id → gboolean) manage targets; `set-target`, `init-box` and the mouse add one.
+ * corrects or reacquires a track (its rows reach the MOT file from the detection's frame once
+ * it is confirmed); `add-target` (x, y, w, h → guint64 id, 0 when refused; before the element
+ * starts, kept and added first) and `remove-target` (id → gboolean) manage targets; `set-target`, `init-box` and the mouse add one.
  * Tracks are lost, kept `lost-timeout` ns, then terminated (`sparsetracker-terminated`); ids
  * count from 1 and are never reused until `reset` or a new stream. One ROI per tracked target,
  * a `targets` list in the per-frame message, the MOT Challenge layout in the CSV.
@@ -43,22 +49,24 @@
  * the ROI that seeded the track (0 otherwise), the box clamped to the frame and never smaller
  * than `min-size`, and one params structure:
  * |[
- * sparsetracker, confidence=(double), occlusion=(double), state=(string)tracking, track-id=(int)
+ * sparsetracker, confidence=(double), occlusion=(double), state=(string)tracking, track-id=(guint64)
  * ]|
  * No ROI is added while idle or lost. Note that videoscale/videoconvertscale rescale the box and
  * keep id/parent_id but drop the params.
  *
  * ## Bus messages (element messages)
- * Per frame, when `post-messages=true`, from the first buffer:
+ * Per frame, when `post-messages=true` (off by default), from the first buffer:
  * |[
  * sparsetracker, timestamp=(guint64), stream-time=(guint64), running-time=(guint64),
- *   duration=(guint64), frame=(guint64), track-id=(int), x=(double), y=(double),
- *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string),
+ *   duration=(guint64), frame=(guint64), track-id=(guint64), frame-width=(uint),
+ *   frame-height=(uint), x=(double), y=(double), width=(double), height=(double),
+ *   confidence=(double), occlusion=(double), loss-threshold=(double), state=(string),
  *   skipped=(string), targets=(GstValueList){ target, id=(guint64), state=(string), x, y,
  *   width, height, confidence, occlusion=(double), parent-id=(int) }
  * ]|
- * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
- * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
+ * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless a target is
+ * tracking (on a skipped buffer, the box it was last tracked at); a tracked frame whose
+ * confidence is under `loss-threshold` counts towards loss; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
  * frame `videorate` repeated, which carries the last tracked buffer's boxes), `repeat` (the
  * same picture again without the GAP flag, see below) or `late` (see below); `frame` counts
  * buffers from 1 since the element started.
@@ -75,8 +83,10 @@
  * sparsetracker-error         (the tracker failed inside; field reason; the track is dropped and
  *                              re-initialised from the last good box, source=recovery)
  * ]|
- * each with timestamp, running-time, frame, track-id, x, y, width, height, confidence,
- * frame-width, frame-height and parent-id.
+ * each with timestamp, stream-time, running-time, frame, track-id (guint64), state (the
+ * target's state after the event), x, y, width, height, confidence, frame-width,
+ * frame-height and parent-id. A `lost` or `terminated` event's box is NaN, as that frame's
+ * message; the last tracked box is in last-x, last-y, last-width and last-height.
  *
  * ## State machine
  * idle -> tracking on a new target; tracking -> lost when the confidence stays under the loss
