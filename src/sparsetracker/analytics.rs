@@ -89,11 +89,14 @@ pub fn quark_to_u32(q: glib::Quark) -> u32 {
 /// Back from [`quark_to_u32`]; `None` for 0 or a value that is no quark.
 pub fn quark_from_u32(v: u32) -> Option<glib::Quark> {
     // g_quark_to_string returns NULL for values never handed out, so only real quarks pass
+    // SAFETY: g_quark_to_string takes any u32 and only reads GLib's quark table (under its
+    // own lock); the pointer is compared with NULL, never dereferenced here.
     let s = unsafe { glib::ffi::g_quark_to_string(v) };
     if v == 0 || s.is_null() {
         None
     } else {
         use glib::translate::FromGlib;
+        // SAFETY: v is non-zero and GLib knows it (its string is not NULL): a valid quark.
         Some(unsafe { glib::Quark::from_glib(v) })
     }
 }
