@@ -1198,8 +1198,10 @@ mod tests {
 
     #[test]
     fn a_broken_rule_names_both_parameters_and_their_values() {
-        let mut p = TrackerParams::default();
-        p.particles = 10;
+        let mut p = TrackerParams {
+            particles: 10,
+            ..TrackerParams::default()
+        };
         p.extensions.estimate_top = 50;
         let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
         assert_eq!(
@@ -1216,9 +1218,11 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let mut p = TrackerParams::default();
-        p.r2 = 40.0;
-        p.r3 = 20.0;
+        let p = TrackerParams {
+            r2: 40.0,
+            r3: 20.0,
+            ..TrackerParams::default()
+        };
         let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
         assert_eq!(
             rule.explain(&p),
