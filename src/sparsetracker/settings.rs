@@ -875,6 +875,11 @@ mod tests {
     use super::*;
     use std::str::FromStr;
 
+    fn settings() -> Settings {
+        gst::init().unwrap();
+        Settings::default()
+    }
+
     fn structure(text: &str) -> glib::Value {
         gst::init().unwrap();
         gst::Structure::from_str(text).unwrap().to_value()
@@ -882,7 +887,7 @@ mod tests {
 
     #[test]
     fn tracker_params_refusals_say_what_was_not_understood() {
-        let s = Settings::default();
+        let s = settings();
         for (text, says) in [
             ("params", "it sets no field. Separate fields with ','"),
             (
@@ -932,7 +937,7 @@ mod tests {
 
     #[test]
     fn aliases_set_the_field_and_read_back_under_its_name() {
-        let s = Settings::default()
+        let s = settings()
             .with(
                 "tracker-params",
                 &structure("params, lambda=0.01, r1-fraction=0.3, coast-frames=4"),
@@ -954,7 +959,7 @@ mod tests {
         let field = structure("params, estimate-top=50, velocity-gain=0.2");
         let writes = [("particles", &particles), ("tracker-params", &field)];
         for order in [[0, 1], [1, 0]] {
-            let mut s = Settings::default();
+            let mut s = settings();
             for i in order {
                 s = s.with(writes[i].0, writes[i].1).unwrap();
             }
@@ -980,7 +985,7 @@ mod tests {
             );
         }
         // one write that breaks a rule with the preset's value is refused at once
-        let e = Settings::default()
+        let e = settings()
             .with("tracker-params", &structure("params, estimate-top=601"))
             .unwrap_err();
         assert!(
