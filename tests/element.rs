@@ -726,7 +726,8 @@ fn the_tracker_params_blurb_gives_each_field_its_meaning_range_and_default() {
         .iter()
         .map(|v| v.name().to_string())
         .collect();
-    assert!(names[0].starts_with("full: sparse coding + temporal term + occlusion mask"));
+    // (gst-inspect prints each nick beside its name, so the name does not repeat it)
+    assert!(names[0].starts_with("sparse coding + temporal term + occlusion mask"));
     assert!(names.iter().all(|n| !n.starts_with("Model")), "{names:?}");
     let nick = |e: &gst::Element| {
         let v = e.property_value("model");

@@ -162,22 +162,22 @@ impl From<Preset> for SparseTrackerPreset {
 #[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerModel {
     #[enum_value(
-        name = "full: sparse coding + temporal term + occlusion mask (the paper's Model A)",
+        name = "sparse coding + temporal term + occlusion mask (the paper's Model A)",
         nick = "full"
     )]
     Full = 0,
     #[enum_value(
-        name = "l1: sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
+        name = "sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
         nick = "l1"
     )]
     L1 = 1,
     #[enum_value(
-        name = "temporal: sparse coding + temporal term, no occlusion mask (the paper's Model C)",
+        name = "sparse coding + temporal term, no occlusion mask (the paper's Model C)",
         nick = "temporal"
     )]
     Temporal = 2,
     #[enum_value(
-        name = "occlusion: sparse coding + occlusion mask, no temporal term (the paper's Model D)",
+        name = "sparse coding + occlusion mask, no temporal term (the paper's Model D)",
         nick = "occlusion"
     )]
     Occlusion = 3,
