@@ -19,9 +19,12 @@
  *
  * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
  * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
- * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"). Settings
- * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
- * `start()`.
+ * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"), named
+ * for what it does; the paper's symbols (`lambda`, `tau`, `r1`, ...) are accepted as aliases.
+ * Settings are checked as a whole when set (a refusal is a warning, the old value stays). A
+ * rule that two writes break together before the element starts (`particles=10` and
+ * `estimate-top=50`) is settled in `start()`, the same for either order: the property wins
+ * and the field is dropped, with a warning giving both values.
  *
  * With `max-targets` > 1 the element tracks many targets, each with its own tracker: every
  * upstream ROI of type `seed-roi-type` is a detection that starts (after `probation-frames`),
