@@ -568,8 +568,9 @@ impl TrackerParams {
     }
 
     /// Sets one parameter from text by its name in [`PARAMS`] (`sparsity`, `positive-radius`,
-    /// `motion-translation`, `velocity-gain`, ...) or its paper symbol (`lambda`, `r1`). Only the type is checked here; ranges and
-    /// the rules between parameters are [`TrackerParams::validate`]'s.
+    /// `motion-translation`, `velocity-gain`, ...) or its paper symbol (`lambda`, `r1`). Only
+    /// the type is checked here; ranges and the rules between parameters are
+    /// [`TrackerParams::validate`]'s.
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), TrackerError> {
         let decl = ParamDecl::find(name)
             .ok_or_else(|| TrackerError::UnknownParameter(name.to_string()))?;
