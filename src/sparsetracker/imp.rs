@@ -2159,20 +2159,35 @@ impl BaseTransformImpl for SparseTracker {
         for m in std::mem::take(&mut *self.undelivered.lock().unwrap()) {
             let _ = self.obj().post_message(m);
         }
-        let settings = self.settings.lock().unwrap().clone();
-        let refused = std::mem::take(&mut *self.refused.lock().unwrap());
+        // rules that two writes broke together are settled here, the same for either order
+        let settled = {
+            let mut s = self.settings.lock().unwrap();
+            s.settle().map(|warnings| (s.clone(), warnings))
+        };
+        let mut refused = std::mem::take(&mut *self.refused.lock().unwrap());
+        let settings = match settled {
+            Ok((settings, warnings)) => {
+                if !settings.strict {
+                    for w in &warnings {
+                        self.post(self.warning(gst::LibraryError::Settings, w));
+                    }
+                }
+                refused.extend(warnings);
+                settings
+            }
+            Err(why) => {
+                return Err(gst::error_msg!(
+                    gst::LibraryError::Settings,
+                    ("Invalid tracker settings: {}", why)
+                ))
+            }
+        };
         if settings.strict && !refused.is_empty() {
             return Err(gst::error_msg!(
                 gst::LibraryError::Settings,
                 ("strict: refused settings: {}", refused.join("; "))
             ));
         }
-        settings.check().map_err(|why| {
-            gst::error_msg!(
-                gst::LibraryError::Settings,
-                ("Invalid tracker settings: {}", why)
-            )
-        })?;
         let mut state = State::new();
         // the one pool of the element: built here, shared by every tracker
         let params = settings.params();
@@ -2250,6 +2265,7 @@ impl BaseTransformImpl for SparseTracker {
         self.refused.lock().unwrap().clear();
         // rows are flushed as they are written: dropping the state closes the CSV
         self.state.lock().unwrap().take();
+        self.settings.lock().unwrap().started = false;
         self.publish(PublishedStatus::default());
         gst::info!(CAT, imp = self, "stopped");
         Ok(())

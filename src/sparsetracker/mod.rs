@@ -24,9 +24,12 @@
  *
  * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
  * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
- * field of the `tracker-params` structure ("params, tau=30.0, velocity-gain=0.5"). Settings
- * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
- * `start()`.
+ * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"), named
+ * for what it does; the paper's symbols (`lambda`, `tau`, `r1`, ...) are accepted as aliases.
+ * Settings are checked as a whole when set (a refusal is a warning, the old value stays). A
+ * rule that two writes break together before the element starts (`particles=10` and
+ * `estimate-top=50`) is settled in `start()`, the same for either order: the property wins
+ * and the field is dropped, with a warning giving both values.
  *
  * With `max-targets` > 1 the element tracks many targets, each with its own tracker: every
  * upstream ROI of type `seed-roi-type` is a detection that starts (after `probation-frames`),
@@ -171,13 +174,25 @@ impl From<Preset> for SparseTrackerPreset {
 #[enum_type(name = "GstSparseTrackerModel")]
 #[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerModel {
-    #[enum_value(name = "Model A: L1 + temporal consistency + occlusion", nick = "full")]
+    #[enum_value(
+        name = "sparse coding + temporal term + occlusion mask (the paper's Model A)",
+        nick = "full"
+    )]
     Full = 0,
-    #[enum_value(name = "Model B: plain non-negative L1", nick = "l1")]
+    #[enum_value(
+        name = "sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
+        nick = "l1"
+    )]
     L1 = 1,
-    #[enum_value(name = "Model C: L1 + temporal consistency", nick = "temporal")]
+    #[enum_value(
+        name = "sparse coding + temporal term, no occlusion mask (the paper's Model C)",
+        nick = "temporal"
+    )]
     Temporal = 2,
-    #[enum_value(name = "Model D: L1 + contiguous occlusion", nick = "occlusion")]
+    #[enum_value(
+        name = "sparse coding + occlusion mask, no temporal term (the paper's Model D)",
+        nick = "occlusion"
+    )]
     Occlusion = 3,
 }
 
