@@ -5,28 +5,37 @@
  * SECTION:element-sparsetracker
  * @see_also: cvtracker, facedetect
  *
- * Follows one target through a video with the sparse-representation tracker of the
- * [`tracking`](crate::tracking) core, in place: pixels are only written when `draw=true`.
+ * Follows one target, or several, through a video with the sparse-representation tracker
+ * of the [`tracking`](crate::tracking) core, in place: pixels are only written when
+ * `draw=true`.
  *
  * The target is given by the `init-box` property ("x,y,w,h", frame pixels, top-left origin;
+ * with `max-targets` > 1 several boxes separated by `;`, each a track from the first frame;
  * settable while PLAYING, applied on the next frame), the `set-target` action signal
  * (four doubles x, y, w, h), an upstream `GstVideoRegionOfInterestMeta` of type `seed-roi-type`
  * while the element is idle, or a mouse drag (button 1 press, move, release) in a video sink
  * window. `reset` drops the target. Every box goes through the same checks at the next
  * buffer: one that is not four finite numbers, empty, outside the frame or smaller than
  * `min-size` is refused with a warning saying what and why and a
- * `sparsetracker-init-rejected` message; frames then pass through untouched.
+ * `sparsetracker-init-rejected` message; frames then pass through untouched. A box partly
+ * outside the frame is tracked clamped, with one warning giving the box before and after.
+ * With `strict=true` (batch jobs) a refused box, setting or results file, and a stream that
+ * ends with nothing tracked, are element errors; otherwise the last is one warning at EOS.
  *
  * The user-facing knobs are properties (`preset`, `model`, `particles`, `threads`, `seed`,
  * `lost-confidence`, `lost-frames`, output and drawing); every other tracker parameter is a
- * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"). Settings
- * are checked as a whole when set (a refusal is a warning, the old value stays) and again in
- * `start()`.
+ * field of the `tracker-params` structure ("params, update-angle=30.0, velocity-gain=0.5"), named
+ * for what it does; the paper's symbols (`lambda`, `tau`, `r1`, ...) are accepted as aliases.
+ * Settings are checked as a whole when set (a refusal is a warning, the old value stays). A
+ * rule that two writes break together before the element starts (`particles=10` and
+ * `estimate-top=50`) is settled in `start()`, the same for either order: the property wins
+ * and the field is dropped, with a warning giving both values.
  *
  * With `max-targets` > 1 the element tracks many targets, each with its own tracker: every
  * upstream ROI of type `seed-roi-type` is a detection that starts (after `probation-frames`),
- * corrects or reacquires a track; `add-target` (x, y, w, h → guint64 id, 0 when refused) and
- * `remove-target` (id → gboolean) manage targets; `set-target`, `init-box` and the mouse add one.
+ * corrects or reacquires a track (its rows reach the MOT file from the detection's frame once
+ * it is confirmed); `add-target` (x, y, w, h → guint64 id, 0 when refused; before the element
+ * starts, kept and added first) and `remove-target` (id → gboolean) manage targets; `set-target`, `init-box` and the mouse add one.
  * Tracks are lost, kept `lost-timeout` ns, then terminated (`sparsetracker-terminated`); ids
  * count from 1 and are never reused until `reset` or a new stream. One ROI per tracked target,
  * a `targets` list in the per-frame message, the MOT Challenge layout in the CSV.
@@ -43,22 +52,24 @@
  * the ROI that seeded the track (0 otherwise), the box clamped to the frame and never smaller
  * than `min-size`, and one params structure:
  * |[
- * sparsetracker, confidence=(double), occlusion=(double), state=(string)tracking, track-id=(int)
+ * sparsetracker, confidence=(double), occlusion=(double), state=(string)tracking, track-id=(guint64)
  * ]|
  * No ROI is added while idle or lost. Note that videoscale/videoconvertscale rescale the box and
  * keep id/parent_id but drop the params.
  *
  * ## Bus messages (element messages)
- * Per frame, when `post-messages=true`, from the first buffer:
+ * Per frame, when `post-messages=true` (off by default), from the first buffer:
  * |[
  * sparsetracker, timestamp=(guint64), stream-time=(guint64), running-time=(guint64),
- *   duration=(guint64), frame=(guint64), track-id=(int), x=(double), y=(double),
- *   width=(double), height=(double), confidence=(double), occlusion=(double), state=(string),
+ *   duration=(guint64), frame=(guint64), track-id=(guint64), frame-width=(uint),
+ *   frame-height=(uint), x=(double), y=(double), width=(double), height=(double),
+ *   confidence=(double), occlusion=(double), loss-threshold=(double), state=(string),
  *   skipped=(string), targets=(GstValueList){ target, id=(guint64), state=(string), x, y,
  *   width, height, confidence, occlusion=(double), parent-id=(int) }
  * ]|
- * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless the buffer was
- * tracked; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
+ * Times are GST_CLOCK_TIME_NONE when unknown; the box fields are NaN unless a target is
+ * tracking (on a skipped buffer, the box it was last tracked at); a tracked frame whose
+ * confidence is under `loss-threshold` counts towards loss; `skipped` is `none`, `corrupted` (a CORRUPTED buffer), `gap` (a GAP buffer: a
  * frame `videorate` repeated, which carries the last tracked buffer's boxes), `repeat` (the
  * same picture again without the GAP flag, see below) or `late` (see below); `frame` counts
  * buffers from 1 since the element started.
@@ -75,8 +86,10 @@
  * sparsetracker-error         (the tracker failed inside; field reason; the track is dropped and
  *                              re-initialised from the last good box, source=recovery)
  * ]|
- * each with timestamp, running-time, frame, track-id, x, y, width, height, confidence,
- * frame-width, frame-height and parent-id.
+ * each with timestamp, stream-time, running-time, frame, track-id (guint64), state (the
+ * target's state after the event), x, y, width, height, confidence, frame-width,
+ * frame-height and parent-id. A `lost` or `terminated` event's box is NaN, as that frame's
+ * message; the last tracked box is in last-x, last-y, last-width and last-height.
  *
  * ## State machine
  * idle -> tracking on a new target; tracking -> lost when the confidence stays under the loss
@@ -162,22 +175,22 @@ impl From<Preset> for SparseTrackerPreset {
 #[allow(missing_docs)] // each value's `enum_value` name documents it (gst-inspect shows it)
 pub enum SparseTrackerModel {
     #[enum_value(
-        name = "full: sparse coding + temporal term + occlusion mask (the paper's Model A)",
+        name = "sparse coding + temporal term + occlusion mask (the paper's Model A)",
         nick = "full"
     )]
     Full = 0,
     #[enum_value(
-        name = "l1: sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
+        name = "sparse coding alone, no temporal term, no occlusion mask (the paper's Model B)",
         nick = "l1"
     )]
     L1 = 1,
     #[enum_value(
-        name = "temporal: sparse coding + temporal term, no occlusion mask (the paper's Model C)",
+        name = "sparse coding + temporal term, no occlusion mask (the paper's Model C)",
         nick = "temporal"
     )]
     Temporal = 2,
     #[enum_value(
-        name = "occlusion: sparse coding + occlusion mask, no temporal term (the paper's Model D)",
+        name = "sparse coding + occlusion mask, no temporal term (the paper's Model D)",
         nick = "occlusion"
     )]
     Occlusion = 3,
@@ -306,6 +319,9 @@ pub struct TrackerMessage {
     pub confidence: f64,
     /// Occluded fraction of the template.
     pub occlusion: f64,
+    /// A tracked frame whose confidence is under this counts towards loss (`lost-frames` in
+    /// a row turn the track lost); it adapts to the target, NaN without a tracker.
+    pub loss_threshold: f64,
     /// The track's state; on a skipped buffer the state the track stays in.
     pub state: SparseTrackerState,
     /// Why this buffer was passed on untracked, `None` when it was tracked (or idle).
@@ -388,6 +404,7 @@ impl From<TrackerMessage> for gst::Structure {
             .field("height", h)
             .field("confidence", m.confidence)
             .field("occlusion", m.occlusion)
+            .field("loss-threshold", m.loss_threshold)
             .field("state", m.state.nick())
             .field(
                 "skipped",
@@ -438,6 +455,9 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
             occlusion: s
                 .get("occlusion")
                 .map_err(|e| glib::bool_error!("field occlusion: {e}"))?,
+            loss_threshold: s
+                .get("loss-threshold")
+                .map_err(|e| glib::bool_error!("field loss-threshold: {e}"))?,
             state: SparseTrackerState::from_nick(state)
                 .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
             skipped: match s.get_optional::<&str>("skipped") {
@@ -807,6 +827,7 @@ mod tests {
             bbox: Some(BBox::new(1.5, 2.0, 30.0, 20.0)),
             confidence: 0.8,
             occlusion: 0.1,
+            loss_threshold: 0.3,
             state: SparseTrackerState::Tracking,
             skipped: None,
             targets: vec![TargetEntry {
@@ -841,6 +862,7 @@ mod tests {
             bbox: None,
             confidence: 0.0,
             occlusion: 0.0,
+            loss_threshold: 0.25,
             state: SparseTrackerState::Idle,
             skipped: Some(SkipReason::Corrupted),
             targets: Vec::new(),

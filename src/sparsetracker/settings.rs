@@ -724,7 +724,7 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecEnum::builder_with_default("preset", SparseTrackerPreset::from(Preset::default()))
             .nick("Preset")
-            .blurb("Set of tracker parameters to start from; parameters set explicitly win over it whatever the order (applies at the next target, resize or flush)")
+            .blurb("Set of tracker parameters to start from: uav (the default: the paper's model with motion prediction, a correlation filter, re-detection and loss handling) or paper (the published tracker of Wan et al. as printed); parameters set explicitly win over it whatever the order (applies at the next target, resize or flush)")
             .mutable_playing()
             .build(),
     ];
@@ -761,12 +761,12 @@ pub(super) fn specs() -> Vec<glib::ParamSpec> {
             .build(),
         glib::ParamSpecString::builder("results-location")
             .nick("Results location")
-            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id), written as it goes; with max-targets > 1 the MOT Challenge layout instead (frame,id,x,y,w,h,conf,-1,-1,-1, a row per tracked target); changing it while PLAYING starts the new file at the next buffer; empty = none")
+            .blurb("CSV file with one row per buffer (frame,pts_ns,x,y,w,h,confidence,occlusion,state,skipped,track_id,loss_threshold: a tracking row whose confidence is under loss_threshold counts towards loss, lost-frames in a row make it lost), written as it goes; with max-targets > 1 the MOT Challenge layout instead (frame,id,x,y,w,h,conf,-1,-1,-1, a row per tracked target); changing it while PLAYING starts the new file at the next buffer; empty = none")
             .mutable_playing()
             .build(),
         glib::ParamSpecBoolean::builder("post-messages")
             .nick("Post messages")
-            .blurb("Post a sparsetracker element message for every buffer (state changes are always posted)")
+            .blurb("Post a sparsetracker element message for every buffer, with the frame size, the boxes and the loss threshold (off by default: 30 a second would bury the rest of the bus; the state-change events are always posted)")
             .default_value(DEFAULT_POST_MESSAGES)
             .mutable_playing()
             .build(),
@@ -914,6 +914,11 @@ mod tests {
     use super::*;
     use std::str::FromStr;
 
+    fn settings() -> Settings {
+        gst::init().unwrap();
+        Settings::default()
+    }
+
     fn structure(text: &str) -> glib::Value {
         gst::init().unwrap();
         gst::Structure::from_str(text).unwrap().to_value()
@@ -921,7 +926,7 @@ mod tests {
 
     #[test]
     fn tracker_params_refusals_say_what_was_not_understood() {
-        let s = Settings::default();
+        let s = settings();
         for (text, says) in [
             ("params", "it sets no field. Separate fields with ','"),
             (
@@ -971,7 +976,7 @@ mod tests {
 
     #[test]
     fn aliases_set_the_field_and_read_back_under_its_name() {
-        let s = Settings::default()
+        let s = settings()
             .with(
                 "tracker-params",
                 &structure("params, lambda=0.01, r1-fraction=0.3, coast-frames=4"),
@@ -993,7 +998,7 @@ mod tests {
         let field = structure("params, estimate-top=50, velocity-gain=0.2");
         let writes = [("particles", &particles), ("tracker-params", &field)];
         for order in [[0, 1], [1, 0]] {
-            let mut s = Settings::default();
+            let mut s = settings();
             for i in order {
                 s = s.with(writes[i].0, writes[i].1).unwrap();
             }
@@ -1019,7 +1024,7 @@ mod tests {
             );
         }
         // one write that breaks a rule with the preset's value is refused at once
-        let e = Settings::default()
+        let e = settings()
             .with("tracker-params", &structure("params, estimate-top=601"))
             .unwrap_err();
         assert!(

@@ -568,8 +568,9 @@ impl TrackerParams {
     }
 
     /// Sets one parameter from text by its name in [`PARAMS`] (`sparsity`, `positive-radius`,
-    /// `motion-translation`, `velocity-gain`, ...) or its paper symbol (`lambda`, `r1`). Only the type is checked here; ranges and
-    /// the rules between parameters are [`TrackerParams::validate`]'s.
+    /// `motion-translation`, `velocity-gain`, ...) or its paper symbol (`lambda`, `r1`). Only
+    /// the type is checked here; ranges and the rules between parameters are
+    /// [`TrackerParams::validate`]'s.
     pub fn set(&mut self, name: &str, value: &str) -> Result<(), TrackerError> {
         let decl = ParamDecl::find(name)
             .ok_or_else(|| TrackerError::UnknownParameter(name.to_string()))?;
@@ -1198,8 +1199,10 @@ mod tests {
 
     #[test]
     fn a_broken_rule_names_both_parameters_and_their_values() {
-        let mut p = TrackerParams::default();
-        p.particles = 10;
+        let mut p = TrackerParams {
+            particles: 10,
+            ..TrackerParams::default()
+        };
         p.extensions.estimate_top = 50;
         let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
         assert_eq!(
@@ -1216,9 +1219,11 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let mut p = TrackerParams::default();
-        p.r2 = 40.0;
-        p.r3 = 20.0;
+        let p = TrackerParams {
+            r2: 40.0,
+            r3: 20.0,
+            ..TrackerParams::default()
+        };
         let rule = RULES.iter().find(|r| !(r.holds)(&p)).unwrap();
         assert_eq!(
             rule.explain(&p),
