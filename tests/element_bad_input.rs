@@ -432,7 +432,7 @@ fn launch_with(props: &str) -> (Collected, gst::Element) {
     init();
     let p = gst::parse::launch(&format!(
         "videotestsrc num-buffers=3 ! video/x-raw,format=GRAY8,width=64,height=48 \
-         ! sparsetracker name=t particles=40 {props} ! fakesink"
+         ! sparsetracker name=t post-messages=true init-box=10,10,20,20 particles=40 {props} ! fakesink"
     ))
     .unwrap()
     .downcast::<gst::Pipeline>()

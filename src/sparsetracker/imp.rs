@@ -905,8 +905,16 @@ impl SparseTracker {
             _ => {
                 let mut r = FrameReport::of(state);
                 if let Some(m) = &state.multi {
-                    // the tracks stay as they were: their state, nothing tracked
-                    r.targets = Some(multi_outs_untracked(m));
+                    // the tracks stay as they were: their state, where last tracked
+                    let outs = multi_outs_untracked(m);
+                    let tracking = |t: &&TargetOut| t.status == SparseTrackerState::Tracking;
+                    let first = outs
+                        .iter()
+                        .filter(tracking)
+                        .find(|t| t.id == r.track_id)
+                        .or_else(|| outs.iter().find(tracking));
+                    r.bbox = first.map(|t| t.bbox);
+                    r.targets = Some(outs);
                 } else if r.status == SparseTrackerState::Tracking {
                     // not searched on this buffer: the track is where it was last seen, as
                     // sure as it was there
@@ -919,6 +927,11 @@ impl SparseTracker {
                 r
             }
         };
+        if out.report.status == SparseTrackerState::Tracking && out.report.bbox.is_none() {
+            // no box to stand for the track (none tracked yet in this geometry): it is not
+            // reported tracking with a NaN box
+            out.report.status = SparseTrackerState::Lost;
+        }
         state.deferred = requests;
         out.report.skipped = Some(reason);
     }
