@@ -10,6 +10,10 @@
 //! spread, and asserts floors on the 3-seed means: the issue's for Model A, and for the
 //! default preset a margin below what it reaches (docs/RESULTS.md). Models B-D and Model A on
 //! the other sequences are measured by `scripts/results.sh`, not here (CI time).
+//!
+//! The default preset is also held to floors on the nine validation sequences
+//! (`../shared/data/validation`, or `$SPARSETRACK_VALIDATION` for the seven that
+//! `../shared/tools/extract-validation.sh` builds); those absent are skipped with a message.
 
 use gstsparsetrack::eval::{summarize, Sequence, Summary};
 use gstsparsetrack::tracking::{LumaView, Preset, TrackerParams};
@@ -158,6 +162,79 @@ fn accuracy_on_shared_sequences() {
             failures.push(format!("default preset on {seq}: AUC {m:.3} < {floor}"));
         }
     }
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// The validation set (`../shared/data/validation/README.md`): nine UAV sequences the default
+/// was not tuned on, with the default preset's floor on each 3-seed mean AUC, a margin below
+/// what it reaches through the pipeline (docs/RESULTS.md, update 21: wakeboard7 0.508,
+/// wakeboard10 0.270, group1_4 0.306, group3_2 0.212, wakeboard3 0.297, Surfing06 0.645,
+/// air_conditioning_box1 0.745, Yacht2 0.775, Animal1 0.464), wider where the seeds disagree
+/// (group1_4 0.47, 0.24, 0.21; wakeboard3 0.10, 0.41, 0.39). These record where the default
+/// stands on video it was not tuned on; they do not claim issue 34's targets. Two sequences are
+/// in `../shared/data/validation`; the other seven are built by
+/// `../shared/tools/extract-validation.sh` and found in `$SPARSETRACK_VALIDATION` (the folder
+/// it wrote); one found in neither place is skipped with a message.
+const VALIDATION: [(&str, f64); 9] = [
+    ("wakeboard7", 0.45),
+    ("wakeboard10", 0.24),
+    ("group1_4", 0.25),
+    ("group3_2", 0.17),
+    ("wakeboard3", 0.25),
+    ("Surfing06", 0.60),
+    ("air_conditioning_box1", 0.70),
+    ("Yacht2", 0.72),
+    ("Animal1", 0.42),
+];
+
+/// Where the validation sequence `name` is: `$SPARSETRACK_VALIDATION/name`, else
+/// `../shared/data/validation/name`; `None` when it is in neither.
+fn validation_dir(name: &str) -> Option<std::path::PathBuf> {
+    let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/validation");
+    std::env::var_os("SPARSETRACK_VALIDATION")
+        .map(std::path::PathBuf::from)
+        .into_iter()
+        .chain([shared])
+        .map(|d| d.join(name))
+        .find(|d| d.join("groundtruth_rect.txt").is_file())
+}
+
+#[test]
+fn accuracy_on_validation_sequences() {
+    let mut failures = Vec::new();
+    let mut measured = 0;
+    for (name, floor) in VALIDATION {
+        let Some(dir) = validation_dir(name) else {
+            println!(
+                "SKIPPED {name}: not in $SPARSETRACK_VALIDATION nor ../shared/data/validation \
+                 (build it with ../shared/tools/extract-validation.sh)"
+            );
+            continue;
+        };
+        let seq = Sequence::open(&dir).unwrap_or_else(|e| panic!("{e}"));
+        let frames = frames::load_grey(&seq.frames);
+        let auc: Vec<f64> = SEEDS
+            .par_iter()
+            .map(|&seed| {
+                let p = TrackerParams {
+                    seed,
+                    threads: 1,
+                    ..TrackerParams::default()
+                };
+                track(&p, Pacing::Rate, &frames, &seq).auc
+            })
+            .collect();
+        let mean = auc.iter().sum::<f64>() / auc.len() as f64;
+        println!("{name:22} default, seeds 1-3: AUC {auc:.3?}, mean {mean:.3}");
+        measured += 1;
+        if mean < floor {
+            failures.push(format!("default preset on {name}: AUC {mean:.3} < {floor}"));
+        }
+    }
+    println!(
+        "{measured} of {} validation sequences measured",
+        VALIDATION.len()
+    );
     assert!(failures.is_empty(), "{failures:#?}");
 }
 
