@@ -25,8 +25,8 @@ use common::frames::{self, Pacing};
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.854, jogging 0.732, CarChase2 0.908, person11 0.440, truck2 0.753,
-/// S0601 0.700, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.714, wakeboard4 0.407), wider
+/// what it reaches (Car4 0.854, jogging 0.732, CarChase2 0.908, person11 0.441, truck2 0.732,
+/// S0601 0.695, horse 0.703, Gull1 0.432, boat1 0.798, truck4_2 0.714, wakeboard4 0.399), wider
 /// where the seeds disagree (Gull1: 0.36, 0.48, 0.46). The floors
 /// guard what each part earns: the filter's weight of 8 raised truck4_2 (0.254 at weight 5);
 /// coasting on a jump keeps truck2's third seed (0.34 without it); the scale filter's size
@@ -167,18 +167,20 @@ fn accuracy_on_shared_sequences() {
 
 /// The validation set (`../shared/data/validation/README.md`): nine UAV sequences the default
 /// was not tuned on, with the default preset's floor on each 3-seed mean AUC, a margin below
-/// what it reaches through the pipeline (docs/RESULTS.md, update 21: wakeboard7 0.508,
-/// wakeboard10 0.270, group1_4 0.306, group3_2 0.212, wakeboard3 0.297, Surfing06 0.645,
+/// what it reaches through the pipeline (docs/RESULTS.md, issue 34: wakeboard7 0.508,
+/// wakeboard10 0.270, group1_4 0.409, group3_2 0.212, wakeboard3 0.297, Surfing06 0.645,
 /// air_conditioning_box1 0.745, Yacht2 0.775, Animal1 0.464), wider where the seeds disagree
-/// (group1_4 0.47, 0.24, 0.21; wakeboard3 0.10, 0.41, 0.39). These record where the default
-/// stands on video it was not tuned on; they do not claim issue 34's targets. Two sequences are
+/// (group1_4 0.56, 0.24, 0.44; wakeboard3 0.10, 0.41, 0.39). group1_4's floor guards the
+/// templates learnt while the confidence is low (0.306 with `freeze-when-lost`). These record
+/// where the default stands on video it was not tuned on; they do not claim issue 34's
+/// targets. Two sequences are
 /// in `../shared/data/validation`; the other seven are built by
 /// `../shared/tools/extract-validation.sh` and found in `$SPARSETRACK_VALIDATION` (the folder
 /// it wrote); one found in neither place is skipped with a message.
 const VALIDATION: [(&str, f64); 9] = [
     ("wakeboard7", 0.45),
     ("wakeboard10", 0.24),
-    ("group1_4", 0.25),
+    ("group1_4", 0.35),
     ("group3_2", 0.17),
     ("wakeboard3", 0.25),
     ("Surfing06", 0.60),

@@ -523,7 +523,11 @@ impl TrackerParams {
                     wide_factor: 4.0,
                     wide_after: 5,
                     lost_widen: 2.5,
-                    freeze_when_lost: true,
+                    // off: learning new views while the confidence is low keeps a pedestrian
+                    // who changes as he walks among look-alikes (validation, group1_4 0.409
+                    // against 0.306); on the training set freezing was worth only 0.003
+                    // (docs/RESULTS.md, issue 34's ablation)
+                    freeze_when_lost: false,
                     relative_radii: false,
                     // 21 Dec (20): the initial views of a target under 20 px jittered within
                     // a fifth of its smaller side, not 4 px (a third of truck4_2's 12 px):
