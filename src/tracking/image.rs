@@ -524,7 +524,7 @@ impl WarpGrid {
 
 /// Warps the box of `state` (initial size `w0 x h0`) onto a `side x side` grid, row-major, and
 /// normalises it to unit L2 norm. No mean subtraction: the angle test of Algorithm 2 (τ = 35°)
-/// is calibrated for plain unit-norm patches (see README, "silent choices").
+/// is calibrated for plain unit-norm patches (see docs/tracker-core.md, "Choices the paper leaves open").
 pub fn warp_patch(plane: &Plane, state: &Pose, w0: f32, h0: f32, side: usize, out: &mut [f32]) {
     debug_assert_eq!(out.len(), side * side);
     let grid = WarpGrid::new(plane, state, w0, h0, side);

@@ -5,7 +5,7 @@
 //! reference); the defaults are the presets' values ([`TrackerParams::preset`]; `Paper` is
 //! Table III with every extension off). The text setter, the range checks of
 //! [`TrackerParams::validate`], the element's properties and `tracker-params` fields and the
-//! README table are generated from that declaration.
+//! reference tables in docs/ are generated from that declaration.
 
 use super::error::TrackerError;
 
@@ -474,7 +474,7 @@ impl TrackerParams {
                 occlusion_smoothness: 0.1,
                 // 0 runs the S-step for every particle as the paper does; the 30 most likely
                 // give the same 3-seed mean AUC on the shared set (0.502 vs 0.497) at twice
-                // the speed (README, "Choices the paper leaves open")
+                // the speed (docs/tracker-core.md, "Choices the paper leaves open")
                 occlusion_candidates: 30,
                 antialias: true,
                 min_box_size: 4.0,
@@ -617,7 +617,7 @@ impl TrackerParams {
 // ---------------------------------------------------------------------------------------------
 // The declaration of every parameter: name, type, range and meaning, written once. The text
 // setter (`TrackerParams::set`), the range checks of `validate`, the element's properties and
-// its `tracker-params` fields, and the README table are all generated from `PARAMS`.
+// its `tracker-params` fields, and the tables in docs/ are all generated from `PARAMS`.
 //
 // Adding a parameter is one line in `declare_params!` below:
 //     "my-knob" => extensions.my_knob: f32 [0.0, 1.0], "What it does for the user", "paper ref";
@@ -692,7 +692,7 @@ impl ParamRange {
         }
     }
 
-    /// The rule in words, for messages and the README: "0 – 100", "true or false", ...
+    /// The rule in words, for messages and the docs: "0 – 100", "true or false", ...
     pub fn describe(&self) -> String {
         match self {
             ParamRange::Float { min, max } => format!("{min} – {max}"),
@@ -869,7 +869,7 @@ impl ParamField for Model {
 
 macro_rules! declare_params {
     ($($name:literal $(| $alias:literal)? => $($path:ident).+ : $ty:ty $([$min:expr, $max:expr])?, $doc:literal, $paper:literal;)*) => {
-        /// Every tracker parameter, in the order of the README table.
+        /// Every tracker parameter, in the order of the docs/tracker-params.md table.
         pub static PARAMS: &[ParamDecl] = &[$(
             ParamDecl {
                 name: $name,
