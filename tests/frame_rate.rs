@@ -113,10 +113,11 @@ fn a_ten_frames_per_second_boat_is_kept_with_its_frame_interval() {
     for (k, seed, a) in &auc {
         println!("boat1 every third frame, frame-interval {k}, seed {seed}: AUC {a:.3}");
     }
-    // measured 0.798 / 0.793 / 0.793 against 0.125 / 0.140 / 0.142: at 1 the box keeps its
-    // size while the boat shrinks, and the track is lost by the twelfth frame
+    // measured 0.798 / 0.793 / 0.793 against 0.423 / 0.521 / 0.400: at 1 the box keeps its
+    // size while the boat shrinks, and the track drifts off it (with freeze-when-lost on, as
+    // before the validation set, it was lost by the twelfth frame: 0.125 / 0.140 / 0.142)
     assert!(mean(3.0) >= 0.70, "{auc:?}");
-    assert!(mean(1.0) <= 0.40, "{auc:?}");
+    assert!(mean(1.0) <= mean(3.0) - 0.25, "{auc:?}");
 }
 
 /// What happens to the stream between the decoder and the element.
@@ -298,7 +299,8 @@ fn the_element_takes_the_frame_interval_from_the_caps() {
     let at_30 = pipeline_auc(&paths, &truth, 30, "");
     println!("boat1 every third frame through the element: 10/1 {at_10:.3}, 10/1 with frame-interval=1 {forced:.3}, 30/1 {at_30:.3}");
     assert!(at_10 >= 0.70, "{at_10}");
-    assert!(forced <= 0.40, "{forced}");
+    // measured 0.796 against 0.407
+    assert!(forced <= at_10 - 0.25, "{forced}");
     // the same frames announced at 30 frames/s are tracked as the tuned rate
     assert!((at_30 - forced).abs() < 1e-9, "{at_30} {forced}");
 }
@@ -351,7 +353,7 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     println!("boat1 with two of three frames dropped at 30/1: {auc:.3}; with frame-interval=1 {auc_ignored:.3}");
     // as the same frames announced at 10/1 (0.796 in the test above), and lost without
     assert!(auc >= 0.70, "{auc}");
-    assert!(auc_ignored <= 0.40, "{auc_ignored}");
+    assert!(auc_ignored <= auc - 0.25, "{auc_ignored}");
     // the timestamps say what the 10/1 caps say: the same boxes
     assert_eq!(dropped, pipeline_boxes(&kept, &truth, 10, ""));
     // and frames the element skips itself (flagged CORRUPTED) count as dropped
@@ -368,7 +370,7 @@ fn dropped_frames_widen_the_frame_interval_from_the_timestamps() {
     .auc;
     println!("the same with max-targets=2, track 1: {multi:.3}; with frame-interval=1 {multi_ignored:.3}");
     assert!(multi >= 0.70, "{multi}");
-    assert!(multi_ignored <= 0.40, "{multi_ignored}");
+    assert!(multi_ignored <= multi - 0.25, "{multi_ignored}");
 }
 
 #[test]
