@@ -82,10 +82,11 @@ fn property_surface_defaults_and_blurbs() {
         .iter()
         .filter(|p| p.owner_type() == e.type_() && p.flags().contains(glib::ParamFlags::WRITABLE))
         .count();
-    // issue 11 added five multi-target settings (max-targets, probation-frames, lost-timeout,
-    // max-missed-detections, min-detection-confidence)
+    // the multi-target settings (max-targets, probation-frames, lost-timeout,
+    // max-missed-detections, min-detection-confidence), strict, and analytics-classes in
+    // GStreamer 1.24+ builds
     assert!(
-        (12..=25).contains(&writable),
+        (12..=26).contains(&writable),
         "{writable} writable properties: {ours:?}"
     );
     for p in e
