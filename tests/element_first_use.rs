@@ -52,6 +52,18 @@ fn mot_rows(path: &std::path::Path) -> Vec<(u64, u64)> {
         .collect()
 }
 
+/// Tracks 1 and 2 were acquired, in that order, and both have a MOT row on frame 1.
+fn assert_two_tracks_from_frame_1(c: &Collected, mot: &std::path::Path) {
+    let acquired: Vec<u64> = c
+        .events_of(TrackerEventKind::Acquired)
+        .iter()
+        .map(|e| e.track_id)
+        .collect();
+    assert_eq!(acquired, [1, 2]);
+    let rows = mot_rows(mot);
+    assert!(rows.contains(&(1, 1)) && rows.contains(&(1, 2)), "{rows:?}");
+}
+
 #[test]
 fn two_boxes_on_a_launch_line_give_two_mot_ids_from_frame_1() {
     let dir = tempfile::tempdir().unwrap();
@@ -64,14 +76,7 @@ fn two_boxes_on_a_launch_line_give_two_mot_ids_from_frame_1() {
     ));
     let c = run_pipeline(&p);
     assert!(c.warnings.is_empty(), "{:?}", c.warnings);
-    let acquired: Vec<u64> = c
-        .events_of(TrackerEventKind::Acquired)
-        .iter()
-        .map(|e| e.track_id)
-        .collect();
-    assert_eq!(acquired, [1, 2]);
-    let rows = mot_rows(&mot);
-    assert!(rows.contains(&(1, 1)) && rows.contains(&(1, 2)), "{rows:?}");
+    assert_two_tracks_from_frame_1(&c, &mot);
 }
 
 #[test]
@@ -187,14 +192,7 @@ fn add_target_before_start_is_kept_with_the_id_it_returned() {
     let b = t.emit_by_name::<u64>("add-target", &[&100.0f64, &60.0f64, &30.0f64, &30.0f64]);
     assert_eq!((a, b), (1, 2));
     let c = run_pipeline(&p);
-    let acquired: Vec<u64> = c
-        .events_of(TrackerEventKind::Acquired)
-        .iter()
-        .map(|e| e.track_id)
-        .collect();
-    assert_eq!(acquired, [1, 2]);
-    let rows = mot_rows(&mot);
-    assert!(rows.contains(&(1, 1)) && rows.contains(&(1, 2)), "{rows:?}");
+    assert_two_tracks_from_frame_1(&c, &mot);
 }
 
 #[test]

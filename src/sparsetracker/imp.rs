@@ -1795,6 +1795,14 @@ impl SparseTracker {
             return;
         };
         let r = &out.report;
+        // nothing to be confident about while idle
+        let idle_nan = |v: f32| {
+            if r.status == SparseTrackerState::Idle {
+                f32::NAN
+            } else {
+                v
+            }
+        };
         let written = match &r.targets {
             // MOT layout: a row per tracked target, none for a frame without one or skipped
             // (a repeated picture has the rows of the last one)
@@ -1821,17 +1829,8 @@ impl SparseTracker {
                 frame: state.frame,
                 pts: times.pts,
                 bbox: r.bbox,
-                // nothing to be confident about while idle
-                confidence: if r.status == SparseTrackerState::Idle {
-                    f32::NAN
-                } else {
-                    r.confidence
-                },
-                occlusion: if r.status == SparseTrackerState::Idle {
-                    f32::NAN
-                } else {
-                    r.occlusion
-                },
+                confidence: idle_nan(r.confidence),
+                occlusion: idle_nan(r.occlusion),
                 loss_threshold: r.loss_threshold,
                 state: r.status,
                 skipped: r.skipped,
