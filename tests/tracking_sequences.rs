@@ -215,17 +215,7 @@ fn accuracy_on_validation_sequences() {
         };
         let seq = Sequence::open(&dir).unwrap_or_else(|e| panic!("{e}"));
         let frames = frames::load_grey(&seq.frames);
-        let auc: Vec<f64> = SEEDS
-            .par_iter()
-            .map(|&seed| {
-                let p = TrackerParams {
-                    seed,
-                    threads: 1,
-                    ..TrackerParams::default()
-                };
-                track(&p, Pacing::Rate, &frames, &seq).auc
-            })
-            .collect();
+        let auc = default_aucs(|p| track(p, Pacing::Rate, &frames, &seq).auc);
         let mean = auc.iter().sum::<f64>() / auc.len() as f64;
         println!("{name:22} default, seeds 1-3: AUC {auc:.3?}, mean {mean:.3}");
         measured += 1;
@@ -238,6 +228,20 @@ fn accuracy_on_validation_sequences() {
         VALIDATION.len()
     );
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// `run`'s AUC for the default preset on each of seeds 1-3 (one thread each, in parallel).
+fn default_aucs(run: impl Fn(&TrackerParams) -> f64 + Sync) -> Vec<f64> {
+    SEEDS
+        .par_iter()
+        .map(|&seed| {
+            run(&TrackerParams {
+                seed,
+                threads: 1,
+                ..TrackerParams::default()
+            })
+        })
+        .collect()
 }
 
 /// A radiometric thermal camera's raw output is a narrow band of counts in a 16-bit word (a
@@ -260,19 +264,11 @@ fn raw_sixteen_bit_counts_are_tracked_without_a_stretch() {
         .collect();
     let (w, h) = (grey[0].width, grey[0].height);
     let init = seq.init_box().expect("first box");
-    let auc: Vec<f64> = SEEDS
-        .par_iter()
-        .map(|&seed| {
-            let p = TrackerParams {
-                seed,
-                threads: 1,
-                ..TrackerParams::default()
-            };
-            let view = |i: usize| LumaView::from_u16(&raw[i], w, h, w).expect("packed frame");
-            let run = frames::track_views_like_element(&p, raw.len(), view, &init, Pacing::Rate);
-            summarize(&run.boxes, &seq.groundtruth).auc
-        })
-        .collect();
+    let auc = default_aucs(|p| {
+        let view = |i: usize| LumaView::from_u16(&raw[i], w, h, w).expect("packed frame");
+        let run = frames::track_views_like_element(p, raw.len(), view, &init, Pacing::Rate);
+        summarize(&run.boxes, &seq.groundtruth).auc
+    });
     println!("horse as raw counts 7000 + 2v, seeds 1-3: AUC {auc:.3?}");
     let mean = auc.iter().sum::<f64>() / auc.len() as f64;
     // the floor of the 8-bit frames (SEQUENCES)
