@@ -430,6 +430,63 @@ impl Track {
         }
     }
 
+    /// The state change of its tracker's step: whether the tracker `held` the target (and
+    /// `relocated` it), and whether what a lost one found `looks_taken` (another confirmed
+    /// track follows it). True when a tentative track is to be dropped.
+    fn follow(
+        &mut self,
+        held: bool,
+        relocated: bool,
+        looks_taken: bool,
+        probation: u32,
+        events: &mut Vec<TrackEvent>,
+    ) -> bool {
+        let id = self.id;
+        match (self.status, held) {
+            (TargetStatus::Tentative, false) => {
+                // never reported: drop without an event
+                self.tracker = None;
+                return true;
+            }
+            (TargetStatus::Tentative, true) => {
+                self.held += 1;
+                if self.held >= probation {
+                    self.status = TargetStatus::Tracking;
+                    events.push(acquired(id, self.source));
+                }
+            }
+            (TargetStatus::Tracking, false) => {
+                self.status = TargetStatus::Lost;
+                self.lost_for = 0;
+                events.push(TrackEvent {
+                    id,
+                    kind: EventKind::Lost,
+                });
+            }
+            (TargetStatus::Lost, true) if looks_taken => {
+                // refused: it waits, without a tracker, for a detection near where it was
+                // last seen (as a drifted track does)
+                self.stop_tracking();
+                self.bbox = self.seen_at;
+            }
+            (TargetStatus::Lost, true) => {
+                self.status = TargetStatus::Tracking;
+                events.push(TrackEvent {
+                    id,
+                    kind: EventKind::Reacquired {
+                        by_detection: false,
+                    },
+                });
+            }
+            (TargetStatus::Tracking, true) if relocated => events.push(TrackEvent {
+                id,
+                kind: EventKind::Relocated,
+            }),
+            _ => {}
+        }
+        false
+    }
+
     /// Takes a new tracker's initial output (a start or a re-centre).
     fn start_on(&mut self, tracker: Tracker, confidence: f32) {
         let out = tracker.initial_output();
@@ -523,6 +580,19 @@ impl Targets {
         &self.params
     }
 
+    /// New parameters for the tracks started from now on (running ones keep theirs); the
+    /// frame interval set by [`set_frame_interval`](Self::set_frame_interval) is kept.
+    /// Refused (the old ones kept) when invalid.
+    pub fn set_params(&mut self, params: TrackerParams) -> Result<(), TargetsError> {
+        params.validate().map_err(TargetsError::Params)?;
+        let interval = self.params.frame_interval;
+        self.params = TrackerParams {
+            frame_interval: interval,
+            ..params
+        };
+        Ok(())
+    }
+
     /// Sets [`TrackerParams::frame_interval`] for every track, running or started from now
     /// on (the stream's frame rate became known or changed, or the gap since the last buffer
     /// says frames were dropped); a value out of the parameter's range is ignored.
@@ -603,6 +673,15 @@ impl Targets {
         true
     }
 
+    /// Drops every track and request; ids go on from the last one given (so that no two
+    /// objects share one in a results file across the reset).
+    pub fn clear(&mut self) {
+        self.tracks.clear();
+        self.requests.clear();
+        self.events.clear();
+        self.last_stream_time = None;
+    }
+
     /// Drops every track and request; ids start again at 1 (a new stream).
     pub fn reset(&mut self) {
         self.tracks.clear();
@@ -673,7 +752,7 @@ impl Targets {
 
         self.apply_requests(frame, times, &mut events);
         self.step_all(frame);
-        self.absorb_steps(times, &mut events);
+        self.absorb_steps(frame, times, &mut events);
         let counts = self.associate(frame, detections, times, &mut events);
         self.suppress_duplicates(&mut events);
         self.expire_lost(dt, &mut events);
@@ -812,16 +891,24 @@ impl Targets {
     }
 
     /// State changes from the trackers' own outputs.
-    fn absorb_steps(&mut self, times: FrameTimes, events: &mut Vec<TrackEvent>) {
+    fn absorb_steps(
+        &mut self,
+        frame: &LumaView<'_>,
+        times: FrameTimes,
+        events: &mut Vec<TrackEvent>,
+    ) {
         let probation = self.config.probation_frames;
         let taken_iou = self.config.match_iou;
+        let (fw, fh) = (frame.width() as f32, frame.height() as f32);
+        let min = self.params.min_box_size;
+        let held = |o: &TrackOutput| holds(o, fw, fh, min);
         // the objects confirmed tracks go on following this frame: a lost track that "finds"
         // one of them found a look-alike of its own object, which is taken
         let followed: Vec<BBox> = self
             .tracks
             .iter()
             .filter(|t| t.status == TargetStatus::Tracking && !t.fresh)
-            .filter_map(|t| t.output.filter(|o| o.track_state == TrackState::Tracking))
+            .filter_map(|t| t.output.filter(|o| held(o)))
             .map(|o| o.bbox)
             .collect();
         let mut dropped = false;
@@ -832,52 +919,8 @@ impl Targets {
             t.bbox = out.bbox;
             t.confidence = out.confidence;
             t.occlusion = out.occlusion;
-            match (t.status, out.track_state) {
-                (TargetStatus::Tentative, TrackState::Lost) => {
-                    // never reported: drop without an event
-                    t.tracker = None;
-                    dropped = true;
-                }
-                (TargetStatus::Tentative, TrackState::Tracking) => {
-                    t.held += 1;
-                    if t.held >= probation {
-                        t.status = TargetStatus::Tracking;
-                        events.push(acquired(t.id, t.source));
-                    }
-                }
-                (TargetStatus::Tracking, TrackState::Lost) => {
-                    t.status = TargetStatus::Lost;
-                    t.lost_for = 0;
-                    events.push(TrackEvent {
-                        id: t.id,
-                        kind: EventKind::Lost,
-                    });
-                }
-                (TargetStatus::Lost, TrackState::Tracking)
-                    if followed.iter().any(|f| f.iou(&out.bbox) >= taken_iou) =>
-                {
-                    // refused: it waits, without a tracker, for a detection near where it
-                    // was last seen (as a drifted track does)
-                    t.stop_tracking();
-                    t.bbox = t.seen_at;
-                }
-                (TargetStatus::Lost, TrackState::Tracking) => {
-                    t.status = TargetStatus::Tracking;
-                    events.push(TrackEvent {
-                        id: t.id,
-                        kind: EventKind::Reacquired {
-                            by_detection: false,
-                        },
-                    });
-                }
-                (TargetStatus::Tracking, TrackState::Tracking) if out.relocated => {
-                    events.push(TrackEvent {
-                        id: t.id,
-                        kind: EventKind::Relocated,
-                    });
-                }
-                _ => {}
-            }
+            let looks_taken = followed.iter().any(|f| f.iou(&out.bbox) >= taken_iou);
+            dropped |= t.follow(held(&out), out.relocated, looks_taken, probation, events);
             if t.status == TargetStatus::Tracking {
                 t.last_seen = times.running_time.or(t.last_seen);
                 t.seen_at = t.bbox;
@@ -1154,6 +1197,18 @@ impl Targets {
             false
         });
     }
+}
+
+/// Whether a tracker's output holds its target: a box that is not one once clamped to the
+/// `fw`×`fh` frame (a side below `min`), or no confidence, is a lost target whatever the
+/// tracker says.
+fn holds(o: &TrackOutput, fw: f32, fh: f32, min: f32) -> bool {
+    let b = o.bbox.clamp_to(fw, fh);
+    o.track_state == TrackState::Tracking
+        && b.is_finite()
+        && b.w >= min
+        && b.h >= min
+        && o.confidence.is_finite()
 }
 
 fn acquired(id: u64, source: TrackSource) -> TrackEvent {
