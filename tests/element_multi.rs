@@ -333,15 +333,15 @@ fn add_and_remove_targets_with_n_targets_and_ids_never_reused() {
         [1, 3, 4]
     );
 
-    // reset: no targets, ids from 1 again
+    // reset: no targets; ids go on, so that no two objects share one in the results
     r.elem.emit_by_name::<()>("reset", &[]);
     r.push_scene(5);
     assert_eq!(r.elem.property::<u32>("n-targets"), 0);
-    assert_eq!(add(&r, 10.0, 10.0), 1);
+    assert_eq!(add(&r, 10.0, 10.0), 5);
 }
 
 #[test]
-fn with_one_target_add_target_is_refused_and_remove_target_drops_the_track() {
+fn with_one_target_add_target_replaces_the_track_and_remove_target_drops_it() {
     let mut r = rig(
         VideoFormat::Gray8,
         W,
@@ -350,22 +350,34 @@ fn with_one_target_add_target_is_refused_and_remove_target_drops_the_track() {
     );
     r.push_scene(0);
     assert_eq!(r.elem.property::<u32>("n-targets"), 1);
-    let id = r
-        .elem
-        .emit_by_name::<u64>("add-target", &[&10.0f64, &10.0f64, &24.0f64, &24.0f64]);
-    assert_eq!(id, 0);
-    let d = drain(&r.bus);
-    assert!(
-        d.warnings.iter().any(|w| w.contains("use set-target")),
-        "{d:?}"
+    drain(&r.bus);
+    let (x, y) = target_at(1);
+    let id = r.elem.emit_by_name::<u64>(
+        "add-target",
+        &[&(x as f64), &(y as f64), &24.0f64, &24.0f64],
     );
+    assert_eq!(id, 2);
+    let out = r.push_scene(1);
+    let d = drain(&r.bus);
+    assert!(d.warnings.is_empty(), "{d:?}");
+    // the one target made way: terminated, and the new one acquired
+    let kinds: Vec<_> = d.events.iter().map(|e| (e.kind, e.track_id)).collect();
+    assert_eq!(
+        kinds,
+        [
+            (TrackerEventKind::Terminated, 1),
+            (TrackerEventKind::Acquired, 2)
+        ]
+    );
+    assert_eq!(d.events[1].source, Some(TargetSource::AddTarget));
     // the per-frame message lists the one target
     let m = d.frames.last().unwrap();
     assert_eq!(m.targets.len(), 1);
-    assert_eq!(m.targets[0].id, 1);
-    assert!(!r.elem.emit_by_name::<bool>("remove-target", &[&2u64]));
-    assert!(r.elem.emit_by_name::<bool>("remove-target", &[&1u64]));
-    r.push_scene(1);
+    assert_eq!(m.targets[0].id, 2);
+    assert_eq!(rois(&out, W, H).len(), 1);
+    assert!(!r.elem.emit_by_name::<bool>("remove-target", &[&1u64]));
+    assert!(r.elem.emit_by_name::<bool>("remove-target", &[&2u64]));
+    r.push_scene(2);
     assert_eq!(r.elem.property::<u32>("n-targets"), 0);
     assert_eq!(
         r.elem.property::<SparseTrackerState>("state"),
@@ -540,12 +552,23 @@ fn a_tracker_failure_reinitialises_every_track_with_its_id() {
     assert_eq!(ids, [1, 2]);
     let d = drain(&r.bus);
     assert!(d.warnings.is_empty() && d.errors.is_empty(), "{d:?}");
+    // each track is acquired again from the recovery, with its id; none lost or ended
+    let acquired: Vec<_> = d
+        .events
+        .iter()
+        .filter(|e| e.kind == TrackerEventKind::Acquired)
+        .map(|e| (e.track_id, e.source))
+        .collect();
+    assert_eq!(
+        acquired,
+        [
+            (1, Some(TargetSource::Recovery)),
+            (2, Some(TargetSource::Recovery))
+        ]
+    );
     assert!(d.events.iter().all(|e| !matches!(
         e.kind,
-        TrackerEventKind::Acquired
-            | TrackerEventKind::Terminated
-            | TrackerEventKind::Lost
-            | TrackerEventKind::Reacquired
+        TrackerEventKind::Terminated | TrackerEventKind::Lost | TrackerEventKind::Reacquired
     )));
     assert_eq!(d.frames.last().unwrap().skipped, None);
 }

@@ -99,9 +99,10 @@ fn a_panic_in_a_step_drops_the_track_and_recovers_from_the_last_good_box() {
         "{:?}",
         r.warnings
     );
-    // frame 5 reports no box; frame 6 re-initialises from the last good box, same track id
-    assert!(r.frames[4].bbox.is_none());
-    assert_eq!(r.frames[4].state, SparseTrackerState::Lost);
+    // frame 5 is reported skipped, the track as it stood (where frame 4 tracked it); frame
+    // 6 re-initialises from that box, same track id
+    assert_eq!(r.frames[4].bbox, r.frames[3].bbox);
+    assert_eq!(r.frames[4].state, SparseTrackerState::Tracking);
     assert_eq!(r.frames[4].skipped, Some(SkipReason::TrackerFailed));
     assert!(r.frames.iter().filter(|f| f.skipped.is_some()).count() == 1);
     let recovered = r

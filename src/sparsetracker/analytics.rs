@@ -80,6 +80,44 @@ impl AnalyticsTrack {
     }
 }
 
+/// The engine's targets of a buffer as tracking Mtds: each tracked one related to the
+/// upstream object-detection Mtd matched to it on this buffer (`od_of`, by detection index),
+/// or to an object-detection Mtd of our own, of its detection's class or the `label`
+/// (`object` when empty); a lost one where it was last tracked.
+pub(crate) fn tracks_of(
+    targets: &[super::engine::TargetResult],
+    od_of: &[Option<u32>],
+    label: &str,
+) -> Vec<AnalyticsTrack> {
+    let label = glib::Quark::from_str(if label.is_empty() { "object" } else { label });
+    targets
+        .iter()
+        .map(|t| {
+            let first_seen = gst::ClockTime::from_nseconds(t.first_seen.unwrap_or(0));
+            let tracked = t.tracking();
+            AnalyticsTrack {
+                id: t.id,
+                bbox: t.bbox,
+                confidence: t.confidence.clamp(0.0, 1.0),
+                class: t
+                    .class
+                    .map(|q| quark_from_u32(q).unwrap_or(label))
+                    .unwrap_or(label),
+                first_seen,
+                last_seen: t
+                    .last_seen
+                    .map(gst::ClockTime::from_nseconds)
+                    .unwrap_or(first_seen),
+                lost: !tracked,
+                upstream_od: t
+                    .matched
+                    .and_then(|i| od_of.get(i).copied().flatten())
+                    .filter(|_| tracked),
+            }
+        })
+        .collect()
+}
+
 /// A class quark as the u32 the core's [`Detection::class`] carries.
 pub fn quark_to_u32(q: glib::Quark) -> u32 {
     use glib::translate::IntoGlib;
@@ -264,53 +302,6 @@ pub fn with_upstream_objects(
     (rois, od_of)
 }
 
-/// The upstream object that seeds an idle single-target element: the most confident ODMtd
-/// of `classes` (all when empty) with a usable box, and its id.
-pub fn find_seed(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Option<(BBox, u32)> {
-    let objects = read_detections(buffer, classes);
-    objects
-        .detections
-        .iter()
-        .zip(&objects.od_ids)
-        .filter(|(d, _)| d.bbox.is_finite() && d.bbox.w > 0.0 && d.bbox.h > 0.0)
-        .max_by(|(a, _), (b, _)| a.confidence.total_cmp(&b.confidence))
-        .map(|(d, &od)| (d.bbox, od))
-}
-
-/// The first-seen and last-seen running times of the single-target element's track.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct TrackTimes {
-    id: u64,
-    first_seen: gst::ClockTime,
-    last_seen: gst::ClockTime,
-}
-
-impl TrackTimes {
-    /// Notes a frame of track `id` at `running_time`: a new id starts its times there (0 for
-    /// a buffer without one), and a tracked frame with a running time moves `last_seen` to it.
-    /// A time before `first_seen` (running time starts again after a flushing seek) moves
-    /// `first_seen` back with it, so that first ≤ last always. Returns both.
-    pub fn update(
-        &mut self,
-        id: u64,
-        running_time: Option<gst::ClockTime>,
-        tracked: bool,
-    ) -> (gst::ClockTime, gst::ClockTime) {
-        if self.id != id {
-            let now = running_time.unwrap_or(gst::ClockTime::ZERO);
-            *self = TrackTimes {
-                id,
-                first_seen: now,
-                last_seen: now,
-            };
-        } else if let (true, Some(now)) = (tracked, running_time) {
-            self.first_seen = self.first_seen.min(now);
-            self.last_seen = now;
-        }
-        (self.first_seen, self.last_seen)
-    }
-}
-
 /// One TrackingMtd read back from a buffer, with the ODMtd related to it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReadTrack {
@@ -381,23 +372,6 @@ mod tests {
             pixel_box(&BBox::new(f32::NAN, 0.0, 1.0, 1.0), 100, 100)[2],
             0
         );
-    }
-
-    #[test]
-    fn track_times_start_with_a_new_id_and_move_while_tracked() {
-        let t = |ms| Some(gst::ClockTime::from_mseconds(ms));
-        let ms = gst::ClockTime::from_mseconds;
-        let mut times = TrackTimes::default();
-        assert_eq!(times.update(1, t(100), true), (ms(100), ms(100)));
-        assert_eq!(times.update(1, t(200), true), (ms(100), ms(200)));
-        // lost frames keep the last time it was seen
-        assert_eq!(times.update(1, t(300), false), (ms(100), ms(200)));
-        // a buffer without running time leaves them
-        assert_eq!(times.update(1, None, true), (ms(100), ms(200)));
-        // running time starting again (after a flushing seek) keeps first <= last
-        assert_eq!(times.update(1, t(50), true), (ms(50), ms(50)));
-        assert_eq!(times.update(2, t(400), true), (ms(400), ms(400)));
-        assert_eq!(times.update(3, None, false), (ms(0), ms(0)));
     }
 
     #[test]

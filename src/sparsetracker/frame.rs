@@ -808,6 +808,23 @@ pub fn to_sixteen_bits(word: u16, depth: u32, shift: u32) -> u16 {
     ((v << (16 - depth)) | (v >> (2 * depth - 16))) as u16
 }
 
+/// The element's always pads, both with every format of [`FORMATS`].
+pub(super) fn pad_templates() -> Vec<gst::PadTemplate> {
+    let caps = gst_video::VideoCapsBuilder::new()
+        .format_list(FORMATS.iter().copied())
+        .build();
+    [
+        ("src", gst::PadDirection::Src),
+        ("sink", gst::PadDirection::Sink),
+    ]
+    .into_iter()
+    .map(|(name, dir)| {
+        gst::PadTemplate::new(name, dir, gst::PadPresence::Always, &caps)
+            .expect("valid pad template")
+    })
+    .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::{is_direct, to_sixteen_bits, top_field, LastPicture, RgbLuma, Rows, FORMATS};

@@ -6,7 +6,8 @@ use std::io::{BufWriter, Write};
 
 use gst_video::VideoRegionOfInterestMeta;
 
-use super::{EnumNick, SkipReason, SparseTrackerState, MESSAGE_NAME};
+use super::engine::{FrameReport, TargetResult};
+use super::{EnumNick, SkipReason, SparseTrackerState, TargetEntry, TrackerMessage, MESSAGE_NAME};
 use gst::glib::translate::IntoGlib;
 
 use crate::tracking::targets::Detection;
@@ -34,6 +35,32 @@ pub struct RoiOutput<'a> {
     pub state: SparseTrackerState,
 }
 
+/// One ROI meta per tracked target (id = track id, parent id = the id of the upstream ROI
+/// that last matched it).
+pub fn add_rois(
+    buffer: &mut gst::BufferRef,
+    targets: &[TargetResult],
+    label: &str,
+    fw: u32,
+    fh: u32,
+) {
+    for t in targets.iter().filter(|t| t.tracking()) {
+        add_roi(
+            buffer,
+            &RoiOutput {
+                label,
+                rect: roi_rect(&t.bbox, fw, fh),
+                track_id: t.id,
+                parent_id: t.parent_id,
+                confidence: t.confidence,
+                occlusion: t.occlusion,
+                state: t.state,
+            },
+        );
+    }
+}
+
+/// Attaches one `VideoRegionOfInterestMeta` for a target.
 pub fn add_roi(buffer: &mut gst::BufferRef, out: &RoiOutput<'_>) {
     let mut meta = VideoRegionOfInterestMeta::add(buffer, out.label, out.rect);
     // the meta's id is a gint: ids past i32::MAX saturate there (the params carry the id)
@@ -47,20 +74,6 @@ pub fn add_roi(buffer: &mut gst::BufferRef, out: &RoiOutput<'_>) {
             .field("track-id", out.track_id)
             .build(),
     );
-}
-
-/// The first upstream ROI of type `seed_type` (any type when empty) that is not one of ours
-/// (ours carry a `sparsetracker` params structure); returns its box and id.
-pub fn find_seed_roi(buffer: &gst::BufferRef, seed_type: &str) -> Option<(BBox, i32)> {
-    buffer
-        .iter_meta::<VideoRegionOfInterestMeta>()
-        .find(|m| {
-            (seed_type.is_empty() || m.roi_type() == seed_type) && m.param(MESSAGE_NAME).is_none()
-        })
-        .map(|m| {
-            let (x, y, w, h) = m.rect();
-            (BBox::new(x as f32, y as f32, w as f32, h as f32), m.id())
-        })
 }
 
 /// At most this many upstream ROIs are read per buffer as detections (the manager keeps the
@@ -131,6 +144,50 @@ pub struct MotRow {
     pub confidence: f32,
 }
 
+/// The results file of `results-location`, switched when the property changes.
+#[derive(Default)]
+pub struct Results {
+    writer: Option<ResultsWriter>,
+    /// The location the file was opened for; another value switches files.
+    location: Option<String>,
+}
+
+impl Results {
+    /// Opens the file for `location` (MOT layout when `mot`) when it differs from the open
+    /// one; the error text when it cannot be created.
+    pub fn switch(&mut self, location: &Option<String>, mot: bool) -> Option<String> {
+        if self.location == *location {
+            return None;
+        }
+        self.location = location.clone();
+        self.writer = None;
+        match ResultsWriter::create(location.as_ref()?, mot) {
+            Ok(w) => {
+                self.writer = Some(w);
+                None
+            }
+            Err(e) => Some(format!("{e}; no results are written")),
+        }
+    }
+
+    /// Writes a frame's rows ([`ResultsWriter::write`]); after the first error, the text
+    /// of it, no more rows go to that file.
+    pub fn write(
+        &mut self,
+        r: &FrameReport,
+        pts: Option<gst::ClockTime>,
+        single: bool,
+    ) -> Result<(), String> {
+        let Some(w) = self.writer.as_mut() else {
+            return Ok(());
+        };
+        w.write(r, pts, single).map_err(|e| {
+            self.writer = None;
+            format!("{e}; no more rows are written")
+        })
+    }
+}
+
 /// The `results-location` CSV: a header, then one row per buffer, flushed as it is written
 /// (so `tail -f` follows it and a killed process loses nothing). NaN box fields while not
 /// tracking, `pts_ns` empty when the buffer has no timestamp, `skipped` empty for a tracked
@@ -175,6 +232,46 @@ impl ResultsWriter {
             .map_err(|e| format!("results-location {}: cannot write: {e}", self.path))
     }
 
+    /// The rows of a frame's report: with one target (`single`), one row a buffer, idle and
+    /// skipped ones included; otherwise the MOT layout, a row per tracked target (none for a
+    /// frame skipped with nothing to repeat; a repeated picture has the rows of the last
+    /// one), after the rows of the probation of a track confirmed on this frame.
+    pub fn write(
+        &mut self,
+        r: &FrameReport,
+        pts: Option<gst::ClockTime>,
+        single: bool,
+    ) -> Result<(), String> {
+        if single {
+            let first = r.first();
+            // nothing to be confident about while idle
+            let or_nan = |v: Option<f32>| v.unwrap_or(f32::NAN);
+            return self.row(&ResultsRow {
+                frame: r.frame,
+                pts,
+                bbox: r.bbox(),
+                confidence: or_nan(first.map(|t| t.confidence)),
+                occlusion: or_nan(first.map(|t| t.occlusion)),
+                loss_threshold: or_nan(first.map(|t| t.loss_threshold)),
+                state: r.state(),
+                skipped: r.skipped,
+                track_id: r.track_id(),
+            });
+        }
+        if !r.carries_boxes() {
+            return Ok(());
+        }
+        r.backfill.iter().try_for_each(|row| self.mot_row(row))?;
+        r.targets.iter().filter(|t| t.tracking()).try_for_each(|t| {
+            self.mot_row(&MotRow {
+                frame: r.frame,
+                id: t.id,
+                bbox: t.bbox,
+                confidence: t.confidence,
+            })
+        })
+    }
+
     pub fn row(&mut self, r: &ResultsRow) -> Result<(), String> {
         let pts = r.pts.map(|t| t.nseconds().to_string()).unwrap_or_default();
         let (frame, conf, occ) = (r.frame, r.confidence, r.occlusion);
@@ -207,5 +304,48 @@ mod tests {
             roi_rect(&BBox::new(1.6, 1.4, 3.0, 3.0), 100, 100),
             (2, 1, 3, 3)
         );
+    }
+}
+
+/// Timestamps of a buffer, carried by every message posted for it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct BufferTimes {
+    pub pts: Option<gst::ClockTime>,
+    pub running_time: Option<gst::ClockTime>,
+    pub stream_time: Option<gst::ClockTime>,
+    pub duration: Option<gst::ClockTime>,
+}
+
+/// The `sparsetracker` frame message of a report (`post-messages=true`): the single-target
+/// fields describe the first target ([`FrameReport::first`]), `targets` every one.
+pub fn frame_message(r: &FrameReport, times: &BufferTimes, w: u32, h: u32) -> TrackerMessage {
+    let first = r.first();
+    TrackerMessage {
+        timestamp: times.pts,
+        stream_time: times.stream_time,
+        running_time: times.running_time,
+        duration: times.duration,
+        frame: r.frame,
+        frame_width: w,
+        frame_height: h,
+        track_id: r.track_id(),
+        bbox: r.bbox(),
+        confidence: first.map_or(0.0, |t| t.confidence as f64),
+        occlusion: first.map_or(0.0, |t| t.occlusion as f64),
+        loss_threshold: first.map_or(f64::NAN, |t| t.loss_threshold as f64),
+        state: r.state(),
+        skipped: r.skipped,
+        targets: r
+            .targets
+            .iter()
+            .map(|t| TargetEntry {
+                id: t.id,
+                state: t.state,
+                bbox: t.tracking().then_some(t.bbox),
+                confidence: t.confidence as f64,
+                occlusion: t.occlusion as f64,
+                parent_id: t.parent_id,
+            })
+            .collect(),
     }
 }

@@ -125,11 +125,14 @@ use gst::prelude::*;
 use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
+mod engine;
 mod frame;
 pub use frame::{is_direct, LastPicture, FORMATS};
 mod imp;
+mod input;
 mod meta;
 mod overlay;
+mod requests;
 mod settings;
 
 /// Name of the per-frame message structure and of the ROI params structure.

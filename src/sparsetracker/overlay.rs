@@ -6,6 +6,7 @@
 
 use gst_video::prelude::*;
 
+use super::engine::TargetResult;
 use super::frame;
 use crate::tracking::BBox;
 
@@ -522,5 +523,54 @@ mod tests {
                 y1: 13
             }
         );
+    }
+}
+
+/// How [`paint_targets`] draws.
+#[derive(Debug, Clone, Copy)]
+pub struct Style {
+    /// One target (max-targets=1): the tracker's colours, its occlusion mask and bar, lost
+    /// in grey. Otherwise each target in its own colour.
+    pub single: bool,
+    /// The occluded template cells and the occlusion bar (one target).
+    pub mask: bool,
+    /// `#id confidence` or `#id lost` above each box.
+    pub labels: bool,
+}
+
+/// The targets of a frame: tracked ones outlined, lost ones dashed where last tracked, then
+/// the labels (after every box, so no box is drawn over another track's label).
+pub fn paint_targets(vf: &mut Surface, targets: &[TargetResult], style: Style, fw: u32, fh: u32) {
+    let t = thickness(fw, fh);
+    let scale = label_scale(fw, fh);
+    let colour = |target: &TargetResult| match (style.single, target.tracking()) {
+        (true, true) => BOX,
+        (true, false) => LOST,
+        (false, _) => track_colour(target.id),
+    };
+    for target in targets {
+        let r = Rect::covering(&target.bbox, fw, fh);
+        match (style.single, target.tracking()) {
+            (true, true) => {
+                for c in &target.mask_cells {
+                    fill_rect(vf, Rect::covering(c, fw, fh), &OCCLUSION);
+                }
+                draw_target(vf, r, style.mask.then_some(target.occlusion));
+            }
+            (false, true) => outline(vf, r, t, &colour(target)),
+            (_, false) => dashed_outline(vf, r, t, 4 * t, &colour(target)),
+        }
+    }
+    if style.labels {
+        for target in targets {
+            let r = Rect::covering(&target.bbox, fw, fh);
+            let text = if target.tracking() {
+                format!("#{} {:.2}", target.id, target.confidence)
+            } else {
+                format!("#{} lost", target.id)
+            };
+            let (x, y) = (r.x0, (r.y0 - 10 * scale - t).max(0));
+            self::text(vf, x, y, scale, &text, &colour(target));
+        }
     }
 }

@@ -12,8 +12,7 @@ use gst::prelude::*;
 
 use super::{EnumNick, SparseTrackerModel, SparseTrackerPreset, SparseTrackerState};
 use crate::tracking::params::{
-    frame_interval_for, frame_interval_for_gap, ParamDecl, ParamRange, ParamRule, ParamValue,
-    PARAMS, RULES,
+    frame_interval_for, ParamDecl, ParamRange, ParamRule, ParamValue, PARAMS, RULES,
 };
 use crate::tracking::targets::{TargetsConfig, MAX_TARGETS};
 use crate::tracking::{BBox, Preset, TrackerError, TrackerParams};
@@ -142,32 +141,29 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// The `frame-interval` for a buffer that follows the last tracked one by `gap` seconds
-    /// of its timestamps ([`frame_interval_for_gap`]: frames dropped upstream, or skipped here
-    /// as late, corrupted or repeated, widen it), or the caps' frame rate's
-    /// ([`frame_interval_for`]) when there is no usable gap (no timestamps, a discontinuity,
-    /// the first buffer of a segment). `None` (the parameter as set) when `tracker-params`
-    /// sets it, the preset is `paper` (the paper's tracker as printed, whatever the rate), or
-    /// neither gap nor rate is known.
-    pub(super) fn buffer_frame_interval(
-        &self,
-        info: Option<&gst_video::VideoInfo>,
-        gap: Option<f64>,
-    ) -> Option<f32> {
+    /// Whether the element sets the frame interval from the stream, and the interval of the
+    /// caps' frame rate ([`frame_interval_for`]). The engine takes the interval of the gap to
+    /// the last tracked buffer's timestamp ([`frame_interval_for_gap`](crate::tracking::params::frame_interval_for_gap): frames dropped
+    /// upstream, or skipped here as late, corrupted or repeated, widen it), or the rate's
+    /// when there is no usable gap (no timestamps, a discontinuity, the first buffer of a
+    /// segment). Not adapted (the parameter as set) when `tracker-params` sets it or the
+    /// preset is `paper` (the paper's tracker as printed, whatever the rate).
+    pub(super) fn interval_rule(&self, info: Option<&gst_video::VideoInfo>) -> (bool, Option<f32>) {
         let set_by_hand = self
             .structure_fields
             .iter()
             .any(|(d, _)| d.name == FRAME_INTERVAL);
         if self.preset == SparseTrackerPreset::Paper || set_by_hand {
-            return None;
+            return (false, None);
         }
-        gap.and_then(frame_interval_for_gap).or_else(|| {
-            let fps = info?.fps();
+        let rate = info.and_then(|i| {
+            let fps = i.fps();
             if fps.denom() <= 0 {
                 return None;
             }
             frame_interval_for(f64::from(fps.numer()) / f64::from(fps.denom()))
-        })
+        });
+        (true, rate)
     }
 
     /// The preset, the named parameter properties over it, then the `tracker-params` fields.
@@ -187,7 +183,7 @@ impl Settings {
     /// The multi-target manager's configuration (used when `max-targets` > 1). A lost track is
     /// restarted where it was last tracked after a flush, as the single target always was.
     pub(super) fn targets_config(&self) -> TargetsConfig {
-        TargetsConfig {
+        let config = TargetsConfig {
             max_targets: (self.max_targets as usize).min(MAX_TARGETS),
             probation_frames: self.probation_frames,
             lost_timeout: self.lost_timeout,
@@ -196,6 +192,17 @@ impl Settings {
                 .then_some(self.max_missed_detections),
             restart_lost_on_reinit: true,
             ..TargetsConfig::default()
+        };
+        if config.max_targets > 1 {
+            return config;
+        }
+        // one target: an upstream detection seeds it at once, and a lost target searches
+        // until it is replaced (the detector is not there to bring it back)
+        TargetsConfig {
+            probation_frames: 0,
+            lost_timeout: None,
+            max_missed_detections: None,
+            ..config
         }
     }
 
@@ -385,6 +392,16 @@ impl Settings {
             _ => unimplemented!("property {name}"),
         }
         Ok(())
+    }
+
+    /// What a write of property `name` that was taken had to clamp, in the user's words.
+    pub(super) fn clamped(&self, name: &str) -> Option<String> {
+        let n = self.max_targets;
+        (name == "max-targets" && n as usize > MAX_TARGETS).then(|| {
+            format!(
+                "max-targets={n} is more than the {MAX_TARGETS} targets the element tracks at once: at most {MAX_TARGETS} are tracked"
+            )
+        })
     }
 
     /// Reads a property (not `init-box`, `state` or `track-id`, which the element keeps).
