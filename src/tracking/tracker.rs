@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::camera_motion::CameraMotion;
+use super::camera_motion::{CameraMotion, GlobalShift};
 use super::coast::{Coast, Observation};
 use super::coding::{code_candidate, Coding, CodingOptions, CodingScratch};
 use super::correlation::{CorrelationFilter, FilterConfig, Response};
@@ -16,7 +16,7 @@ use super::features::Pyramid;
 use super::follow::MotionSelect;
 use super::geometry::{BBox, Pose};
 use super::image::{decimation_factor, warp_patch, LumaView, Plane};
-use super::params::{ParamDecl, ParamValue, TrackerParams};
+use super::params::{Extensions, ParamDecl, ParamValue, TrackerParams};
 use super::particles::{log_likelihood, ParticleSet};
 use super::per_thread::PerThread;
 use super::redetect::{Hold, Redetector, CANDIDATES, FACTOR};
@@ -80,14 +80,16 @@ pub struct StepProfile {
 }
 
 impl StepProfile {
-    /// Adds one coded candidate's time and iteration counts.
-    fn count(&mut self, c: &Candidate) {
-        self.warp += c.warp;
-        self.apg += c.coding.apg_time;
-        self.graph_cut += c.coding.cut_time;
-        self.apg_iterations += c.coding.apg_iterations as u64;
-        self.rounds += c.coding.rounds as u64;
-        self.candidates += 1;
+    /// Adds the coded candidates' times and iteration counts.
+    fn count_all(&mut self, coded: &[Candidate]) {
+        for c in coded {
+            self.warp += c.warp;
+            self.apg += c.coding.apg_time;
+            self.graph_cut += c.coding.cut_time;
+            self.apg_iterations += c.coding.apg_iterations as u64;
+            self.rounds += c.coding.rounds as u64;
+            self.candidates += 1;
+        }
     }
 }
 
@@ -305,17 +307,7 @@ impl Tracker {
         let init = Self::validate_box(&params, frame.width(), frame.height(), init)?;
         let mut rng = TrackerRng::new(params.seed);
         let state = Pose::from_box(&init);
-        let rs = if params.extensions.relative_radii {
-            (init.w * init.h).sqrt() / 32.0
-        } else {
-            1.0
-        };
-        let mut radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
-        if params.extensions.r1_fraction > 0.0 {
-            radii.0 = radii
-                .0
-                .min(params.extensions.r1_fraction * init.w.min(init.h));
-        }
+        let radii = initial_radii(&params, &init);
         let mut plane = Plane::default();
         let factor = if params.antialias {
             decimation_factor(init.w, init.h, params.template_size)
@@ -341,30 +333,12 @@ impl Tracker {
         if ext.camera_motion {
             camera.estimate(frame);
         }
-        let mut pyramid = Pyramid::default();
-        let cf = (ext.cf_weight > 0.0).then(|| {
-            let mut cf = CorrelationFilter::new(FilterConfig {
-                cells: ext.cf_cells,
-                padding: ext.cf_padding,
-                ..FilterConfig::default()
-            });
-            let (cx, cy) = init.centre();
-            let side = cf.window_side((init.w * init.h).sqrt());
-            build_pyramid(&mut pyramid, frame, &cf, side);
-            install(pool.as_deref(), || {
-                cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0)
-            });
-            cf
-        });
-        let scale_filter = (cf.is_some() && ext.scale_filter).then(|| {
-            let mut sf = ScaleFilter::new(init.w, init.h, SCALES, SCALE_STEP);
-            let (cx, cy) = init.centre();
-            install(pool.as_deref(), || {
-                sf.train(&pyramid, cx, cy, init.w, init.h, 1.0)
-            });
-            sf
-        });
-        let t = Tracker {
+        let Filters {
+            cf,
+            pyramid,
+            scale_filter,
+        } = Filters::initial(&ext, frame, init, pool.as_deref());
+        Ok(Tracker {
             camera,
             coast: Coast::default(),
             cf,
@@ -399,8 +373,7 @@ impl Tracker {
             confidence_scratch: Mutex::default(),
             probe_patch: Vec::new(),
             params,
-        };
-        Ok(t)
+        })
     }
 
     /// The parameters it was built with.
@@ -597,109 +570,190 @@ impl Tracker {
     /// repeats the last state, clamped to that frame, with [`TrackState::Lost`], and the
     /// tracker goes on from there with the next usable frame.
     pub fn step(&mut self, frame: &LumaView<'_>) -> TrackOutput {
-        let t_start = Instant::now();
-        let mut prof = StepProfile::default();
         self.frame += 1;
         if frame.width() < MIN_FRAME_SIDE || frame.height() < MIN_FRAME_SIDE {
-            self.track_state = TrackState::Lost;
-            self.low_frames = self.params.lost_frames;
-            let bbox = self
-                .bbox()
-                .clamp_to(frame.width() as f32, frame.height() as f32);
-            return TrackOutput {
-                bbox,
-                confidence: 0.0,
-                track_state: TrackState::Lost,
-                ..self.initial_output()
-            };
+            return self.skip(frame);
         }
+        let (mut out, total) = clocked(|| self.track(frame));
+        out.profile.total = total;
+        out
+    }
+
+    /// The output for a frame too small to search: the last state, clamped to it, lost.
+    fn skip(&mut self, frame: &LumaView<'_>) -> TrackOutput {
+        self.track_state = TrackState::Lost;
+        self.low_frames = self.params.lost_frames;
+        let bbox = self
+            .bbox()
+            .clamp_to(frame.width() as f32, frame.height() as f32);
+        TrackOutput {
+            bbox,
+            confidence: 0.0,
+            track_state: TrackState::Lost,
+            ..self.initial_output()
+        }
+    }
+
+    /// The phases of one step on a usable frame, in the algorithm's order, each timed into
+    /// the profile here (the extensions' parts are reported on their own).
+    fn track(&mut self, frame: &LumaView<'_>) -> TrackOutput {
+        let mut prof = StepProfile::default();
         self.frame_w = frame.width();
         self.frame_h = frame.height();
         self.fit_scratch();
-        let p = self.params.clone();
-        let ext = p.extensions;
-        // The camera shift moves the box, never its size, so the decimation factor and the
-        // filter's pyramid level are known before it.
+        let before = self.before();
+        let look = self.look(frame, &before);
+        prof.camera += look.camera;
+        prof.prepare += look.plane;
+        prof.cf += look.pyramid;
+        let mut moved = timed(&mut prof.prepare, || self.follow_camera(look.shift));
+        let mut search = timed(&mut prof.cf, || self.search(&before, &mut moved));
+        timed(&mut prof.prepare, || self.predict(&before, &search));
+        let scored = self.score_particles();
+        prof.count_all(&scored.candidates);
+        let weighed = timed(&mut prof.likelihood, || self.weigh(&scored, &search));
+        prof.count_all(&weighed.refined);
+        let sized = if self.scale_filter.is_some() {
+            timed(&mut prof.scale, || {
+                self.scale_from_filter(weighed.state, before.cur)
+            })
+        } else {
+            weighed.state
+        };
+        let best = timed(&mut prof.likelihood, || {
+            self.take_rival(sized, &mut search, &mut moved)
+        });
+        let coded = timed(&mut prof.update, || {
+            self.code_result(&best, scored.occlusion)
+        });
+        let verdict = timed(&mut prof.update, || {
+            self.judge(&before, &search, &moved, &coded, best)
+        });
+        let updated = timed(&mut prof.update, || {
+            self.update_model(&before, &coded, &verdict)
+        });
+        let trained = self.train_filters(&search, &coded, &verdict);
+        prof.cf += trained.cf;
+        prof.scale += trained.scale;
+        let (coding, confidence) = (coded.coding, coded.confidence);
+        timed(&mut prof.update, || self.carry_over(coded.scratch));
+        TrackOutput {
+            frame: self.frame,
+            bbox: verdict.clamped,
+            state: self.state,
+            confidence,
+            occlusion: coding.occluded as f32 / self.dict.q as f32,
+            templates_updated: updated,
+            track_state: self.track_state,
+            eps_p: coding.eps_p,
+            eps_n: coding.eps_n,
+            cf_psr: search.cf_psr(),
+            camera_shift: moved.camera_shift,
+            relocated: search.relocated && self.track_state == TrackState::Tracking,
+            profile: prof,
+        }
+    }
+
+    /// The track as this frame finds it, before anything moves.
+    fn before(&self) -> Before {
         let cur = self.state.to_box(self.w0, self.h0);
+        Before {
+            cur,
+            size: (cur.w * cur.h).sqrt(),
+            lost: self.track_state == TrackState::Lost,
+        }
+    }
+
+    /// The three passes over the whole frame: the camera estimate, the sparse model's plane
+    /// and the filter's pyramid. They only read the frame, so they run side by side, each into
+    /// its own state, and the numbers do not depend on the thread count. The camera shift
+    /// moves the box, never its size, so the decimation factor and the filter's pyramid level
+    /// are known before it.
+    fn look(&mut self, frame: &LumaView<'_>, before: &Before) -> Look {
+        let p = &self.params;
+        let camera_motion = p.extensions.camera_motion;
         let factor = if p.antialias {
-            decimation_factor(cur.w, cur.h, p.template_size)
+            decimation_factor(before.cur.w, before.cur.h, p.template_size)
         } else {
             1
         };
-        let size = (cur.w * cur.h).sqrt();
-        // The three passes over the whole frame (the camera estimate, the sparse model's plane
-        // and the filter's pyramid) only read it: they run side by side, each into its own
-        // state, so the numbers do not depend on the thread count.
+        let size = before.size;
         let (camera, plane, pyramid) = (&mut self.camera, &mut self.plane, &mut self.pyramid);
         let cf = self.cf.as_ref();
-        let t_join = Instant::now();
-        let (shift, (t_dec, t_pyr)) = install(self.pool.as_deref(), || {
+        let ((shift, camera), (plane, pyramid)) = install(self.pool.as_deref(), || {
             rayon::join(
                 || {
-                    let t = Instant::now();
-                    let g = if ext.camera_motion {
-                        camera.estimate(frame)
-                    } else {
-                        None
-                    };
-                    (g, t.elapsed())
+                    clocked(|| {
+                        if camera_motion {
+                            camera.estimate(frame)
+                        } else {
+                            None
+                        }
+                    })
                 },
                 || {
-                    let t = Instant::now();
-                    Plane::decimate(frame, factor, plane);
-                    let t_dec = t.elapsed();
-                    let t = Instant::now();
-                    if let Some(cf) = cf {
-                        build_pyramid(pyramid, frame, cf, cf.window_side(size));
-                    }
-                    (t_dec, t.elapsed())
+                    let (_, plane) = clocked(|| Plane::decimate(frame, factor, plane));
+                    let (_, pyramid) = clocked(|| {
+                        if let Some(cf) = cf {
+                            build_pyramid(pyramid, frame, cf, cf.window_side(size));
+                        }
+                    });
+                    (plane, pyramid)
                 },
             )
         });
-        let t_join = t_join.elapsed();
-        let (shift, t_cam) = shift;
-        prof.camera = t_cam;
-        let mut camera_shift = (0.0, 0.0);
-        let mut measured = shift.map_or((0.0, 0.0), |g| (g.dx, g.dy));
-        let mut last = (self.state.cx, self.state.cy);
-        // while the camera follows the target, the scene's shift does not move the search
+        Look {
+            shift,
+            camera,
+            plane,
+            pyramid,
+        }
+    }
+
+    /// Moves the last position and every hypothesis about it by the scene's shift (the scene
+    /// moved, and the target with it), except while the camera follows the target: then the
+    /// scene's shift does not move the search.
+    fn follow_camera(&mut self, shift: Option<GlobalShift>) -> Moved {
+        let mut moved = Moved {
+            camera_shift: (0.0, 0.0),
+            last: (self.state.cx, self.state.cy),
+            measured: shift.map_or((0.0, 0.0), |g| (g.dx, g.dy)),
+        };
         if let (Some(g), false) = (shift, self.motion.follows()) {
-            // the scene moved by (dx, dy): so did the target's last position and every
-            // hypothesis about it
-            camera_shift = (g.dx, g.dy);
+            moved.camera_shift = (g.dx, g.dy);
             self.state.cx += g.dx;
             self.state.cy += g.dy;
             self.particles.shift(g.dx, g.dy);
         }
+        moved
+    }
 
-        // the correlation filter's search around the predicted centre, after a re-detection
-        // while lost
-        let t_cf = Instant::now();
+    /// The correlation filter's search around the predicted centre, after a re-detection
+    /// while lost (extension `redetect`), or while tracking on a filter that has not found
+    /// its target for a while (`redetect_unsure`).
+    fn search(&mut self, before: &Before, moved: &mut Moved) -> Search {
+        let ext = self.params.extensions;
         let mut relocated = false;
         if self.track_state == TrackState::Lost {
             if ext.redetect {
-                self.redetect(size, None);
+                self.redetect(before.size, None);
             }
         } else if ext.redetect
             && ext.redetect_unsure > 0
             && self.unsure_frames >= ext.redetect_unsure
         {
-            // still tracking, but the filter has not found its target for a while: a
-            // candidate elsewhere must beat where the track is now
+            // still tracking: a candidate elsewhere must beat where the track is now
             let here = self.state;
             let now = self.confidence_at(&here);
-            relocated = self.redetect(size, Some(now));
+            relocated = self.redetect(before.size, Some(now));
             if relocated {
                 // the predictors learn nothing from a jump that no motion made
-                last = (self.state.cx, self.state.cy);
-                measured = (0.0, 0.0);
+                moved.jumped((self.state.cx, self.state.cy));
             }
         } else {
             self.redetector.reset();
         }
-        let response = self.cf_detect(size);
-        let t_search = t_cf.elapsed();
-        prof.cf = t_search + t_pyr;
+        let response = self.cf_detect(before.size);
         let sure_psr = self.cf_sure_psr();
         let cf_sure = response
             .as_ref()
@@ -710,26 +764,35 @@ impl Tracker {
             } else {
                 0
             };
+        Search {
+            response,
+            cf_sure,
+            relocated,
+        }
+    }
 
-        // line 4: resample, then the random walk
-        let lost = self.track_state == TrackState::Lost;
-        let widen = if lost { ext.lost_widen } else { 1.0 };
+    /// Line 4: resample, then the random walk (wider while lost or long doubted), and the
+    /// filter's proposal when it is sure: a fraction of the particles, spread evenly over the
+    /// set, moves to its peak (keeping its shape), jittered by a cell.
+    fn predict(&mut self, before: &Before, search: &Search) {
+        let ext = self.params.extensions;
+        let per_frame = self.params.per_frame();
+        let velocity = self.velocity();
+        let widen = if before.lost { ext.lost_widen } else { 1.0 };
         self.particles.resample(&mut self.rng);
         self.particles.propagate(
-            &p.per_frame().motion,
-            (cur.w * cur.h).sqrt(),
+            &per_frame.motion,
+            before.size,
             widen,
-            self.velocity(),
-            if lost || self.low_frames >= ext.wide_after {
+            velocity,
+            if before.lost || self.low_frames >= ext.wide_after {
                 (ext.wide_fraction, ext.wide_factor)
             } else {
                 (0.0, 1.0)
             },
             &mut self.rng,
         );
-        if let (Some(r), true) = (&response, cf_sure) {
-            // the proposal: a fraction of the particles, spread evenly over the set, moves to
-            // the filter's peak (keeping its shape), jittered by a cell
+        if let (Some(r), true) = (&search.response, search.cf_sure) {
             let n = self.particles.len();
             let k = ((ext.cf_proposal * n as f32).round() as usize).min(n);
             let jitter = r.cell_px();
@@ -742,16 +805,17 @@ impl Tracker {
             }
         }
         self.constrain_particles();
-        // the extensions' parts are reported on their own
-        prof.prepare = t_start.elapsed().saturating_sub(t_join + t_search) + t_dec;
+    }
 
-        // lines 5-13: code every particle
+    /// Lines 5-13: codes every particle; with `occlusion_candidates`, the occlusion
+    /// alternation runs in a second pass for the most likely candidates only.
+    fn score_particles(&self) -> Scored {
+        let p = &self.params;
         let occlusion = p.model.uses_occlusion();
         let all_occ =
             occlusion && (p.occlusion_candidates == 0 || p.occlusion_candidates >= p.particles);
         let mut results = self.score(&self.particles.states, self.coding_options(all_occ));
         if occlusion && !all_occ {
-            // second pass: the occlusion alternation for the most likely candidates only
             let mut order: Vec<usize> = (0..results.len()).collect();
             order.sort_by(|&a, &b| {
                 results[b]
@@ -766,46 +830,68 @@ impl Tracker {
                 results[i] = again[k];
             }
         }
-        let t_lik = Instant::now();
+        Scored {
+            candidates: results,
+            occlusion,
+            all_occ,
+        }
+    }
+
+    /// Lines 14 and 16: the weights (the likelihood, the extensions' priors and the filter's
+    /// term) and the MAP particle, after the optional refinement, or the mean of the top ones.
+    fn weigh(&mut self, scored: &Scored, search: &Search) -> Weighed {
+        let ext = self.params.extensions;
         let prior = self.log_prior();
         self.log_w.clear();
-        for (c, st) in results.iter().zip(&self.particles.states) {
+        for (c, st) in scored.candidates.iter().zip(&self.particles.states) {
             let mut lw = c.log_w + prior.at(st);
-            if let Some(r) = &response {
+            if let Some(r) = &search.response {
                 lw += ext.cf_weight * cf_term(r, st);
             }
             self.log_w.push(lw);
-            prof.count(c);
         }
-        // line 14 and 16: weights and the MAP particle
         let mut best = self.particles.weigh(&self.log_w);
+        let mut refined = Vec::new();
         if ext.refine_particles > 0 {
-            best = self.refine(best, ext.refine_particles, all_occ || occlusion, &mut prof);
+            let r = self.refine(
+                best,
+                ext.refine_particles,
+                scored.all_occ || scored.occlusion,
+            );
+            best = r.best;
+            refined = r.candidates;
         }
-        let mut best_state = if ext.estimate_top > 1 {
+        let state = if ext.estimate_top > 1 {
             self.mean_of_top(ext.estimate_top)
         } else {
             self.particles.states[best]
         };
-        if self.scale_filter.is_some() {
-            let t_sc = Instant::now();
-            best_state = self.scale_from_filter(best_state, cur);
-            prof.scale += t_sc.elapsed();
-        }
-        if ext.rival_margin > 0.0 && self.track_state == TrackState::Tracking && !relocated {
-            if let Some(cand) = response.as_ref().and_then(|r| self.rival(r, &best_state)) {
-                let (ox, oy) = (cand.cx - best_state.cx, cand.cy - best_state.cy);
-                best_state = cand;
-                self.particles.shift(ox, oy);
-                relocated = true;
-                last = (best_state.cx, best_state.cy);
-                measured = (0.0, 0.0);
-            }
-        }
-        prof.likelihood = t_lik.elapsed();
+        Weighed { state, refined }
+    }
 
-        // line 15: template update on the result
-        let t_up = Instant::now();
+    /// Extension `rival_margin`: a second peak of the filter that the templates recognise
+    /// takes the track from `best` (and the particles move with it), while tracking and
+    /// unless re-detection already moved it this frame.
+    fn take_rival(&mut self, best: Pose, search: &mut Search, moved: &mut Moved) -> Pose {
+        if !(self.params.extensions.rival_margin > 0.0
+            && self.track_state == TrackState::Tracking
+            && !search.relocated)
+        {
+            return best;
+        }
+        let Some(cand) = search.response.as_ref().and_then(|r| self.rival(r, &best)) else {
+            return best;
+        };
+        let (ox, oy) = (cand.cx - best.cx, cand.cy - best.cy);
+        self.particles.shift(ox, oy);
+        search.relocated = true;
+        moved.jumped((cand.cx, cand.cy));
+        cand
+    }
+
+    /// Codes the result's patch (with the occlusion model if the model has one) and measures
+    /// its confidence; its mask becomes the one reported.
+    fn code_result(&mut self, best: &Pose, occlusion: bool) -> Coded {
         let opts = self.coding_options(occlusion);
         let mut s = self
             .result_scratch
@@ -813,7 +899,7 @@ impl Tracker {
             .unwrap_or_else(|| CodingScratch::new(self.dict.q, self.dict.n()));
         warp_patch(
             &self.plane,
-            &best_state,
+            best,
             self.w0,
             self.h0,
             self.dict.side,
@@ -831,131 +917,196 @@ impl Tracker {
         let confidence = self.confidence(&s.y, &s.mask);
         self.mask.clear();
         self.mask.extend_from_slice(&s.mask);
-        // with the correlation filter, a frame is low only when both models doubt it: the
-        // sparse confidence alone is flat on blurred, thermal or tiny targets
-        let cf_psr = response.as_ref().map_or(0.0, |r| r.psr);
-        let cf_vote = response.as_ref().map(|_| cf_sure);
-        // The filter's vote bridges a few doubted frames (an occluder, motion blur) but not
-        // for ever: a filter that is no longer trained finds "sure" peaks in textured
-        // background, and a target that has left must be reported lost.
+        Coded {
+            coding,
+            confidence,
+            scratch: s,
+        }
+    }
+
+    /// Judges the coded result `best`: whether the frame is doubted, whether the result is
+    /// coasted past, what the velocity learns, where the state goes (part of the way to a
+    /// sure filter peak) and the track state after this frame.
+    fn judge(
+        &mut self,
+        before: &Before,
+        search: &Search,
+        moved: &Moved,
+        coded: &Coded,
+        mut best: Pose,
+    ) -> Verdict {
+        let ext = self.params.extensions;
+        let low = self.is_low(coded.confidence, search);
+        let coasting = self.coast(before, coded.confidence, &mut best);
+        if ext.velocity_gain > 0.0 && !before.lost && !low && !coasting {
+            self.learn_velocity(before, moved, &best);
+        }
+        let sure = (&search.response, search.cf_sure, coasting, search.relocated);
+        if let (Some(r), true, false, false) = sure {
+            best = self.towards_filter_peak(r, best, coded.coding.occluded);
+        }
+        self.state = best;
+        let bbox = self.state.to_box(self.w0, self.h0);
+        let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
+        let min = self.params.min_box_size;
+        let visible = clamped.w >= min && clamped.h >= min;
+        let reacquire_psr = self.cf_reacquire_psr();
+        let cf_psr = search.cf_psr();
+        self.update_track_state(
+            coded.confidence,
+            visible,
+            search.response.as_ref().map(|_| cf_psr >= reacquire_psr),
+            low,
+            coasting,
+        );
+        Verdict {
+            bbox,
+            clamped,
+            coasting,
+        }
+    }
+
+    /// Whether this frame counts towards loss. With the correlation filter, a frame is low
+    /// only when both models doubt it: the sparse confidence alone is flat on blurred,
+    /// thermal or tiny targets. The filter's vote bridges a few doubted frames (an occluder,
+    /// motion blur) but not for ever: a filter that is no longer trained finds "sure" peaks in
+    /// textured background, and a target that has left must be reported lost.
+    fn is_low(&mut self, confidence: f32, search: &Search) -> bool {
+        let cf_vote = search.response.as_ref().map(|_| search.cf_sure);
         let doubted = confidence < self.loss_threshold();
         self.doubt_frames = if doubted {
             self.doubt_frames.saturating_add(1)
         } else {
             0
         };
-        let bridged = cf_vote == Some(true) && self.doubt_frames <= 2 * p.lost_frames;
-        let low = doubted && !bridged;
+        let bridged = cf_vote == Some(true) && self.doubt_frames <= 2 * self.params.lost_frames;
+        doubted && !bridged
+    }
+
+    /// Extension `coast_below`: true when the result is not trusted for position; then `best`
+    /// and the particles move on by the predicted motion instead (see `coast`).
+    fn coast(&mut self, before: &Before, confidence: f32, best: &mut Pose) -> bool {
+        let ext = self.params.extensions;
         let coasting = self.coast.decide(
             ext.coast_below,
             ext.coast_frames,
             Observation {
                 confidence,
-                lost,
+                lost: before.lost,
                 velocity: self.velocity(),
-                step: (best_state.cx - self.state.cx, best_state.cy - self.state.cy),
-                size,
+                step: (best.cx - self.state.cx, best.cy - self.state.cy),
+                size: before.size,
             },
         );
         if coasting {
-            // the result is not trusted for position: the target and the particles move on
-            // by the predicted motion (see `coast`)
             let (px, py) = self.predicted_centre();
-            let (ox, oy) = (px - best_state.cx, py - best_state.cy);
-            best_state.cx = px;
-            best_state.cy = py;
+            let (ox, oy) = (px - best.cx, py - best.cy);
+            best.cx = px;
+            best.cy = py;
             self.particles.shift(ox, oy);
         }
-        if ext.velocity_gain > 0.0 && !lost && !low && !coasting {
-            // learn only from confident results, and never more than a target size per frame,
-            // so one bad frame cannot start a runaway prediction
-            let g = ext.velocity_gain;
-            let lim = (cur.w * cur.h).sqrt();
-            let dx = (best_state.cx - self.state.cx).clamp(-lim, lim);
-            let dy = (best_state.cy - self.state.cy).clamp(-lim, lim);
-            self.coast.observe((dx, dy), self.velocity());
-            let result = (best_state.cx, best_state.cy);
-            self.motion
-                .observe(last, measured, result, g, lim, ext.camera_follow);
-        }
-        if let (Some(r), true, false, false) = (&response, cf_sure, coasting, relocated) {
-            best_state = self.towards_filter_peak(r, best_state, coding.occluded);
-        }
-        self.state = best_state;
-        let bbox = self.state.to_box(self.w0, self.h0);
-        let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
-        let visible = clamped.w >= p.min_box_size && clamped.h >= p.min_box_size;
-        let reacquire_psr = self.cf_reacquire_psr();
-        self.update_track_state(
-            confidence,
-            visible,
-            cf_vote.map(|_| cf_psr >= reacquire_psr),
-            low,
-            coasting,
-        );
+        coasting
+    }
 
+    /// Extension `velocity_gain`, on a confident result: the predictors learn the step to
+    /// `best`, never more than a target size per frame, so one bad frame cannot start a
+    /// runaway prediction.
+    fn learn_velocity(&mut self, before: &Before, moved: &Moved, best: &Pose) {
+        let ext = self.params.extensions;
+        let g = ext.velocity_gain;
+        let lim = before.size;
+        let dx = (best.cx - self.state.cx).clamp(-lim, lim);
+        let dy = (best.cy - self.state.cy).clamp(-lim, lim);
+        self.coast.observe((dx, dy), self.velocity());
+        let result = (best.cx, best.cy);
+        self.motion.observe(
+            moved.last,
+            moved.measured,
+            result,
+            g,
+            lim,
+            ext.camera_follow,
+        );
+    }
+
+    /// Line 15: the template update on the result; nothing is learnt from a coasted frame,
+    /// nor (`freeze_when_lost`) from a doubted one. True when a positive template was replaced,
+    /// which switches the next frame's temporal term off.
+    fn update_model(&mut self, before: &Before, coded: &Coded, verdict: &Verdict) -> bool {
+        let p = &self.params;
+        let ext = p.extensions;
         let np = self.dict.np;
+        let s = &coded.scratch;
         let outcome = update_templates(
             &mut self.dict,
             &s.y,
             &s.alpha[..np],
-            coding.occluded,
+            coded.coding.occluded,
             UpdateRule {
                 tau_deg: p.tau_deg,
                 xi: p.xi,
                 omega: p.omega,
             },
-            // nothing is learnt from a coasted frame, nor (freeze-when-lost) from a doubted one
-            !(coasting
+            !(verdict.coasting
                 || (ext.freeze_when_lost
-                    && (lost
+                    && (before.lost
                         || self.track_state == TrackState::Lost
-                        || confidence < p.lost_confidence))),
+                        || coded.confidence < p.lost_confidence))),
         );
         let updated = outcome.replaced.is_some();
         self.temporal_next = !updated;
-        let t_train = Instant::now();
-        if self.cf.is_some()
-            && cf_sure
-            && !coasting
+        updated
+    }
+
+    /// Extensions `cf_weight` and `scale_filter`: the filters learn only from confident
+    /// results, so an occluder or a distractor does not become the model. The two learn side
+    /// by side, each from the pyramid into its own model; the typical PSR follows.
+    fn train_filters(&mut self, search: &Search, coded: &Coded, verdict: &Verdict) -> Trained {
+        if !(self.cf.is_some()
+            && search.cf_sure
+            && !verdict.coasting
             && self.track_state == TrackState::Tracking
-            && confidence >= self.loss_threshold()
+            && coded.confidence >= self.loss_threshold())
         {
-            // learn only from confident results, so an occluder or a distractor does not
-            // become the model
-            let side = self.cf_side(bbox.w * bbox.h);
-            let (cx, cy) = (self.state.cx, self.state.cy);
-            // the two filters learn side by side, each from the pyramid into its own model
-            let (pyr, rate) = (&self.pyramid, ext.cf_learning_rate);
-            let (cf, sf) = (self.cf.as_mut(), self.scale_filter.as_mut());
-            let (t_cf, t_sc) = install(self.pool.as_deref(), || {
-                rayon::join(
-                    || {
-                        let t = Instant::now();
+            return Trained::default();
+        }
+        let bbox = verdict.bbox;
+        let side = self.cf_side(bbox.w * bbox.h);
+        let (cx, cy) = (self.state.cx, self.state.cy);
+        let (pyr, rate) = (&self.pyramid, self.params.extensions.cf_learning_rate);
+        let (cf, sf) = (self.cf.as_mut(), self.scale_filter.as_mut());
+        let ((_, cf), (_, scale)) = install(self.pool.as_deref(), || {
+            rayon::join(
+                || {
+                    clocked(|| {
                         if let Some(cf) = cf {
                             cf.train(pyr, cx, cy, side, (bbox.w, bbox.h), rate);
                         }
-                        t.elapsed()
-                    },
-                    || {
-                        let t = Instant::now();
+                    })
+                },
+                || {
+                    clocked(|| {
                         if let Some(sf) = sf {
                             sf.train(pyr, cx, cy, bbox.w, bbox.h, rate);
                         }
-                        t.elapsed()
-                    },
-                )
-            });
-            prof.cf += t_cf;
-            prof.scale += t_sc;
-            // the running typical PSR while tracking well, fast at first
-            let g = if self.frame <= 6 { 0.5 } else { 0.05 };
-            self.typical_psr = if self.typical_psr > 0.0 {
-                (1.0 - g) * self.typical_psr + g * cf_psr
-            } else {
-                cf_psr
-            };
-        }
+                    })
+                },
+            )
+        });
+        // the running typical PSR while tracking well, fast at first
+        let cf_psr = search.cf_psr();
+        let g = if self.frame <= 6 { 0.5 } else { 0.05 };
+        self.typical_psr = if self.typical_psr > 0.0 {
+            (1.0 - g) * self.typical_psr + g * cf_psr
+        } else {
+            cf_psr
+        };
+        Trained { cf, scale }
+    }
+
+    /// The result's code becomes the next frame's α₀ (its scratch is kept for the next
+    /// result), and the negative templates are redrawn around the new state.
+    fn carry_over(&mut self, s: CodingScratch) {
         match self.alpha0.as_mut() {
             Some(a) => {
                 a.clear();
@@ -964,29 +1115,10 @@ impl Tracker {
             None => self.alpha0 = Some(s.alpha.clone()),
         }
         self.result_scratch = Some(s);
-        let t_train = t_train.elapsed();
         let (w0, h0) = (self.w0, self.h0);
         let (_, r2, r3) = self.radii;
         self.dict
             .resample_negatives(&self.plane, &self.state, w0, h0, r2, r3, &mut self.rng);
-        prof.update = t_up.elapsed().saturating_sub(t_train);
-        prof.total = t_start.elapsed();
-
-        TrackOutput {
-            frame: self.frame,
-            bbox: clamped,
-            state: self.state,
-            confidence,
-            occlusion: coding.occluded as f32 / self.dict.q as f32,
-            templates_updated: updated,
-            track_state: self.track_state,
-            eps_p: coding.eps_p,
-            eps_n: coding.eps_n,
-            cf_psr,
-            camera_shift,
-            relocated: relocated && self.track_state == TrackState::Tracking,
-            profile: prof,
-        }
     }
 
     /// Extension `redetect`: one wide search while lost (see [`super::redetect`]). Each of
@@ -1251,14 +1383,8 @@ impl Tracker {
 
     /// Extension `refine_particles`: a second, fine search around the MAP particle. The refined
     /// candidates replace the lightest particles (so the next frame's resampling sees them) and
-    /// the weights are recomputed; returns the new MAP index.
-    fn refine(
-        &mut self,
-        best: usize,
-        count: usize,
-        occlusion: bool,
-        prof: &mut StepProfile,
-    ) -> usize {
+    /// the weights are recomputed; returns the new MAP index and the candidates that entered.
+    fn refine(&mut self, best: usize, count: usize, occlusion: bool) -> Refined {
         let p = &self.params;
         let centre = self.particles.states[best];
         let cur = centre.to_box(self.w0, self.h0);
@@ -1273,17 +1399,22 @@ impl Tracker {
             s.scale *= (sigma_s * self.rng.normal()).exp();
             states.push(s);
         }
-        let scored = self.score(&states, self.coding_options(occlusion));
+        let mut scored = self.score(&states, self.coding_options(occlusion));
         let prior = self.log_prior();
         let w = &self.particles.weights;
         let mut order: Vec<usize> = (0..w.len()).collect();
         order.sort_by(|&a, &b| w[a].total_cmp(&w[b]).then(a.cmp(&b)));
+        let mut entered = 0;
         for (k, &slot) in order.iter().filter(|&&i| i != best).take(count).enumerate() {
             self.log_w[slot] = scored[k].log_w + prior.at(&states[k]);
             self.particles.states[slot] = states[k];
-            prof.count(&scored[k]);
+            entered = k + 1;
         }
-        self.particles.weigh(&self.log_w)
+        scored.truncate(entered);
+        Refined {
+            best: self.particles.weigh(&self.log_w),
+            candidates: scored,
+        }
     }
 
     /// Weighted mean state of the `k` heaviest particles (scale and aspect averaged in log).
@@ -1414,9 +1545,8 @@ impl Tracker {
                     slots.with(
                         || CodingScratch::new(dict.q, dict.n()),
                         |s| {
-                            let t0 = Instant::now();
-                            warp_patch(plane, st, w0, h0, dict.side, &mut s.y);
-                            let warp = t0.elapsed();
+                            let (_, warp) =
+                                clocked(|| warp_patch(plane, st, w0, h0, dict.side, &mut s.y));
                             let coding = code_candidate(dict, &opts, alpha0, s);
                             let mut log_w = log_likelihood(coding.eps_p, coding.eps_n, beta, kappa);
                             if structure > 0.0 {
@@ -1467,6 +1597,182 @@ fn install<R: Send>(pool: Option<&rayon::ThreadPool>, f: impl FnOnce() -> R + Se
         Some(p) => p.install(f),
         None => f(),
     }
+}
+
+/// r1, r2, r3 for the initial box: scaled with its size (extension `relative_radii`), r1 at
+/// most a fraction of its smaller side (`r1_fraction`).
+fn initial_radii(params: &TrackerParams, init: &BBox) -> (f32, f32, f32) {
+    let rs = if params.extensions.relative_radii {
+        (init.w * init.h).sqrt() / 32.0
+    } else {
+        1.0
+    };
+    let mut radii = (params.r1 * rs, params.r2 * rs, params.r3 * rs);
+    if params.extensions.r1_fraction > 0.0 {
+        radii.0 = radii
+            .0
+            .min(params.extensions.r1_fraction * init.w.min(init.h));
+    }
+    radii
+}
+
+/// Extensions `cf_weight` and `scale_filter`: the filters and the pyramid their windows are
+/// sampled from.
+struct Filters {
+    cf: Option<CorrelationFilter>,
+    pyramid: Pyramid,
+    scale_filter: Option<ScaleFilter>,
+}
+
+impl Filters {
+    /// The filters trained on the first frame's box (none without `cf_weight`; the scale
+    /// filter needs the pyramid, so only with the correlation filter).
+    fn initial(
+        ext: &Extensions,
+        frame: &LumaView<'_>,
+        init: BBox,
+        pool: Option<&rayon::ThreadPool>,
+    ) -> Self {
+        let mut pyramid = Pyramid::default();
+        let cf = (ext.cf_weight > 0.0).then(|| {
+            let mut cf = CorrelationFilter::new(FilterConfig {
+                cells: ext.cf_cells,
+                padding: ext.cf_padding,
+                ..FilterConfig::default()
+            });
+            let (cx, cy) = init.centre();
+            let side = cf.window_side((init.w * init.h).sqrt());
+            build_pyramid(&mut pyramid, frame, &cf, side);
+            install(pool, || {
+                cf.train(&pyramid, cx, cy, side, (init.w, init.h), 1.0)
+            });
+            cf
+        });
+        let scale_filter = (cf.is_some() && ext.scale_filter).then(|| {
+            let mut sf = ScaleFilter::new(init.w, init.h, SCALES, SCALE_STEP);
+            let (cx, cy) = init.centre();
+            install(pool, || sf.train(&pyramid, cx, cy, init.w, init.h, 1.0));
+            sf
+        });
+        Filters {
+            cf,
+            pyramid,
+            scale_filter,
+        }
+    }
+}
+
+/// Runs `f` and adds its wall-clock time to `slot`: how [`Tracker::step`] fills its profile,
+/// one phase at a time.
+fn timed<R>(slot: &mut Duration, f: impl FnOnce() -> R) -> R {
+    let (r, t) = clocked(f);
+    *slot += t;
+    r
+}
+
+/// Runs `f` and returns its result with its wall-clock time (for the parts that run beside
+/// others, whose times are reported on their own).
+fn clocked<R>(f: impl FnOnce() -> R) -> (R, Duration) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed())
+}
+
+/// The track as a frame finds it: the last state's box, its size (the square root of its
+/// area: the scale of the random walk, the filter's window and the velocity's limit), and
+/// whether the track was lost.
+struct Before {
+    cur: BBox,
+    size: f32,
+    lost: bool,
+}
+
+/// What the passes over the whole frame give the step: the camera's shift, and their times.
+struct Look {
+    shift: Option<GlobalShift>,
+    camera: Duration,
+    plane: Duration,
+    pyramid: Duration,
+}
+
+/// This frame's motion as the velocity predictors see it: the camera shift applied to the
+/// search, the position the frame started from, and the camera's measured shift.
+struct Moved {
+    camera_shift: (f32, f32),
+    last: (f32, f32),
+    measured: (f32, f32),
+}
+
+impl Moved {
+    /// The track jumped to `to` (re-detection, a rival peak): the predictors learn nothing
+    /// from a move that no motion made.
+    fn jumped(&mut self, to: (f32, f32)) {
+        self.last = to;
+        self.measured = (0.0, 0.0);
+    }
+}
+
+/// The correlation filter's search this frame.
+struct Search {
+    /// The filter's response around the predicted centre (`None` without a filter).
+    response: Option<Response>,
+    /// Its peak is clear enough to trust.
+    cf_sure: bool,
+    /// The track jumped elsewhere this frame while tracking (re-detection, a rival peak).
+    relocated: bool,
+}
+
+impl Search {
+    /// The filter's PSR this frame, 0 without one.
+    fn cf_psr(&self) -> f32 {
+        self.response.as_ref().map_or(0.0, |r| r.psr)
+    }
+}
+
+/// The particles' codes, in the particles' order.
+struct Scored {
+    candidates: Vec<Candidate>,
+    /// The model has the occlusion term.
+    occlusion: bool,
+    /// Every particle was coded with it (not only the most likely ones).
+    all_occ: bool,
+}
+
+/// The estimate the weights give, and the refined candidates coded on the way.
+struct Weighed {
+    state: Pose,
+    refined: Vec<Candidate>,
+}
+
+/// The outcome of [`Tracker::refine`].
+struct Refined {
+    /// The MAP particle's index after the refinement.
+    best: usize,
+    /// The refined candidates that replaced particles.
+    candidates: Vec<Candidate>,
+}
+
+/// The result's coding.
+struct Coded {
+    coding: Coding,
+    confidence: f32,
+    scratch: CodingScratch,
+}
+
+/// The result judged: where it went, and whether it was coasted past.
+struct Verdict {
+    /// The new state's box, unclamped.
+    bbox: BBox,
+    /// The same clamped to the frame, as reported.
+    clamped: BBox,
+    coasting: bool,
+}
+
+/// The filters' training times, zero when they did not learn.
+#[derive(Default)]
+struct Trained {
+    cf: Duration,
+    scale: Duration,
 }
 
 /// The correlation term of a particle: the filter's response at its centre relative to the
