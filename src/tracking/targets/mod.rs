@@ -686,6 +686,8 @@ impl Targets {
         }
     }
 
+    /// The requests made since the last frame, in order: targets added, and a
+    /// re-initialisation of every track on this frame.
     fn apply_requests(
         &mut self,
         frame: &LumaView<'_>,
@@ -694,76 +696,91 @@ impl Targets {
     ) {
         for req in std::mem::take(&mut self.requests) {
             match req {
-                Request::Add { id, bbox } => match Tracker::new(self.params_for(id), frame, bbox) {
-                    Ok(tracker) => {
-                        let mut t = self.new_track(id, TrackSource::Added, times);
+                Request::Add { id, bbox } => self.add_requested(frame, id, bbox, times, events),
+                Request::Reinitialise => self.restart_all(frame, events),
+            }
+        }
+    }
+
+    /// Starts the target `id` added at `bbox`, confirmed at once, or reports why not.
+    fn add_requested(
+        &mut self,
+        frame: &LumaView<'_>,
+        id: u64,
+        bbox: BBox,
+        times: FrameTimes,
+        events: &mut Vec<TrackEvent>,
+    ) {
+        match Tracker::new(self.params_for(id), frame, bbox) {
+            Ok(tracker) => {
+                let mut t = self.new_track(id, TrackSource::Added, times);
+                t.status = TargetStatus::Tracking;
+                t.start_on(tracker, 1.0);
+                self.tracks.push(t);
+                events.push(TrackEvent {
+                    id,
+                    kind: EventKind::Acquired {
+                        source: TrackSource::Added,
+                    },
+                });
+            }
+            Err(reason) => events.push(TrackEvent {
+                id,
+                kind: EventKind::Rejected { reason },
+            }),
+        }
+    }
+
+    /// Restarts every track's tracker on `frame` at its box (a lost one, if restarted, where
+    /// it was last seen).
+    fn restart_all(&mut self, frame: &LumaView<'_>, events: &mut Vec<TrackEvent>) {
+        let restart_lost = self.config.restart_lost_on_reinit;
+        let mut dropped = false;
+        for i in 0..self.tracks.len() {
+            let params = self.params_for(self.tracks[i].id);
+            let t = &mut self.tracks[i];
+            let was_lost = t.status == TargetStatus::Lost;
+            if was_lost && !restart_lost {
+                t.tracker = None;
+                continue;
+            }
+            let at = if was_lost { t.seen_at } else { t.bbox };
+            match Tracker::new(params, frame, at) {
+                Ok(tracker) => {
+                    let c = t.confidence;
+                    t.start_on(tracker, c);
+                    if was_lost {
                         t.status = TargetStatus::Tracking;
-                        t.start_on(tracker, 1.0);
-                        self.tracks.push(t);
                         events.push(TrackEvent {
-                            id,
-                            kind: EventKind::Acquired {
-                                source: TrackSource::Added,
+                            id: t.id,
+                            kind: EventKind::Reacquired {
+                                by_detection: false,
                             },
                         });
                     }
-                    Err(reason) => events.push(TrackEvent {
-                        id,
-                        kind: EventKind::Rejected { reason },
-                    }),
-                },
-                Request::Reinitialise => {
-                    let restart_lost = self.config.restart_lost_on_reinit;
-                    let mut dropped = false;
-                    for i in 0..self.tracks.len() {
-                        let params = self.params_for(self.tracks[i].id);
-                        let t = &mut self.tracks[i];
-                        let was_lost = t.status == TargetStatus::Lost;
-                        if was_lost && !restart_lost {
-                            t.tracker = None;
-                            continue;
+                }
+                // the box no longer fits the frame: a confirmed track keeps its id and waits
+                // for a detection; a tentative one goes
+                Err(_) => {
+                    t.tracker = None;
+                    match t.status {
+                        TargetStatus::Tentative => dropped = true,
+                        TargetStatus::Tracking => {
+                            t.status = TargetStatus::Lost;
+                            t.lost_for = 0;
+                            events.push(TrackEvent {
+                                id: t.id,
+                                kind: EventKind::Lost,
+                            });
                         }
-                        let at = if was_lost { t.seen_at } else { t.bbox };
-                        match Tracker::new(params, frame, at) {
-                            Ok(tracker) => {
-                                let c = t.confidence;
-                                t.start_on(tracker, c);
-                                if was_lost {
-                                    t.status = TargetStatus::Tracking;
-                                    events.push(TrackEvent {
-                                        id: t.id,
-                                        kind: EventKind::Reacquired {
-                                            by_detection: false,
-                                        },
-                                    });
-                                }
-                            }
-                            // the box no longer fits the frame: a confirmed track keeps its id
-                            // and waits for a detection; a tentative one goes
-                            Err(_) => {
-                                t.tracker = None;
-                                match t.status {
-                                    TargetStatus::Tentative => dropped = true,
-                                    TargetStatus::Tracking => {
-                                        t.status = TargetStatus::Lost;
-                                        t.lost_for = 0;
-                                        events.push(TrackEvent {
-                                            id: t.id,
-                                            kind: EventKind::Lost,
-                                        });
-                                    }
-                                    TargetStatus::Lost => {}
-                                }
-                            }
-                        }
-                    }
-                    if dropped {
-                        self.tracks.retain(|t| {
-                            !(t.status == TargetStatus::Tentative && t.tracker.is_none())
-                        });
+                        TargetStatus::Lost => {}
                     }
                 }
             }
+        }
+        if dropped {
+            self.tracks
+                .retain(|t| !(t.status == TargetStatus::Tentative && t.tracker.is_none()));
         }
     }
 
