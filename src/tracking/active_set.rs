@@ -22,9 +22,9 @@
 //! `paper` preset keeps APG (Algorithm 1).
 //!
 //! Stopped after 100 steps from α = 0, APG also regularises: like any early-stopped gradient
-//! method it shrinks the code along the dictionary's weak directions, as a ridge would. The
-//! exact minimiser of eq. 17 alone tracked worse (docs/RESULTS.md, update 6), so the exact
-//! solve takes that ridge explicitly, `+ μ‖α‖²` (extension `coding_ridge`), which adds `2μ`
+//! method it shrinks the code along the dictionary's weak directions, as a ridge would. The exact
+//! minimiser of eq. 17 alone tracked worse (docs/RESULTS.md, "Notes moved from the code"), so the
+//! exact solve takes that ridge explicitly, `+ μ‖α‖²` (extension `coding_ridge`), which adds `2μ`
 //! to H's diagonal.
 //!
 //! The Cholesky factorisation is written out because it runs on a reused buffer for every

@@ -148,12 +148,13 @@ fn dot_lanes(a: &[f32], b: &[f32]) -> f32 {
 /// `out[k] = dot(atom k, y)` for the atoms laid end to end in `atoms` (`q = y.len()` values
 /// each): the dictionary correlation `Dᵀy`, four atoms a pass.
 ///
-/// Why not one [`dot`] per atom, or a GEMM crate: a lone dot product is one chain of
-/// dependent vector additions, so it waits on the adder's latency, not its throughput. Four
-/// atoms against the same `y` are four independent chains that load `y` once: 0.70 ms a
-/// frame for 600 particles, 1024 pixels and 25 atoms, against 1.3 ms (docs/RESULTS.md, 19). Each atom's sums are still [`dot`]'s, in its order, so the result is the
-/// same to the bit and a seed gives the same boxes; a GEMM kernel (`matrixmultiply`,
-/// nalgebra) blocks and orders its sums its own way, which reshuffles every seed's run.
+/// Why not one [`dot`] per atom, or a GEMM crate: a lone dot product is one chain of dependent
+/// vector additions, so it waits on the adder's latency, not its throughput. Four atoms against
+/// the same `y` are four independent chains that load `y` once, nearly twice as fast
+/// (docs/RESULTS.md, "Notes moved from the code"). Each atom's sums are still [`dot`]'s, in its
+/// order, so the result is the same to the bit and a seed gives the same boxes; a GEMM kernel
+/// (`matrixmultiply`, nalgebra) blocks and orders its sums its own way, which reshuffles every
+/// seed's run.
 pub fn dots(atoms: &[f32], y: &[f32], out: &mut [f32]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx") {

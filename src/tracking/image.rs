@@ -782,7 +782,7 @@ mod tests {
 
     #[test]
     fn warp_near_the_bottom_edge_of_a_decimated_plane_stays_in_bounds() {
-        // issue 8: a lost target's particles spread near the bottom edge of a 2x-decimated
+        // a lost target's particles spread near the bottom edge of a 2x-decimated
         // 1280x720 plane; the accumulated row walk drifted past height - 1 while the corner
         // test passed, and the fast sampler read beyond the plane
         let p = test_plane(1280, 720, 2);

@@ -484,31 +484,18 @@ impl TrackerParams {
                 lost_relative: 0.75,
                 extensions: Extensions::NONE,
             },
-            // Chosen by 3-seed means over the seven shared sequences (docs/RESULTS.md):
-            // velocity and loss handling helped everywhere; wide particles only paid while lost
-            // (on every frame they pull Car4 onto look-alike background); the top-k mean
-            // estimate, relative radii and the refinement pass measured worse and stay off.
-            // Issue 9 (3-seed means over all eleven): camera motion, the constrained
-            // correlation filter and re-detection; the filter trusted at 0.6 of its typical
-            // PSR (0.4 and 1.0 measured worse). Coasting through occlusion below 0.9 of the
-            // recent confidence (0.85 and 0.95 measured worse).
-            // 17 Dec, over seeds 1-6: the filter's weight 8 (0.595 against 0.557 at 5; 10 and
-            // 20 measured worse), with coasting on a jump off the prediction (`coast`), which
-            // keeps a box off the background when its object leaves the picture. The scale
-            // filter, but only on targets of 24 px and more and only where the sparse model
-            // scores its size at least as well as the particles' (0.603 against 0.595; horse
-            // +0.11 on every seed set; ungated it measured 0.586, with a margin of 0.02 and
-            // 0.05 0.601 and 0.587). Re-detection also while tracking after 5 frames in a row
-            // that the filter doubts, moving only where the sparse model scores better than
-            // the current position (0.627 against 0.602; S0601 +0.13, truck4_2 +0.14; after 3
-            // frames 0.614). Exact coding with a ridge of 0.01 instead of 100 APG steps: 1.5x
-            // the frames/s, 0.633 against 0.627 over seeds 1-6 and 0.620 against 0.615 on seeds
-            // 7-9 (without the ridge 0.604, ridges 0.001 and 0.03 0.598 and 0.605).
-            // 17 Dec (8), over seeds 1-6: the picture's predictor where the camera follows its
-            // target (`camera_follow`), 0.648 against 0.634. Its boxes are bit for bit the
-            // same until the picture's predictor takes the lead, which it did only on
-            // wakeboard4 (0.223 -> 0.388, seed spread 0.38 -> 0.15) and on a few frames of
-            // S0601 and horse (-0.001, -0.002).
+            // Each part chosen by measurement over several seeds on the shared sequences (the
+            // figures: docs/RESULTS.md, "Notes moved from the code"). Velocity and loss handling
+            // helped everywhere; wide particles only paid while lost (on every frame they pull
+            // Car4 onto look-alike background); the top-k mean estimate, relative radii and the
+            // refinement pass measured worse and stay off. Camera motion; the constrained
+            // correlation filter, trusted at a fraction of its typical PSR, at weight 8; coasting
+            // through occlusion and on a jump off the prediction, which keeps a box off the
+            // background when its object leaves the picture; the scale filter only on targets of
+            // 24 px and more and only where the sparse model scores its size at least as well as
+            // the particles'; re-detection also while tracking, after frames the filter doubts;
+            // exact coding with a small ridge (faster, and better than APG's 100 steps); the
+            // picture's predictor where the camera follows its target.
             Preset::Uav => TrackerParams {
                 motion: MotionParams {
                     translation_rel: 0.1,
@@ -516,25 +503,22 @@ impl TrackerParams {
                 },
                 extensions: Extensions {
                     velocity_gain: 0.3,
-                    // off since coasting (17 Dec): the default without them measured 0.587
-                    // against 0.579 (truck2, truck4_2, wakeboard4 up, person11 down); a user
-                    // who sets wide-fraction gets the factor and delay below
+                    // off since coasting, which measured better without them (docs/RESULTS.md,
+                    // "Notes moved from the code"); a user who sets wide-fraction gets the factor
+                    // and delay below
                     wide_fraction: 0.0,
                     wide_factor: 4.0,
                     wide_after: 5,
                     lost_widen: 2.5,
-                    // off: learning new views while the confidence is low keeps a pedestrian
-                    // who changes as he walks among look-alikes (validation, group1_4 0.409
-                    // against 0.306); on the training set freezing was worth only 0.003
-                    // (docs/RESULTS.md, issue 34's ablation)
+                    // off: learning new views while the confidence is low keeps a pedestrian who
+                    // changes as he walks among look-alikes (docs/RESULTS.md, "Notes moved from
+                    // the code")
                     freeze_when_lost: false,
                     relative_radii: false,
-                    // 21 Dec (20): the initial views of a target under 20 px jittered within
-                    // a fifth of its smaller side, not 4 px (a third of truck4_2's 12 px):
-                    // truck4_2 0.702 against 0.654 over 18 seeds, its spread 0.074 against
-                    // 0.215, truck2 0.751 against 0.747; no other shared target is that small.
-                    // Fractions 0.1 and 0.15 also reach S0601 (20 px, look-alikes around),
-                    // which then loses 4 of 9 and 2 of 18 seeds
+                    // the initial views of a target under 20 px jittered within a fifth of its
+                    // smaller side, not 4 px (a third of a 12 px truck); smaller fractions also
+                    // reach 20 px targets among look-alikes, which then lose seeds
+                    // (docs/RESULTS.md, "Notes moved from the code")
                     r1_fraction: 0.2,
                     estimate_top: 0,
                     scale_prior: 0.02,
@@ -545,18 +529,16 @@ impl TrackerParams {
                     camera_follow: true,
                     cf_weight: 8.0,
                     cf_proposal: 0.5,
-                    // 18 Dec (11): halfway to the filter's peak where no pixel of the result
-                    // is occluded, 0.655 against 0.649 over nine seeds (up on 7 sequences,
-                    // S0601 loses seeds 2 and 9); without the occlusion gate truck4_2 lost 4
-                    // of seeds 10-18 to its palm tree (update 10), with it 1
+                    // halfway to the filter's peak where no pixel of the result is occluded: the
+                    // filter may have learnt the occluder (docs/RESULTS.md, "Notes moved from the
+                    // code")
                     cf_position: 0.5,
                     cf_relative_psr: 0.6,
                     redetect: true,
                     redetect_unsure: 5,
-                    // 18 Dec (11): S0601's target comes out from behind a gantry sign among
-                    // queued look-alikes, one of which the search may find a frame before the
-                    // target; waiting a frame, nine seeds 0.662 against 0.655 (S0601 0.700
-                    // against 0.619, no seed lost; no other sequence moves by more than 0.01)
+                    // a jump while tracking waits a frame: a target that comes out from behind an
+                    // occluder among look-alikes may be found a frame after one of them
+                    // (docs/RESULTS.md, "Notes moved from the code")
                     redetect_confirm: true,
                     rival_margin: 0.05,
                     coast_below: 0.9,
@@ -945,7 +927,7 @@ declare_params! {
     "refine-particles" => extensions.refine_particles: usize [0, 100_000], "Candidates of a second, finer search around the best one; 0 = off", "";
     "position-prior" => extensions.position_prior: f32 [0, 1000], "Prefers candidates near the predicted position: spread in units of the position spread; 0 = off", "";
     "structure-weight" => extensions.structure_weight: f32 [0, 100], "Weight of a term that rejects flat, featureless candidates; 0 = off", "";
-    // added for real UAV video (issue 9)
+    // added for real UAV video
     "camera-motion" => extensions.camera_motion: bool, "Follow the camera: estimate the global shift between frames and move the search with it", "";
     "camera-follow" => extensions.camera_follow: bool, "With camera-motion: predict with the scene's or the picture's motion, whichever predicted recent frames better, so a camera that follows its target is not compensated", "";
     "cf-weight" => extensions.cf_weight: f32 [0, 1000], "Weight of the correlation filter (gradient features, discriminative) in the candidate scores; 0 = no filter, no re-detection", "";

@@ -1260,9 +1260,9 @@ impl Tracker {
     /// Extension `cf_position`, on a frame where the filter is sure of its peak `r`: the result
     /// `best` moved `cf_position` of the way to the peak, unless the result's patch has
     /// `occluded` pixels. The filter's sub-cell peak locates the centre more precisely than the
-    /// best of particles jittered by a cell around it; but an occluder in the window is what
-    /// the filter may have learnt (truck4_2's palm tree kept the track on 4 of seeds 10-18
-    /// when the move was not held back there; docs/RESULTS.md, updates 10 and 11).
+    /// best of particles jittered by a cell around it; but an occluder in the window is what the
+    /// filter may have learnt (a palm tree kept truck4_2's track on some seeds when the move was
+    /// not held back there; docs/RESULTS.md, "Notes moved from the code").
     fn towards_filter_peak(&self, r: &Response, best: Pose, occluded: usize) -> Pose {
         if occluded > 0 {
             return best;
