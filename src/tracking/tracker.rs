@@ -602,15 +602,18 @@ impl Tracker {
         self.frame_h = frame.height();
         self.fit_scratch();
         let before = self.before();
+        // the passes over the frame, then the camera's shift of the search
         let look = self.look(frame, &before);
-        prof.camera += look.camera;
-        prof.prepare += look.plane;
-        prof.cf += look.pyramid;
+        prof += look.profile;
         let mut moved = timed(&mut prof.prepare, || self.follow_camera(look.shift));
+        // the filter's search (after a re-detection), then line 4: the particles
         let mut search = timed(&mut prof.cf, || self.search(&before, &mut moved));
         timed(&mut prof.prepare, || self.predict(&before, &search));
+        // lines 5-13: code every particle
         let scored = self.score_particles();
         prof.count_all(&scored.candidates);
+        // lines 14 and 16: the weights and the MAP estimate, sized by the scale filter; a rival
+        // peak of the filter may take it
         let weighed = timed(&mut prof.likelihood, || self.weigh(&scored, &search));
         prof.count_all(&weighed.refined);
         let sized = if self.scale_filter.is_some() {
@@ -623,6 +626,7 @@ impl Tracker {
         let best = timed(&mut prof.likelihood, || {
             self.take_rival(sized, &mut search, &mut moved)
         });
+        // line 15: code and judge the result, then learn from it
         let coded = timed(&mut prof.update, || {
             self.code_result(&best, scored.occlusion)
         });
@@ -632,9 +636,7 @@ impl Tracker {
         let updated = timed(&mut prof.update, || {
             self.update_model(&before, &coded, &verdict)
         });
-        let trained = self.train_filters(&search, &coded, &verdict);
-        prof.cf += trained.cf;
-        prof.scale += trained.scale;
+        prof += self.train_filters(&search, &coded, &verdict);
         let (coding, confidence) = (coded.coding, coded.confidence);
         timed(&mut prof.update, || self.carry_over(coded.scratch));
         TrackOutput {
@@ -704,9 +706,12 @@ impl Tracker {
         });
         Look {
             shift,
-            camera,
-            plane,
-            pyramid,
+            profile: StepProfile {
+                camera,
+                prepare: plane,
+                cf: pyramid,
+                ..StepProfile::default()
+            },
         }
     }
 
@@ -1060,15 +1065,16 @@ impl Tracker {
 
     /// Extensions `cf_weight` and `scale_filter`: the filters learn only from confident
     /// results, so an occluder or a distractor does not become the model. The two learn side
-    /// by side, each from the pyramid into its own model; the typical PSR follows.
-    fn train_filters(&mut self, search: &Search, coded: &Coded, verdict: &Verdict) -> Trained {
+    /// by side, each from the pyramid into its own model; the typical PSR follows. Returns
+    /// their times (under `cf` and `scale`), zero when they did not learn.
+    fn train_filters(&mut self, search: &Search, coded: &Coded, verdict: &Verdict) -> StepProfile {
         if !(self.cf.is_some()
             && search.cf_sure
             && !verdict.coasting
             && self.track_state == TrackState::Tracking
             && coded.confidence >= self.loss_threshold())
         {
-            return Trained::default();
+            return StepProfile::default();
         }
         let bbox = verdict.bbox;
         let side = self.cf_side(bbox.w * bbox.h);
@@ -1101,7 +1107,11 @@ impl Tracker {
         } else {
             cf_psr
         };
-        Trained { cf, scale }
+        StepProfile {
+            cf,
+            scale,
+            ..StepProfile::default()
+        }
     }
 
     /// The result's code becomes the next frame's α₀ (its scratch is kept for the next
@@ -1687,12 +1697,11 @@ struct Before {
     lost: bool,
 }
 
-/// What the passes over the whole frame give the step: the camera's shift, and their times.
+/// What the passes over the whole frame give the step: the camera's shift, and their times
+/// (the plane's under `prepare`, the pyramid's under `cf`).
 struct Look {
     shift: Option<GlobalShift>,
-    camera: Duration,
-    plane: Duration,
-    pyramid: Duration,
+    profile: StepProfile,
 }
 
 /// This frame's motion as the velocity predictors see it: the camera shift applied to the
@@ -1766,13 +1775,6 @@ struct Verdict {
     /// The same clamped to the frame, as reported.
     clamped: BBox,
     coasting: bool,
-}
-
-/// The filters' training times, zero when they did not learn.
-#[derive(Default)]
-struct Trained {
-    cf: Duration,
-    scale: Duration,
 }
 
 /// The correlation term of a particle: the filter's response at its centre relative to the
