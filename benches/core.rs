@@ -7,21 +7,18 @@
 use std::time::Duration;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::eval::{load_grey, sequences_dir, Sequence};
 use gstsparsetrack::tracking::{BBox, LumaView, Preset, Tracker, TrackerParams};
-
-#[path = "../tests/common/frames.rs"]
-mod frames;
 
 const FRAMES: usize = 60;
 
 fn bench_core(c: &mut Criterion) {
-    let Some(dir) = frames::sequences_dir() else {
+    let Some(dir) = sequences_dir() else {
         eprintln!("SKIPPED core bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
         return;
     };
     let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
-    let frames = frames::load_grey(&seq.frames[..FRAMES + 1]);
+    let frames = load_grey(&seq.frames[..FRAMES + 1]);
     let r = seq.init_box().unwrap();
     let init = BBox::new(r.x, r.y, r.w, r.h);
     let mut group = c.benchmark_group("core-CarChase2-P600");
@@ -55,12 +52,12 @@ fn bench_core(c: &mut Criterion) {
 fn bench_warp(c: &mut Criterion) {
     use gstsparsetrack::tracking::image::{warp_patch, Plane};
     use gstsparsetrack::tracking::Pose;
-    let Some(dir) = frames::sequences_dir() else {
+    let Some(dir) = sequences_dir() else {
         eprintln!("SKIPPED warp bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
         return;
     };
     let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
-    let f = &frames::load_grey(&seq.frames[..1])[0];
+    let f = &load_grey(&seq.frames[..1])[0];
     let view = LumaView::from_u8(&f.data, f.width, f.height, f.width).unwrap();
     let mut plane = Plane::default();
     Plane::decimate(&view, 8, &mut plane);
@@ -103,12 +100,12 @@ fn bench_parts(c: &mut Criterion) {
     use gstsparsetrack::tracking::camera_motion::CameraMotion;
     use gstsparsetrack::tracking::correlation::{CorrelationFilter, FilterConfig};
     use gstsparsetrack::tracking::features::Pyramid;
-    let Some(dir) = frames::sequences_dir() else {
+    let Some(dir) = sequences_dir() else {
         eprintln!("SKIPPED parts bench: shared sequences not found (set SPARSETRACK_SEQUENCES)");
         return;
     };
     let seq = Sequence::open(&dir.join("CarChase2")).expect("CarChase2");
-    let f = frames::load_grey(&seq.frames[..2]);
+    let f = load_grey(&seq.frames[..2]);
     let (v0, v1) = (f[0].view(), f[1].view());
     let r = seq.init_box().unwrap();
     let (cx, cy) = (r.x + r.w / 2.0, r.y + r.h / 2.0);

@@ -16,14 +16,11 @@
 use std::collections::BTreeSet;
 use std::path::PathBuf;
 
-use gstsparsetrack::eval::{summarize, Sequence};
+use gstsparsetrack::eval::{load_grey, summarize, Sequence};
 use gstsparsetrack::tracking::targets::{
     Detection, FrameTimes, TargetStatus, Targets, TargetsConfig,
 };
 use gstsparsetrack::tracking::{BBox, LumaView, TrackerParams};
-
-#[path = "../tests/common/frames.rs"]
-mod frames;
 
 const FRAME_NS: u64 = 33_333_333;
 
@@ -54,7 +51,7 @@ fn run(seq: &Sequence, every: usize, seed: u64) -> Run {
         targets.add_target(first).expect("room");
     }
     for (k, path) in seq.frames.iter().enumerate() {
-        let f = &frames::load_grey(std::slice::from_ref(path))[0];
+        let f = &load_grey(std::slice::from_ref(path))[0];
         let view = LumaView::from_u8(&f.data, f.width, f.height, f.width).expect("packed frame");
         let dets: Vec<Detection> = match seq.groundtruth.get(k).copied().flatten() {
             Some(r) if every > 0 && k > 0 && k.is_multiple_of(every) => {

@@ -15,11 +15,8 @@ use std::collections::BTreeSet;
 use std::path::PathBuf;
 
 use gst::prelude::*;
-use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::eval::{try_load_grey, Sequence};
 use gstsparsetrack::sparsetracker::{TrackerEvent, TrackerEventKind};
-
-#[path = "../tests/common/frames.rs"]
-mod frames;
 
 fn main() {
     if let Err(e) = run() {
@@ -55,7 +52,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     }
     let seq = Sequence::open(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
     let n = seq.len().min(limit);
-    let first = frames::try_load_grey(&seq.frames[..1])?;
+    let first = try_load_grey(&seq.frames[..1])?;
     let (w, h) = (first[0].width, first[0].height);
 
     gst::init()?;
@@ -79,7 +76,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut chunk = Vec::new();
     for k in 0..n {
         if k % 50 == 0 {
-            chunk = frames::try_load_grey(&seq.frames[k..(k + 50).min(n)])?;
+            chunk = try_load_grey(&seq.frames[k..(k + 50).min(n)])?;
         }
         let f = chunk.get(k % 50).ok_or("a frame did not decode")?;
         if (f.width, f.height) != (w, h) {

@@ -18,12 +18,10 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use gstsparsetrack::eval::{summarize, write_boxes, Sequence, Summary};
+use gstsparsetrack::core_run::{track_like_element, Pacing};
+use gstsparsetrack::eval::{load_grey, summarize, write_boxes, Sequence, Summary};
 use gstsparsetrack::tracking::{Model, Preset, TrackState, TrackerParams};
 use rayon::prelude::*;
-
-#[path = "../tests/common/frames.rs"]
-mod frames;
 
 const USAGE: &str = "\
 usage: track_core [--preset paper|uav] [--models full,l1,temporal,occlusion] [--seeds 1,2,3]
@@ -182,7 +180,7 @@ fn main() {
     let mut results: Vec<RunOut> = Vec::new();
     for (si, seq) in seqs.iter().enumerate() {
         let t0 = Instant::now();
-        let frames = frames::load_grey(&seq.frames);
+        let frames = load_grey(&seq.frames);
         eprintln!(
             "{}: {} frames {}x{} decoded in {:.1}s",
             seq.name,
@@ -203,12 +201,13 @@ fn main() {
                     params.seed = seed;
                     params.threads = threads;
                     for (k, v) in &sets {
-                        frames::set_param(&mut params, k, v);
+                        // checked by parse_args
+                        params.set(k, v).unwrap_or_else(|e| panic!("{e}"));
                     }
                     // the element's pacing: a frame-interval given by hand is kept as it is
                     let by_hand = sets.iter().any(|(k, _)| k == "frame-interval");
-                    let pacing = frames::Pacing::of(preset, by_hand);
-                    let run = frames::track_like_element(&params, &frames, &init, pacing);
+                    let pacing = Pacing::of(preset, by_hand);
+                    let run = track_like_element(&params, &frames, &init, pacing);
                     if trace {
                         for (i, out) in run.outputs.iter().enumerate().skip(1) {
                             let b = out.bbox;

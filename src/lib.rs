@@ -6,7 +6,9 @@
 //! by a detector) through UAV video with the sparse-representation tracker of Wan et al.
 //!
 //! - [`tracking`]: the pure tracker core (no GStreamer types).
-//! - [`eval`]: OTB sequence reading and metrics.
+//! - [`eval`]: OTB sequence reading, frame decoding and metrics.
+//! - [`core_run`]: the core over decoded frames, reported as the element reports it (the
+//!   tools' and tests' quick loop).
 //! - the `sparsetracker` element, registered by [`plugin_register_static`]; its public types
 //!   (enums, typed bus messages) are in [`sparsetracker`].
 
@@ -17,6 +19,7 @@
  */
 use gst::glib;
 
+pub mod core_run;
 pub mod eval;
 pub mod sparsetracker;
 pub mod tracking;

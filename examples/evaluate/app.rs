@@ -5,8 +5,6 @@
 
 #[path = "cli.rs"]
 pub mod cli;
-#[path = "../../tests/common/frames.rs"]
-pub mod frames;
 #[path = "pipeline.rs"]
 pub mod pipeline;
 #[path = "plot.rs"]

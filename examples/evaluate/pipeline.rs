@@ -411,5 +411,6 @@ fn bus_error(pipeline: &gst::Pipeline) -> Option<String> {
     }
 }
 
-/// The decoder choice is shared with the core tests' frame loader, so both decode alike.
-pub use super::frames::choose_decoder;
+/// The decoder choice is the library's frame loader's, so the pipeline and the core runs
+/// decode alike.
+pub use gstsparsetrack::eval::frames::choose_decoder;

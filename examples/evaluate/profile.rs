@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use gstsparsetrack::eval::Sequence;
+use gstsparsetrack::eval::{try_load_grey, Sequence};
 use gstsparsetrack::tracking::{
     BBox, Model, Preset, StepProfile, Tracker, TrackerError, TrackerParams,
 };
@@ -66,7 +66,7 @@ pub fn run_core(
     init: BBox,
     acc: &mut CoreProfile,
 ) -> Result<(), String> {
-    let frames = super::frames::try_load_grey(&seq.frames[..n])?;
+    let frames = try_load_grey(&seq.frames[..n])?;
     let mut tracker = Tracker::new(params, &frames[0].view(), init).map_err(|e| e.to_string())?;
     for f in &frames[1..] {
         let t0 = Instant::now();

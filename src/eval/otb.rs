@@ -26,6 +26,16 @@ pub const FRAMES_DIR: &str = "img";
 /// Frame file extensions, compared case-insensitively.
 const FRAME_EXTENSIONS: [&str; 3] = ["jpg", "jpeg", "png"];
 
+/// The shared sequences folder: `$SPARSETRACK_SEQUENCES`, or `../shared/data/sequences` next
+/// to this source checkout; `None` when it is not a folder (the tests and benches that need
+/// it then skip).
+pub fn sequences_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("SPARSETRACK_SEQUENCES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/sequences"));
+    dir.is_dir().then_some(dir)
+}
+
 /// One sequence: its frames in order and one ground-truth entry per frame.
 #[derive(Debug, Clone)]
 pub struct Sequence {
