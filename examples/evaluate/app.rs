@@ -20,9 +20,8 @@ use std::path::{Path, PathBuf};
 
 use gstsparsetrack::eval::{
     precision_curve, precision_thresholds, score_frames, success_curve, success_thresholds,
-    summarize, write_boxes, Sequence, Summary,
+    summarize, write_boxes, BBox, Sequence, Summary,
 };
-use gstsparsetrack::tracking::BBox;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use cli::{Command, Options, TrackerSpec};

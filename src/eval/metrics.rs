@@ -22,7 +22,7 @@
 //! * frame 0 is scored with whatever the results hold (the toolkit overwrites it with the
 //!   ground truth; a tracker that reports its initial box there gets the same score).
 
-use crate::tracking::BBox;
+use crate::tracking::geometry::BBox;
 
 /// Centre-error threshold for the headline precision score, in pixels.
 pub const PRECISION_THRESHOLD_PX: f64 = 20.0;

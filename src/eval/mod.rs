@@ -7,6 +7,9 @@
 //! Rust. [`frames`] decodes a sequence's frames with GStreamer's own decoder, to the luma
 //! plane the element tracks on.
 //!
+//! Scoring needs boxes only: it takes them from [`geometry`](crate::tracking::geometry), never
+//! the tracker.
+//!
 //! ```ignore
 //! // `ignore`: the crate path depends on where the module is mounted.
 //! let seq = Sequence::open("sequences/Car4".as_ref())?;
@@ -19,8 +22,8 @@ pub mod frames;
 pub mod metrics;
 pub mod otb;
 
-/// Boxes are the tracker's own type, here as everywhere.
-pub use crate::tracking::BBox;
+/// The box type of [`geometry`](crate::tracking::geometry), the one the tracker uses too.
+pub use crate::tracking::geometry::BBox;
 pub use frames::{load_grey, try_load_grey, GreyFrame};
 pub use metrics::{
     auc, centre_error, iou, precision_curve, precision_thresholds, score_frames, success_curve,

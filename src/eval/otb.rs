@@ -17,7 +17,7 @@ use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::tracking::BBox;
+use crate::tracking::geometry::BBox;
 
 /// Ground-truth file name inside a sequence folder.
 pub const GROUNDTRUTH_FILE: &str = "groundtruth_rect.txt";

@@ -28,7 +28,7 @@ mod error;
 pub mod features;
 mod fft;
 mod follow;
-mod geometry;
+pub mod geometry;
 mod graphcut;
 pub mod image;
 mod occlusion;
