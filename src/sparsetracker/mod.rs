@@ -277,21 +277,83 @@ fn box_fields(b: Option<BBox>) -> [f64; 4] {
     }
 }
 
-fn box_from_structure(s: &gst::StructureRef) -> Result<Option<BBox>, glib::BoolError> {
-    let get = |f: &str| {
-        s.get::<f64>(f)
-            .map_err(|e| glib::bool_error!("field {f}: {e}"))
-    };
-    let (x, y, width, height) = (get("x")?, get("y")?, get("width")?, get("height")?);
-    Ok([x, y, width, height]
-        .iter()
-        .all(|v| v.is_finite())
-        .then_some(BBox::new(x as f32, y as f32, width as f32, height as f32)))
-}
+/// The four fields of a box (NaN: none) ...
+const BOX_FIELDS: [&str; 4] = ["x", "y", "width", "height"];
+/// ... and of a lost or terminated target's last box (absent: none).
+const LAST_BOX_FIELDS: [&str; 4] = ["last-x", "last-y", "last-width", "last-height"];
 
-fn time_field(s: &gst::StructureRef, f: &str) -> Result<Option<gst::ClockTime>, glib::BoolError> {
-    s.get::<Option<gst::ClockTime>>(f)
-        .map_err(|e| glib::bool_error!("field {f}: {e}"))
+/// Reads the fields of a typed message's structure, for the `TryFrom` impls below. Every
+/// error is a [`glib::BoolError`] in one style, "STRUCTURE: field NAME: what is wrong".
+struct Fields<'a>(&'a gst::StructureRef);
+
+impl<'a> Fields<'a> {
+    fn error(&self, field: &str, what: impl std::fmt::Display) -> glib::BoolError {
+        glib::bool_error!("{}: field {field}: {what}", self.0.name())
+    }
+
+    fn get_error<E: std::error::Error>(
+        &self,
+        field: &str,
+        e: gst::structure::GetError<E>,
+    ) -> glib::BoolError {
+        match e {
+            gst::structure::GetError::FieldNotFound { .. } => self.error(field, "missing"),
+            gst::structure::GetError::ValueGetError { error, .. } => self.error(field, error),
+        }
+    }
+
+    /// A field that must be there, of type `T`.
+    fn get<T: glib::value::FromValue<'a>>(&self, field: &str) -> Result<T, glib::BoolError> {
+        self.0.get(field).map_err(|e| self.get_error(field, e))
+    }
+
+    /// A field that may be missing; when there, of type `T`.
+    fn opt<T: glib::value::FromValue<'a>>(
+        &self,
+        field: &str,
+    ) -> Result<Option<T>, glib::BoolError> {
+        self.0
+            .get_optional(field)
+            .map_err(|e| self.get_error(field, e))
+    }
+
+    /// A clock time (a `guint64`); GST_CLOCK_TIME_NONE is `None`.
+    fn time(&self, field: &str) -> Result<Option<gst::ClockTime>, glib::BoolError> {
+        self.get(field)
+    }
+
+    /// `nick`, read from `field`, as a value of the enum `E`.
+    fn enum_value<E: EnumNick + for<'v> glib::value::FromValue<'v>>(
+        &self,
+        field: &str,
+        nick: &str,
+    ) -> Result<E, glib::BoolError> {
+        E::from_nick(nick).ok_or_else(|| self.error(field, format_args!("unknown value {nick}")))
+    }
+
+    /// A field holding an enum's nick.
+    fn nick<E: EnumNick + for<'v> glib::value::FromValue<'v>>(
+        &self,
+        field: &str,
+    ) -> Result<E, glib::BoolError> {
+        let nick = self.get::<&str>(field)?;
+        self.enum_value(field, nick)
+    }
+
+    /// The box in the four double fields `names` (x, y, width, height); `None` when one of
+    /// them is not finite (NaN: no box).
+    fn bbox(&self, names: [&str; 4]) -> Result<Option<BBox>, glib::BoolError> {
+        let [x, y, w, h] = [
+            self.get::<f64>(names[0])?,
+            self.get::<f64>(names[1])?,
+            self.get::<f64>(names[2])?,
+            self.get::<f64>(names[3])?,
+        ];
+        Ok([x, y, w, h]
+            .iter()
+            .all(|v| v.is_finite())
+            .then_some(BBox::new(x as f32, y as f32, w as f32, h as f32)))
+    }
 }
 
 /// The per-frame element message `sparsetracker` (posted when `post-messages=true`).
@@ -372,16 +434,14 @@ impl TryFrom<&gst::StructureRef> for TargetEntry {
     type Error = glib::BoolError;
 
     fn try_from(s: &gst::StructureRef) -> Result<Self, Self::Error> {
-        let req = |f: &str| glib::bool_error!("target field {f} missing or mistyped");
-        let state = s.get::<&str>("state").map_err(|_| req("state"))?;
+        let f = Fields(s);
         Ok(TargetEntry {
-            id: s.get("id").map_err(|_| req("id"))?,
-            state: SparseTrackerState::from_nick(state)
-                .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
-            bbox: box_from_structure(s)?,
-            confidence: s.get("confidence").map_err(|_| req("confidence"))?,
-            occlusion: s.get("occlusion").map_err(|_| req("occlusion"))?,
-            parent_id: s.get("parent-id").map_err(|_| req("parent-id"))?,
+            id: f.get("id")?,
+            state: f.nick("state")?,
+            bbox: f.bbox(BOX_FIELDS)?,
+            confidence: f.get("confidence")?,
+            occlusion: f.get("occlusion")?,
+            parent_id: f.get("parent-id")?,
         })
     }
 }
@@ -428,57 +488,35 @@ impl TryFrom<&gst::StructureRef> for TrackerMessage {
                 s.name()
             ));
         }
-        let state = s
-            .get::<&str>("state")
-            .map_err(|e| glib::bool_error!("field state: {e}"))?;
+        let f = Fields(s);
         Ok(TrackerMessage {
-            timestamp: time_field(s, "timestamp")?,
-            stream_time: time_field(s, "stream-time")?,
-            running_time: time_field(s, "running-time")?,
-            duration: time_field(s, "duration")?,
-            frame: s
-                .get("frame")
-                .map_err(|e| glib::bool_error!("field frame: {e}"))?,
-            track_id: s
-                .get("track-id")
-                .map_err(|e| glib::bool_error!("field track-id: {e}"))?,
-            frame_width: s
-                .get("frame-width")
-                .map_err(|e| glib::bool_error!("field frame-width: {e}"))?,
-            frame_height: s
-                .get("frame-height")
-                .map_err(|e| glib::bool_error!("field frame-height: {e}"))?,
-            bbox: box_from_structure(s)?,
-            confidence: s
-                .get("confidence")
-                .map_err(|e| glib::bool_error!("field confidence: {e}"))?,
-            occlusion: s
-                .get("occlusion")
-                .map_err(|e| glib::bool_error!("field occlusion: {e}"))?,
-            loss_threshold: s
-                .get("loss-threshold")
-                .map_err(|e| glib::bool_error!("field loss-threshold: {e}"))?,
-            state: SparseTrackerState::from_nick(state)
-                .ok_or_else(|| glib::bool_error!("unknown state {state}"))?,
-            skipped: match s.get_optional::<&str>("skipped") {
-                Ok(None) | Ok(Some("none")) => None,
-                Ok(Some(r)) => Some(
-                    SkipReason::from_nick(r)
-                        .ok_or_else(|| glib::bool_error!("unknown skip reason {r}"))?,
-                ),
-                Err(e) => return Err(glib::bool_error!("field skipped: {e}")),
+            timestamp: f.time("timestamp")?,
+            stream_time: f.time("stream-time")?,
+            running_time: f.time("running-time")?,
+            duration: f.time("duration")?,
+            frame: f.get("frame")?,
+            track_id: f.get("track-id")?,
+            frame_width: f.get("frame-width")?,
+            frame_height: f.get("frame-height")?,
+            bbox: f.bbox(BOX_FIELDS)?,
+            confidence: f.get("confidence")?,
+            occlusion: f.get("occlusion")?,
+            loss_threshold: f.get("loss-threshold")?,
+            state: f.nick("state")?,
+            skipped: match f.opt::<&str>("skipped")? {
+                None | Some("none") => None,
+                Some(r) => Some(f.enum_value("skipped", r)?),
             },
-            targets: match s.get_optional::<gst::List>("targets") {
-                Ok(None) => Vec::new(),
-                Ok(Some(list)) => list
+            targets: match f.opt::<gst::List>("targets")? {
+                None => Vec::new(),
+                Some(list) => list
                     .iter()
                     .map(|v| {
-                        v.get::<gst::Structure>()
-                            .map_err(|e| glib::bool_error!("field targets: {e}"))
-                            .and_then(|st| TargetEntry::try_from(st.as_ref()))
+                        v.get::<&gst::StructureRef>()
+                            .map_err(|e| f.error("targets", e))
+                            .and_then(TargetEntry::try_from)
                     })
                     .collect::<Result<_, _>>()?,
-                Err(e) => return Err(glib::bool_error!("field targets: {e}")),
             },
         })
     }
@@ -750,48 +788,35 @@ impl TryFrom<&gst::StructureRef> for TrackerEvent {
     fn try_from(s: &gst::StructureRef) -> Result<Self, Self::Error> {
         let kind = TrackerEventKind::from_structure_name(s.name())
             .ok_or_else(|| glib::bool_error!("not a sparsetracker event: {}", s.name()))?;
-        let req = |f: &str| glib::bool_error!("field {f} missing or mistyped");
-        let source = match s.get_optional::<&str>("source") {
-            Ok(Some(v)) => {
-                Some(TargetSource::from_nick(v).ok_or_else(|| glib::bool_error!("source {v}"))?)
-            }
-            Ok(None) => None,
-            Err(_) => return Err(req("source")),
-        };
-        let old_frame_size = match (
-            s.get_optional::<u32>("old-frame-width"),
-            s.get_optional::<u32>("old-frame-height"),
-        ) {
-            (Ok(Some(w)), Ok(Some(h))) => Some((w, h)),
-            _ => None,
-        };
+        let f = Fields(s);
         Ok(TrackerEvent {
             kind,
-            timestamp: time_field(s, "timestamp")?,
-            running_time: time_field(s, "running-time")?,
-            stream_time: time_field(s, "stream-time")?,
-            frame: s.get("frame").map_err(|_| req("frame"))?,
-            track_id: s.get("track-id").map_err(|_| req("track-id"))?,
-            state: SparseTrackerState::from_nick(s.get::<&str>("state").map_err(|_| req("state"))?)
-                .ok_or_else(|| req("state"))?,
-            bbox: box_from_structure(s)?,
-            last_bbox: match s.get_optional::<f64>("last-x") {
-                Ok(Some(x)) => {
-                    let get = |f: &str| s.get::<f64>(f).map_err(|_| req(f));
-                    let (y, w, h) = (get("last-y")?, get("last-width")?, get("last-height")?);
-                    Some(BBox::new(x as f32, y as f32, w as f32, h as f32))
-                }
-                _ => None,
+            timestamp: f.time("timestamp")?,
+            running_time: f.time("running-time")?,
+            stream_time: f.time("stream-time")?,
+            frame: f.get("frame")?,
+            track_id: f.get("track-id")?,
+            state: f.nick("state")?,
+            bbox: f.bbox(BOX_FIELDS)?,
+            // the last box is there whole or not at all
+            last_bbox: match f.opt::<f64>(LAST_BOX_FIELDS[0])? {
+                Some(_) => f.bbox(LAST_BOX_FIELDS)?,
+                None => None,
             },
-            confidence: s.get("confidence").map_err(|_| req("confidence"))?,
-            frame_width: s.get("frame-width").map_err(|_| req("frame-width"))?,
-            frame_height: s.get("frame-height").map_err(|_| req("frame-height"))?,
-            parent_id: s.get("parent-id").map_err(|_| req("parent-id"))?,
-            source,
-            reason: s
-                .get_optional::<String>("reason")
-                .map_err(|_| req("reason"))?,
-            old_frame_size,
+            confidence: f.get("confidence")?,
+            frame_width: f.get("frame-width")?,
+            frame_height: f.get("frame-height")?,
+            parent_id: f.get("parent-id")?,
+            source: match f.opt::<&str>("source")? {
+                Some(v) => Some(f.enum_value("source", v)?),
+                None => None,
+            },
+            reason: f.opt("reason")?,
+            // the same: a width without its height is an error
+            old_frame_size: match f.opt::<u32>("old-frame-width")? {
+                Some(w) => Some((w, f.get("old-frame-height")?)),
+                None => None,
+            },
         })
     }
 }
@@ -912,6 +937,48 @@ mod tests {
             .field("x", 1.0)
             .build();
         assert!(TrackerMessage::try_from(s).is_err());
+    }
+
+    #[test]
+    fn refusals_name_the_structure_and_the_field() {
+        init();
+        let mut e: gst::Structure = TrackerEvent::new(TrackerEventKind::Resized).into();
+        e.remove_field("frame");
+        let err = TrackerEvent::try_from(e.clone()).unwrap_err().to_string();
+        assert_eq!(err, "sparsetracker-resized: field frame: missing");
+        e.set("frame", "seven");
+        let err = TrackerEvent::try_from(e.clone()).unwrap_err().to_string();
+        assert!(
+            err.starts_with("sparsetracker-resized: field frame: "),
+            "{err}"
+        );
+        e.set("frame", 7u64);
+        e.set("old-frame-width", 64u32);
+        let err = TrackerEvent::try_from(e.clone()).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "sparsetracker-resized: field old-frame-height: missing"
+        );
+        e.set("old-frame-height", 48u32);
+        e.set("source", "elsewhere");
+        let err = TrackerEvent::try_from(e).unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "sparsetracker-resized: field source: unknown value elsewhere"
+        );
+        // a target of the list is read by the same reader, under its own name
+        let mut t: gst::Structure = (&TargetEntry {
+            id: 1,
+            state: SparseTrackerState::Tracking,
+            bbox: None,
+            confidence: 0.5,
+            occlusion: 0.0,
+            parent_id: 0,
+        })
+            .into();
+        t.set("state", "asleep");
+        let err = TargetEntry::try_from(t.as_ref()).unwrap_err().to_string();
+        assert_eq!(err, "target: field state: unknown value asleep");
     }
 
     #[test]
