@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! Element frames/s with 1, 4 and 16 targets at 1280x720 (issue 11): `appsrc ! sparsetracker
-//! max-targets=N ! fakesink`, the targets given by `add-target` on a grid over a textured
-//! world seen by a slowly panning camera, particles per target as the preset configures.
+//! Element frames/s with 1, 4 and 16 targets at 1280x720 (results: docs/speed.md):
+//! `appsrc ! sparsetracker max-targets=N ! fakesink`, the targets given by `add-target` on a
+//! grid over a textured world seen by a slowly panning camera, particles per target as the
+//! preset configures.
 //!
 //! ```text
 //! cargo run --release --example multi_fps -- [--targets 1,4,16] [--frames 60] [--threads 0]
