@@ -17,7 +17,7 @@ use std::fs;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::tracking::BBox;
+use crate::tracking::geometry::BBox;
 
 /// Ground-truth file name inside a sequence folder.
 pub const GROUNDTRUTH_FILE: &str = "groundtruth_rect.txt";
@@ -25,6 +25,16 @@ pub const GROUNDTRUTH_FILE: &str = "groundtruth_rect.txt";
 pub const FRAMES_DIR: &str = "img";
 /// Frame file extensions, compared case-insensitively.
 const FRAME_EXTENSIONS: [&str; 3] = ["jpg", "jpeg", "png"];
+
+/// The shared sequences folder: `$SPARSETRACK_SEQUENCES`, or `../shared/data/sequences` next
+/// to this source checkout; `None` when it is not a folder (the tests and benches that need
+/// it then skip).
+pub fn sequences_dir() -> Option<PathBuf> {
+    let dir = std::env::var_os("SPARSETRACK_SEQUENCES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/sequences"));
+    dir.is_dir().then_some(dir)
+}
 
 /// One sequence: its frames in order and one ground-truth entry per frame.
 #[derive(Debug, Clone)]
