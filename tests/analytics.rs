@@ -18,7 +18,7 @@ use gst_analytics::{
 };
 use gst_video::VideoFormat;
 use gstsparsetrack::sparsetracker::analytics::{
-    attach_tracks, quark_to_u32, read_detections, read_tracks, AnalyticsTrack,
+    attach_tracks, read_detections, read_tracks, AnalyticsTrack, ClassIds,
 };
 use gstsparsetrack::sparsetracker::{TargetSource, TrackerEventKind};
 use gstsparsetrack::tracking::targets::{FrameTimes, TargetStatus, Targets, TargetsConfig};
@@ -129,17 +129,23 @@ fn a_buffer_without_relation_meta_gets_one() {
 fn upstream_detections_are_read_with_a_class_filter() {
     init();
     let (buf, car, person) = buffer_with_detections();
-    let all = read_detections(&buf, &[]);
+    let mut ids = ClassIds::default();
+    let all = read_detections(&buf, &[], &mut ids);
     assert_eq!(all.od_ids, [car, person]);
     assert_eq!(all.detections[0].bbox, BBox::new(10.0, 20.0, 30.0, 40.0));
     assert!((all.detections[0].confidence - 0.9).abs() < 1e-6);
-    assert_eq!(all.detections[0].class, Some(quark_to_u32(q("car"))));
-    let people = read_detections(&buf, &[q("person")]);
+    let car_class = all.detections[0].class.unwrap();
+    assert_eq!(ids.class(car_class), Some(q("car")));
+    assert_ne!(all.detections[1].class, Some(car_class));
+    let people = read_detections(&buf, &[q("person")], &mut ids);
+    assert_eq!(people.detections[0].class, all.detections[1].class);
     assert_eq!(people.od_ids, [person]);
     assert_eq!(people.od_id(0), Some(person));
     assert_eq!(people.od_id(1), None);
-    assert!(read_detections(&buf, &[q("bicycle")]).detections.is_empty());
-    assert!(read_detections(&gst::Buffer::new(), &[])
+    assert!(read_detections(&buf, &[q("bicycle")], &mut ids)
+        .detections
+        .is_empty());
+    assert!(read_detections(&gst::Buffer::new(), &[], &mut ids)
         .detections
         .is_empty());
 }
@@ -179,6 +185,7 @@ fn detections_from_upstream_mtds_drive_the_manager_and_come_back_related() {
     };
     let mut targets = Targets::new(params, config).unwrap();
     let label = q("object");
+    let mut ids = ClassIds::default();
     for k in 0..12u64 {
         let x0 = 20 + 2 * k as usize;
         let pixels = frame(x0, 40);
@@ -195,7 +202,7 @@ fn detections_from_upstream_mtds_drive_the_manager_and_come_back_related() {
         } else {
             None
         };
-        let upstream = read_detections(&buf, &[q("car")]);
+        let upstream = read_detections(&buf, &[q("car")], &mut ids);
         let view = LumaView::from_u8(&pixels, 160, 120, 160).unwrap();
         let t = k * 33_333_333;
         let report = targets.update(
@@ -210,7 +217,8 @@ fn detections_from_upstream_mtds_drive_the_manager_and_come_back_related() {
             .tracks
             .iter()
             .filter_map(|r| {
-                AnalyticsTrack::from_report(r, r.matched.and_then(|i| upstream.od_id(i)), label)
+                let od = r.matched.and_then(|i| upstream.od_id(i));
+                AnalyticsTrack::from_report(r, od, label, &ids)
             })
             .collect();
         assert_eq!(tracks.len(), 1, "frame {k}: one car, no tree");

@@ -52,7 +52,12 @@ impl AnalyticsTrack {
     /// From the manager's report of a confirmed track (`None` for a tentative one). `od_id`
     /// is the id of the upstream ODMtd behind the matched detection, if any; `label` is the
     /// class when the track has none.
-    pub fn from_report(t: &TrackReport, od_id: Option<u32>, label: glib::Quark) -> Option<Self> {
+    pub fn from_report(
+        t: &TrackReport,
+        od_id: Option<u32>,
+        label: glib::Quark,
+        ids: &ClassIds,
+    ) -> Option<Self> {
         if t.status == TargetStatus::Tentative {
             return None;
         }
@@ -65,10 +70,7 @@ impl AnalyticsTrack {
             } else {
                 0.0
             },
-            class: t
-                .class
-                .map(|q| quark_from_u32(q).unwrap_or(label))
-                .unwrap_or(label),
+            class: t.class.and_then(|c| ids.class(c)).unwrap_or(label),
             first_seen,
             last_seen: t
                 .last_seen
@@ -82,27 +84,26 @@ impl AnalyticsTrack {
 
 /// The engine's targets of a buffer as tracking Mtds: each tracked one related to the
 /// upstream object-detection Mtd matched to it on this buffer (`od_of`, by detection index),
-/// or to an object-detection Mtd of our own, of its detection's class or the `label`
-/// (`object` when empty); a lost one where it was last tracked.
+/// or to an object-detection Mtd of our own, of its detection's class (`class_of`, by
+/// target) or the `label` (`object` when empty); a lost one where it was last tracked.
 pub(crate) fn tracks_of(
     targets: &[super::engine::TargetResult],
     od_of: &[Option<u32>],
+    class_of: &[Option<glib::Quark>],
     label: &str,
 ) -> Vec<AnalyticsTrack> {
     let label = glib::Quark::from_str(if label.is_empty() { "object" } else { label });
     targets
         .iter()
-        .map(|t| {
+        .enumerate()
+        .map(|(i, t)| {
             let first_seen = gst::ClockTime::from_nseconds(t.first_seen.unwrap_or(0));
             let tracked = t.tracking();
             AnalyticsTrack {
                 id: t.id,
                 bbox: t.bbox,
                 confidence: t.confidence.clamp(0.0, 1.0),
-                class: t
-                    .class
-                    .map(|q| quark_from_u32(q).unwrap_or(label))
-                    .unwrap_or(label),
+                class: class_of.get(i).copied().flatten().unwrap_or(label),
                 first_seen,
                 last_seen: t
                     .last_seen
@@ -118,24 +119,34 @@ pub(crate) fn tracks_of(
         .collect()
 }
 
-/// A class quark as the u32 the core's [`Detection::class`] carries.
-pub fn quark_to_u32(q: glib::Quark) -> u32 {
-    use glib::translate::IntoGlib;
-    q.into_glib()
-}
+/// Most classes an element keeps ids for; later new classes are carried without one (their
+/// tracks take the `label`).
+pub const MAX_CLASSES: usize = 4096;
 
-/// Back from [`quark_to_u32`]; `None` for 0 or a value that is no quark.
-pub fn quark_from_u32(v: u32) -> Option<glib::Quark> {
-    // g_quark_to_string returns NULL for values never handed out, so only real quarks pass
-    // SAFETY: g_quark_to_string takes any u32 and only reads GLib's quark table (under its
-    // own lock); the pointer is compared with NULL, never dereferenced here.
-    let s = unsafe { glib::ffi::g_quark_to_string(v) };
-    if v == 0 || s.is_null() {
-        None
-    } else {
-        use glib::translate::FromGlib;
-        // SAFETY: v is non-zero and GLib knows it (its string is not NULL): a valid quark.
-        Some(unsafe { glib::Quark::from_glib(v) })
+/// The classes seen upstream, by the opaque id the core's [`Detection::class`] carries (the
+/// index here plus one). A table rather than the quark's own number: turning a number back
+/// into a quark needs unsafe FFI, and a number taken from here is always one we handed out.
+#[derive(Debug, Clone, Default)]
+pub struct ClassIds(Vec<glib::Quark>);
+
+impl ClassIds {
+    /// The id of `class`, given on first sight (`None` once [`MAX_CLASSES`] are known).
+    pub fn id(&mut self, class: glib::Quark) -> Option<u32> {
+        let index = match self.0.iter().position(|&q| q == class) {
+            Some(i) => i,
+            None if self.0.len() < MAX_CLASSES => {
+                self.0.push(class);
+                self.0.len() - 1
+            }
+            None => return None,
+        };
+        u32::try_from(index + 1).ok()
+    }
+
+    /// The class of an id handed out by [`ClassIds::id`]; `None` for any other value.
+    pub fn class(&self, id: u32) -> Option<glib::Quark> {
+        let index = usize::try_from(id.checked_sub(1)?).ok()?;
+        self.0.get(index).copied()
     }
 }
 
@@ -240,11 +251,15 @@ impl UpstreamObjects {
     }
 }
 
-/// Reads the buffer's ODMtds: box, confidence and class (as [`quark_to_u32`]). Only classes in
+/// Reads the buffer's ODMtds: box, confidence and class (its id in `ids`). Only classes in
 /// `classes` are kept (all when empty). ODMtds that are ours (related to a TrackingMtd, e.g.
 /// from a tracker earlier in the pipeline) are read like any other. Bad boxes are left to the
 /// manager's rules (ignored or clamped there).
-pub fn read_detections(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> UpstreamObjects {
+pub fn read_detections(
+    buffer: &gst::BufferRef,
+    classes: &[glib::Quark],
+    ids: &mut ClassIds,
+) -> UpstreamObjects {
     let mut out = UpstreamObjects::default();
     let Some(meta) = buffer.meta::<AnalyticsRelationMeta>() else {
         return out;
@@ -261,7 +276,7 @@ pub fn read_detections(buffer: &gst::BufferRef, classes: &[glib::Quark]) -> Upst
         out.detections.push(Detection {
             bbox,
             confidence: loc.loc_conf_lvl,
-            class: class.map(quark_to_u32),
+            class: class.and_then(|c| ids.id(c)),
             upstream_id: None,
         });
         out.od_ids.push(od.id());
@@ -284,10 +299,11 @@ pub fn with_upstream_objects(
     buffer: &gst::BufferRef,
     mut rois: Vec<Detection>,
     classes: &[glib::Quark],
+    ids: &mut ClassIds,
 ) -> (Vec<Detection>, Vec<Option<u32>>) {
     let n_rois = rois.len();
     let mut od_of = vec![None; n_rois];
-    let objects = read_detections(buffer, classes);
+    let objects = read_detections(buffer, classes, ids);
     for (d, od) in objects.detections.into_iter().zip(objects.od_ids) {
         let twin = (0..n_rois)
             .find(|&i| od_of[i].is_none() && rois[i].bbox.iou(&d.bbox) >= SAME_OBJECT_IOU);
@@ -375,11 +391,28 @@ mod tests {
     }
 
     #[test]
-    fn quarks_round_trip_and_unknown_values_are_refused() {
+    fn class_ids_round_trip_and_unknown_ids_are_refused() {
         gst::init().unwrap();
-        let q = glib::Quark::from_str("sparsetrack-test-class");
-        assert_eq!(quark_from_u32(quark_to_u32(q)), Some(q));
-        assert_eq!(quark_from_u32(0), None);
-        assert_eq!(quark_from_u32(u32::MAX), None);
+        let (car, person) = (
+            glib::Quark::from_str("car"),
+            glib::Quark::from_str("person"),
+        );
+        let mut ids = ClassIds::default();
+        let c = ids.id(car).unwrap();
+        let p = ids.id(person).unwrap();
+        assert_ne!(c, p);
+        assert_eq!(ids.id(car), Some(c), "a class keeps its id");
+        assert_eq!((ids.class(c), ids.class(p)), (Some(car), Some(person)));
+        assert_eq!(ids.class(0), None);
+        assert_eq!(ids.class(3), None);
+        assert_eq!(ids.class(u32::MAX), None);
+        let mut full = ClassIds::default();
+        for i in 0..MAX_CLASSES {
+            assert!(full
+                .id(glib::Quark::from_str(format!("class-{i}")))
+                .is_some());
+        }
+        assert_eq!(full.id(glib::Quark::from_str("one-too-many")), None);
+        assert_eq!(full.id(glib::Quark::from_str("class-7")), Some(8));
     }
 }

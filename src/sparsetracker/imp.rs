@@ -63,6 +63,9 @@ struct State {
     scratch: frame::Scratch,
     results: Results,
     upstream: Upstream,
+    /// The upstream classes by the ids the engine's detections carry.
+    #[cfg(feature = "analytics")]
+    classes: analytics::ClassIds,
 }
 
 /// One buffer's report with what only the glue knows about it.
@@ -72,6 +75,9 @@ struct Digested {
     /// The upstream object-detection Mtd of each detection (GstAnalytics builds).
     #[cfg(feature = "analytics")]
     od_of: Vec<Option<u32>>,
+    /// The class of each of the report's targets (GstAnalytics builds).
+    #[cfg(feature = "analytics")]
+    class_of: Vec<Option<gst::glib::Quark>>,
     /// Warnings of the glue itself (an unreadable buffer, the results file).
     warnings: Vec<gst::Message>,
     /// With `strict`, the first refusal: posted as an element error, and the stream stops.
@@ -280,7 +286,13 @@ impl SparseTracker {
                 // with one target running, upstream detections are not looked at
                 if !state.engine.single() || !state.engine.running() {
                     #[cfg_attr(not(feature = "analytics"), allow(unused_variables))]
-                    let od_of = input::read_detections(buf, settings, &mut input);
+                    let od_of = input::read_detections(
+                        buf,
+                        settings,
+                        #[cfg(feature = "analytics")]
+                        &mut state.classes,
+                        &mut input,
+                    );
                     #[cfg(feature = "analytics")]
                     {
                         out.od_of = od_of;
@@ -296,6 +308,13 @@ impl SparseTracker {
         }
         drop(vframe);
         state.scratch = scratch;
+        #[cfg(feature = "analytics")]
+        {
+            let classes = &state.classes;
+            out.class_of = (out.report.targets.iter())
+                .map(|t| t.class.and_then(|c| classes.class(c)))
+                .collect();
+        }
         self.log_report(&out.report);
         Ok(out)
     }
@@ -486,7 +505,8 @@ impl SparseTracker {
         let report = &out.report;
         #[cfg(feature = "analytics")]
         if report.skipped.is_none() {
-            let tracks = analytics::tracks_of(&report.targets, &out.od_of, &settings.label);
+            let tracks =
+                analytics::tracks_of(&report.targets, &out.od_of, &out.class_of, &settings.label);
             if !tracks.is_empty() {
                 if let Err(e) = analytics::attach_tracks(buf, &tracks, fw, fh) {
                     gst::warning!(CAT, imp = self, "cannot add the analytics meta: {}", e);
@@ -950,6 +970,8 @@ fn new_state(settings: &Arc<Settings>) -> Result<(State, Option<String>), gst::E
         scratch: frame::Scratch::default(),
         results: Results::default(),
         upstream: Upstream::Unknown,
+        #[cfg(feature = "analytics")]
+        classes: analytics::ClassIds::default(),
     };
     Ok((state, pool_warning))
 }

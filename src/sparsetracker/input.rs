@@ -60,13 +60,14 @@ pub(super) fn frame_input<'p, 'a>(
 pub(super) fn read_detections(
     buf: &gst::BufferRef,
     settings: &Settings,
+    #[cfg(feature = "analytics")] ids: &mut analytics::ClassIds,
     input: &mut FrameInput<'_, '_>,
 ) -> Vec<Option<u32>> {
     let detections = meta::detections(buf, &settings.seed_roi_type);
     input.n_rois = detections.len();
     #[cfg(feature = "analytics")]
     let (detections, od_of) =
-        analytics::with_upstream_objects(buf, detections, &settings.analytics_classes);
+        analytics::with_upstream_objects(buf, detections, &settings.analytics_classes, ids);
     #[cfg(not(feature = "analytics"))]
     let od_of = Vec::new();
     input.detections = detections;
