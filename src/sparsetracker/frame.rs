@@ -521,9 +521,8 @@ pub fn luma_view<'a>(
 
 /// The top field of `v` with each of its lines doubled: the picture of one instant, where the
 /// woven frame shows a moving target twice, a field apart (combed). The geometry stays the
-/// frame's, so no box is converted. (The shared sequences woven into 15 frames/s of two
-/// fields, seeds 1-3: 0.497 against 0.460 for the woven frames, which lose three sequences on
-/// every seed; docs/RESULTS.md, update 16.)
+/// frame's, so no box is converted. Tracking the field beats tracking the woven frame on
+/// the shared sequences woven into fields (docs/RESULTS.md, "interlaced caps").
 pub fn top_field<'a>(
     v: &LumaView<'_>,
     out8: &'a mut Vec<u8>,
@@ -652,8 +651,8 @@ fn frame_luma<'a>(
 /// The luma of a v210 frame (SDI capture cards), scaled to 16 bits as [`Rows::unpack`] scales
 /// it: each 16 bytes hold six pixels as four little-endian words of three 10-bit samples, Cb Y
 /// Cr, Y Cb Y, Cr Y Cb, Y Cr Y. Written out because unpacking every component to AYUV64 (what
-/// GStreamer's function does) to keep one took 6 ms more a 1920x1080 frame (docs/RESULTS.md,
-/// update 17).
+/// GStreamer's function does) to keep one costs milliseconds a 1080p frame (docs/RESULTS.md,
+/// "formats read through GStreamer's unpacking").
 fn v210_luma(
     data: &[u8],
     stride: usize,

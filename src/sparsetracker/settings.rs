@@ -308,6 +308,35 @@ impl Settings {
         name == "preset" || name == "tracker-params" || is_named(name)
     }
 
+    /// `tracker-params`: NULL is the preset's values; a structure is read field by field.
+    fn set_tracker_params(&mut self, value: &glib::Value) -> Result<(), String> {
+        self.structure_fields = match value
+            .get::<Option<gst::Structure>>()
+            .expect("type checked upstream")
+        {
+            Some(st) => read_structure(&st).map_err(|why| {
+                format!("{} refused: {why}", describe_write("tracker-params", value))
+            })?,
+            None => Vec::new(),
+        };
+        // read back with the fields' own names and types (an alias gives its name)
+        self.tracker_params = canonical_structure(&self.structure_fields);
+        Ok(())
+    }
+
+    fn set_max_targets(&mut self, n: u32) -> Result<(), String> {
+        // the spec's range is wide so that a count out of range reaches this check
+        // (GLib would drop it with a bare warning and leave single-target mode on)
+        if n == 0 {
+            return Err(format!(
+                "max-targets=0 refused: at least 1 (1 = one target, more = several); kept {}",
+                self.max_targets
+            ));
+        }
+        self.max_targets = n;
+        Ok(())
+    }
+
     fn set(&mut self, name: &str, value: &glib::Value) -> Result<(), String> {
         let s = self;
         let string = || {
@@ -318,19 +347,7 @@ impl Settings {
         let boolean = || value.get::<bool>().expect("type checked upstream");
         match name {
             "preset" => s.preset = value.get().expect("type checked upstream"),
-            "tracker-params" => {
-                // NULL is the preset's values; a structure is read field by field
-                s.structure_fields = match value
-                    .get::<Option<gst::Structure>>()
-                    .expect("type checked upstream")
-                {
-                    Some(st) => read_structure(&st)
-                        .map_err(|why| format!("{} refused: {why}", describe_write(name, value)))?,
-                    None => Vec::new(),
-                };
-                // read back with the fields' own names and types (an alias gives its name)
-                s.tracker_params = canonical_structure(&s.structure_fields);
-            }
+            "tracker-params" => s.set_tracker_params(value)?,
             n if is_named(n) => {
                 let decl = ParamDecl::find(n).expect("a declared name");
                 s.named.insert(decl.name, value_to_param(decl, value));
@@ -348,18 +365,7 @@ impl Settings {
                 s.max_lateness = u64::try_from(ns).ok().map(gst::ClockTime::from_nseconds);
             }
             "skip-repeats" => s.skip_repeats = boolean(),
-            "max-targets" => {
-                // the spec's range is wide so that a count out of range reaches this check
-                // (GLib would drop it with a bare warning and leave single-target mode on)
-                let n: u32 = value.get().expect("type checked upstream");
-                if n == 0 {
-                    return Err(format!(
-                        "max-targets=0 refused: at least 1 (1 = one target, more = several); kept {}",
-                        s.max_targets
-                    ));
-                }
-                s.max_targets = n;
-            }
+            "max-targets" => s.set_max_targets(value.get().expect("type checked upstream"))?,
             "probation-frames" => s.probation_frames = value.get().expect("type checked upstream"),
             "lost-timeout" => {
                 let ns = value.get::<i64>().expect("type checked upstream");
@@ -373,20 +379,14 @@ impl Settings {
             }
             #[cfg(feature = "analytics")]
             "analytics-classes" => {
-                s.analytics_classes = string()
-                    .unwrap_or_default()
-                    .split(',')
-                    .map(str::trim)
-                    .filter(|c| !c.is_empty())
+                s.analytics_classes = comma_list(&string().unwrap_or_default())
                     .map(glib::Quark::from_str)
                     .collect()
             }
             #[cfg(feature = "fault-injection")]
             "fault-frames" => {
-                s.fault_frames = string()
-                    .unwrap_or_default()
-                    .split(',')
-                    .filter_map(|t| t.trim().parse().ok())
+                s.fault_frames = comma_list(&string().unwrap_or_default())
+                    .filter_map(|t| t.parse().ok())
                     .collect()
             }
             _ => unimplemented!("property {name}"),
@@ -924,6 +924,15 @@ pub(super) fn format_boxes(boxes: &[BBox]) -> String {
         .map(|b| format!("{},{},{},{}", b.x, b.y, b.w, b.h))
         .collect::<Vec<_>>()
         .join(";")
+}
+
+/// The non-empty, trimmed items of a comma-separated property value.
+#[cfg_attr(
+    not(any(feature = "analytics", feature = "fault-injection")),
+    allow(dead_code)
+)]
+fn comma_list(text: &str) -> impl Iterator<Item = &str> {
+    text.split(',').map(str::trim).filter(|t| !t.is_empty())
 }
 
 #[cfg(test)]
