@@ -1,12 +1,15 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
-//! The tracker core run over decoded frames and reported as the element reports it (rounded,
-//! clamped boxes; none while lost; repeated pictures skipped; the frame interval paced), so a
-//! core run's scores equal the pipeline's. Used by `track_core`, the core tests and benches.
+//! The tracker core run over decoded frames through the element's own engine
+//! ([`Engine`](crate::sparsetracker::engine::Engine), one target), reported as the element
+//! reports it (rounded, clamped boxes; none while lost; repeated pictures skipped; the frame
+//! interval paced by the buffers' timestamps), so a core run's scores equal the pipeline's.
+//! Used by `track_core`, the core tests and benches.
 
 use crate::eval::frames::GreyFrame;
-use crate::sparsetracker::LastPicture;
-use crate::tracking::params::frame_interval_for_gap;
-use crate::tracking::{BBox, LumaView, Preset, TrackOutput, TrackState, Tracker, TrackerParams};
+use crate::sparsetracker::engine::{Engine, FrameInput, Picture, Request};
+use crate::sparsetracker::{SparseTrackerState, TargetSource};
+use crate::tracking::targets::FrameTimes;
+use crate::tracking::{BBox, LumaView, Preset, TrackOutput, TrackerParams};
 
 /// The initial box as the evaluate tool gives it to the element: rounded to whole pixels.
 pub fn rounded_init(r: &BBox) -> BBox {
@@ -44,7 +47,7 @@ pub struct CoreRun {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Pacing {
     /// The default: a frame that repeats the last tracked picture is skipped (`skip-repeats`)
-    /// and the next one's frame interval counts it ([`frame_interval_for_gap`]).
+    /// and the next one's frame interval counts the time since the last tracked one.
     Rate,
     /// As [`Pacing::Rate`], but the interval stays the parameter's: the `paper` preset, or
     /// `frame-interval` set in `tracker-params`.
@@ -63,11 +66,9 @@ impl Pacing {
     }
 }
 
-/// Runs the core from the rounded first box over `frames`, reporting boxes as the element
-/// does (rounded, clamped, none while lost or below the minimum size, the previous box kept
-/// by the evaluate tool), so its scores equal the pipeline's. A frame that repeats the last
-/// tracked picture is skipped as the element skips it (its box the last one), and the next
-/// frame's interval counts it as `pacing` says.
+/// Runs the element's engine from the rounded first box over `frames`, reporting boxes as
+/// the element does (rounded, clamped, none while lost, the previous box kept by the
+/// evaluate tool), so its scores equal the pipeline's.
 pub fn track_like_element(
     params: &TrackerParams,
     frames: &[GreyFrame],
@@ -77,7 +78,9 @@ pub fn track_like_element(
     track_views_like_element(params, frames.len(), |i| frames[i].view(), init, pacing)
 }
 
-/// [`track_like_element`] over `count` frames given as views (16-bit ones, say).
+/// [`track_like_element`] over `count` frames given as views (16-bit ones, say). The frames
+/// are timed as a stream of `params.frame_interval` tuned frames each (1/30 s for 1), so that
+/// with [`Pacing::Rate`] the engine derives the parameter's interval from the timestamps.
 pub fn track_views_like_element<'a>(
     params: &TrackerParams,
     count: usize,
@@ -85,58 +88,59 @@ pub fn track_views_like_element<'a>(
     init: &BBox,
     pacing: Pacing,
 ) -> CoreRun {
-    let init = rounded_init(init);
-    let first = view(0);
-    let (w, h) = (first.width(), first.height());
-    let mut t = Tracker::new(params.clone(), &first, init).expect("init");
-    let min = params.min_box_size;
-    let mut last = roi_rect(&t.initial_output().bbox.clamp_to(w as f32, h as f32), w, h);
-    let mut boxes = vec![Some(last)];
-    let mut failures = 0;
-    let mut outputs = Vec::with_capacity(count);
-    outputs.push(t.initial_output());
-    // the last tracked frame, its picture (the element's `skip-repeats` test), and whether it
-    // gave a box
-    let (mut tracked, mut last_sane) = (0, true);
-    let mut picture = LastPicture::default();
-    picture.keep(&first);
-    let t0 = std::time::Instant::now();
-    for i in 1..count {
+    let mut engine = Engine::one_target(params.clone()).expect("valid tracker parameters");
+    let frame_ns = f64::from(params.frame_interval) / 30.0 * 1e9;
+    let mut run = CoreRun {
+        boxes: Vec::with_capacity(count),
+        failures: 0,
+        outputs: Vec::with_capacity(count),
+        seconds: 0.0,
+    };
+    let mut last = None;
+    let mut t0 = std::time::Instant::now();
+    for i in 0..count {
         let f = view(i);
-        if picture.repeats(&f) {
-            // the element carries the last boxes on a repeat (none while lost)
-            failures += usize::from(!last_sane);
-            boxes.push(Some(last));
-            outputs.push(outputs[outputs.len() - 1]);
-            continue;
-        }
-        if pacing == Pacing::Rate {
-            let gap = (i - tracked) as f64 * params.frame_interval as f64 / 30.0;
-            let k = frame_interval_for_gap(gap).unwrap_or(params.frame_interval);
-            t.set_frame_interval(k);
-        }
-        tracked = i;
-        picture.keep(&f);
-        let out = t.step(&f);
-        let b = out.bbox.clamp_to(f.width() as f32, f.height() as f32);
-        let sane = out.track_state == TrackState::Tracking
-            && b.is_finite()
-            && b.w >= min
-            && b.h >= min
-            && out.confidence.is_finite();
-        last_sane = sane;
-        if sane {
-            last = roi_rect(&b, f.width(), f.height());
+        // as caps: a new size restarts the track at its box scaled
+        let _ = engine.resize(f.width() as u32, f.height() as u32);
+        let pts = (i as f64 * frame_ns).round() as u64;
+        let requests = if i == 0 {
+            vec![Request::new(rounded_init(init), TargetSource::InitBox)]
         } else {
-            failures += 1;
+            Vec::new()
+        };
+        let report = engine.on_frame(FrameInput {
+            picture: Picture::Frame(&f),
+            discont: false,
+            pts: Some(pts),
+            requests,
+            reset: false,
+            detections: Vec::new(),
+            n_rois: 0,
+            times: FrameTimes {
+                stream_time: Some(pts),
+                running_time: Some(pts),
+            },
+            rate_interval: Some(params.frame_interval),
+            adapt_interval: pacing == Pacing::Rate,
+            skip_repeats: true,
+            mask_cells: false,
+            inject_fault: false,
+        });
+        let target = report.first();
+        if let Some(t) = target.filter(|t| t.state == SparseTrackerState::Tracking) {
+            last = Some(roi_rect(&t.bbox, f.width(), f.height()));
+        } else if i > 0 {
+            run.failures += 1;
         }
-        boxes.push(Some(last));
-        outputs.push(out);
+        run.boxes.push(last);
+        let output = target.and_then(|t| t.output);
+        if let Some(o) = output.or_else(|| run.outputs.last().copied()) {
+            run.outputs.push(o);
+        }
+        if i == 0 {
+            t0 = std::time::Instant::now();
+        }
     }
-    CoreRun {
-        boxes,
-        failures,
-        outputs,
-        seconds: t0.elapsed().as_secs_f64(),
-    }
+    run.seconds = t0.elapsed().as_secs_f64();
+    run
 }

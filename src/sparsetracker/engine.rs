@@ -23,7 +23,9 @@ use crate::tracking::targets::{
     Detection, DetectionCounts, EventKind, FrameTimes, TargetStatus, Targets, TargetsConfig,
     TargetsError, TerminateReason, TrackReport, TrackSource, MAX_TARGETS,
 };
-use crate::tracking::{build_pool, BBox, LumaView, TrackerError, TrackerParams, MIN_FRAME_SIDE};
+use crate::tracking::{
+    build_pool, BBox, LumaView, TrackOutput, TrackerError, TrackerParams, MIN_FRAME_SIDE,
+};
 
 /// What a request asks to track: a box, or `init-box` text that is not one (refused at the
 /// next buffer, through the same path as every other refused box).
@@ -133,6 +135,8 @@ pub(crate) struct TargetResult {
     /// Running times of its first frame and of the last one it was tracked or matched, ns.
     pub first_seen: Option<u64>,
     pub last_seen: Option<u64>,
+    /// The tracker's own output on the frame it was last tracked (`None` without a tracker).
+    pub output: Option<TrackOutput>,
 }
 
 impl TargetResult {
@@ -383,6 +387,31 @@ impl Engine {
             },
         };
         Ok((Self::new(params, config, pool)?, warning))
+    }
+
+    /// `config` as the element runs it with one target (`max-targets = 1`): an upstream
+    /// detection seeds it at once, and a lost target searches until it is replaced (no
+    /// detector is there to bring it back). Several targets keep `config` as it is.
+    pub fn targets_config(config: TargetsConfig) -> TargetsConfig {
+        if config.max_targets > 1 {
+            return config;
+        }
+        TargetsConfig {
+            probation_frames: 0,
+            lost_timeout: None,
+            max_missed_detections: None,
+            ..config
+        }
+    }
+
+    /// An engine for one target with the element's default target settings, its trackers on
+    /// the current rayon pool: what the core evaluation drives (`crate::core_run`).
+    pub fn one_target(params: TrackerParams) -> Result<Self, TargetsError> {
+        let config = TargetsConfig {
+            restart_lost_on_reinit: true,
+            ..TargetsConfig::default()
+        };
+        Self::new(params, Self::targets_config(config), None)
     }
 
     /// One target at a time (`max-targets = 1`).
@@ -645,6 +674,7 @@ impl Engine {
                     matched: None,
                     first_seen: t.first_seen,
                     last_seen: t.last_seen,
+                    output: before.and_then(|o| o.output),
                 }
             })
             .collect()
@@ -896,6 +926,7 @@ impl Engine {
             matched: t.matched,
             first_seen: t.first_seen,
             last_seen: t.last_seen,
+            output: t.output,
         }
     }
 
@@ -944,6 +975,7 @@ impl Engine {
                 matched: None,
                 first_seen: None,
                 last_seen: None,
+                output: None,
             })
         });
         let event = self.target_event(TrackerEventKind::Acquired, id, target.as_ref());

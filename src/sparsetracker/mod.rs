@@ -125,7 +125,7 @@ use gst::prelude::*;
 use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
-mod engine;
+pub(crate) mod engine;
 mod frame;
 pub use frame::{is_direct, LastPicture, FORMATS};
 mod imp;

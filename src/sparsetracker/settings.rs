@@ -193,17 +193,7 @@ impl Settings {
             restart_lost_on_reinit: true,
             ..TargetsConfig::default()
         };
-        if config.max_targets > 1 {
-            return config;
-        }
-        // one target: an upstream detection seeds it at once, and a lost target searches
-        // until it is replaced (the detector is not there to bring it back)
-        TargetsConfig {
-            probation_frames: 0,
-            lost_timeout: None,
-            max_missed_detections: None,
-            ..config
-        }
+        super::engine::Engine::targets_config(config)
     }
 
     /// Checks the parameters these settings give, naming the setting and the rule broken.
