@@ -18,7 +18,7 @@ use std::path::PathBuf;
 
 use gstsparsetrack::eval::{load_grey, summarize, Sequence};
 use gstsparsetrack::tracking::targets::{
-    Detection, FrameTimes, TargetStatus, Targets, TargetsConfig,
+    Detection, FrameTimes, TargetState, Targets, TargetsConfig,
 };
 use gstsparsetrack::tracking::{BBox, LumaView, TrackerParams};
 
@@ -71,13 +71,13 @@ fn run(seq: &Sequence, every: usize, seed: u64) -> Run {
         let tracked = report
             .tracks
             .iter()
-            .filter(|t| t.status == TargetStatus::Tracking)
+            .filter(|t| t.state == TargetState::Tracking)
             .min_by_key(|t| t.id);
         out.ids.extend(
             report
                 .tracks
                 .iter()
-                .filter(|t| t.status != TargetStatus::Tentative)
+                .filter(|t| t.state != TargetState::Tentative)
                 .map(|t| t.id),
         );
         out.corrections += report

@@ -215,7 +215,7 @@ fn main() {
                                 "{} s{} {} {:.1},{:.1},{:.1},{:.1} conf {:.3} occ {:.3} eps {:.3}/{:.3} psr {:.1} cam {:.1},{:.1} {:?}",
                                 seq.name, seed, i, b.x, b.y, b.w, b.h, out.confidence,
                                 out.occlusion, out.eps_p, out.eps_n, out.cf_psr,
-                                out.camera_shift.0, out.camera_shift.1, out.track_state
+                                out.camera_shift.0, out.camera_shift.1, out.state
                             );
                         }
                     }
@@ -241,7 +241,7 @@ fn main() {
                         lost: run
                             .outputs
                             .iter()
-                            .filter(|o| o.track_state != TrackState::Tracking)
+                            .filter(|o| o.state != TrackState::Tracking)
                             .count(),
                         profile,
                     }

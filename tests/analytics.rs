@@ -21,7 +21,7 @@ use gstsparsetrack::sparsetracker::analytics::{
     attach_tracks, read_detections, read_tracks, AnalyticsTrack, ClassIds,
 };
 use gstsparsetrack::sparsetracker::{TargetSource, TrackerEventKind};
-use gstsparsetrack::tracking::targets::{FrameTimes, TargetStatus, Targets, TargetsConfig};
+use gstsparsetrack::tracking::targets::{FrameTimes, TargetState, Targets, TargetsConfig};
 use gstsparsetrack::tracking::{BBox, LumaView, TrackerParams};
 
 fn init() {
@@ -222,7 +222,7 @@ fn detections_from_upstream_mtds_drive_the_manager_and_come_back_related() {
             })
             .collect();
         assert_eq!(tracks.len(), 1, "frame {k}: one car, no tree");
-        assert_eq!(report.tracks[0].status, TargetStatus::Tracking);
+        assert_eq!(report.tracks[0].state, TargetState::Tracking);
         let attached = attach_tracks(buf.get_mut().unwrap(), &tracks, 160, 120).unwrap();
         let read = read_tracks(&buf);
         assert_eq!(read.len(), 1);

@@ -145,10 +145,10 @@ fn thousands_of_lost_and_wide_search_steps_on_adversarial_frames_stay_sane() {
             {
                 check(out.bbox, out.confidence, out.occlusion, fw, fh, &what);
             } else {
-                assert_eq!(out.track_state, TrackState::Lost, "{what}");
+                assert_eq!(out.state, TrackState::Lost, "{what}");
             }
             steps += 1;
-            lost_steps += (out.track_state == TrackState::Lost) as usize;
+            lost_steps += (out.state == TrackState::Lost) as usize;
         }
     }
     println!("{steps} steps, {lost_steps} of them lost");

@@ -39,7 +39,7 @@ fn run(params: TrackerParams, frames: &[Vec<u8>], truth: &[BBox]) -> (Vec<f32>, 
     for (i, truth) in truth.iter().enumerate().skip(1) {
         let out = t.step(&view(i));
         errors.push(out.bbox.centre_distance(truth));
-        states.push(out.track_state);
+        states.push(out.state);
     }
     (errors, states)
 }

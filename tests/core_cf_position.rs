@@ -34,7 +34,7 @@ fn mean_error(params: TrackerParams, frames: &[Vec<u8>], truth: &[BBox]) -> f32 
     let mut sum = 0.0;
     for (i, truth) in truth.iter().enumerate().skip(1) {
         let out = t.step(&view(i));
-        assert_eq!(out.track_state, TrackState::Tracking, "frame {i}");
+        assert_eq!(out.state, TrackState::Tracking, "frame {i}");
         sum += out.bbox.centre_distance(truth);
     }
     sum / (truth.len() - 1) as f32

@@ -30,7 +30,7 @@ fn a_target_hidden_for_30_frames_is_reacquired_200_px_away_within_5_frames() {
         let mut boxes = vec![truth[0].unwrap()];
         for i in 1..frames.len() {
             let out = t.step(&view(i));
-            states.push(out.track_state);
+            states.push(out.state);
             boxes.push(out.bbox);
         }
         let back = before + hidden;
@@ -103,7 +103,7 @@ fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_trackin
             last.bbox.centre_distance(&truth[frames.len() - 1]) > 500.0
                 && outs[before..]
                     .iter()
-                    .all(|o| o.track_state == TrackState::Tracking),
+                    .all(|o| o.state == TrackState::Tracking),
             "seed {seed}: without redetect-unsure the look-alike does not hold the track"
         );
         assert!(
@@ -120,9 +120,9 @@ fn a_track_held_by_a_look_alike_finds_its_target_600_px_away_while_still_trackin
             "seed {seed}: on the target from frame {found}, the swap was at frame {before}"
         );
         assert!(
-            outs.iter().all(|o| o.track_state == TrackState::Tracking),
+            outs.iter().all(|o| o.state == TrackState::Tracking),
             "seed {seed}: reported lost: {:?}",
-            outs.iter().map(|o| o.track_state).collect::<Vec<_>>()
+            outs.iter().map(|o| o.state).collect::<Vec<_>>()
         );
         // the jump is reported once, on the frame that made it: a frame whose box moved from
         // the look-alike onto the target

@@ -6,8 +6,8 @@
 //! re-detection moves while tracking reported `Relocated`.
 
 use gstsparsetrack::tracking::targets::{
-    Detection, EventKind, FrameReport, FrameTimes, TargetStatus, Targets, TargetsConfig,
-    TargetsError, TerminateReason, TrackSource,
+    Detection, EventKind, FrameTimes, TargetState, Targets, TargetsConfig, TargetsError,
+    TargetsReport, TerminateReason, TrackSource,
 };
 use gstsparsetrack::tracking::{BBox, LumaView, TrackState, Tracker, TrackerParams};
 
@@ -126,7 +126,12 @@ fn detect(objects: &[Object], k: usize, every: usize) -> Vec<Detection> {
         .collect()
 }
 
-fn run(targets: &mut Targets, objects: &[Object], frames: usize, every: usize) -> Vec<FrameReport> {
+fn run(
+    targets: &mut Targets,
+    objects: &[Object],
+    frames: usize,
+    every: usize,
+) -> Vec<TargetsReport> {
     (0..frames)
         .map(|k| {
             let f = render(objects, k);
@@ -192,7 +197,7 @@ fn three_objects_keep_their_ids_with_a_detection_every_tenth_frame() {
     for (k, r) in reports.iter().enumerate() {
         for t in &r.tracks {
             assert!((1..=3).contains(&t.id), "frame {k}: unexpected id {}", t.id);
-            if t.status != TargetStatus::Tracking {
+            if t.state != TargetState::Tracking {
                 continue;
             }
             let obj = &objects[(t.id - 1) as usize];
@@ -244,7 +249,7 @@ fn three_objects_keep_their_ids_with_a_detection_every_tenth_frame() {
             let tracked = r
                 .tracks
                 .iter()
-                .any(|t| t.id == id && t.status == TargetStatus::Tracking);
+                .any(|t| t.id == id && t.state == TargetState::Tracking);
             let excused = id == 3 && (44..50).contains(&k);
             if truth(obj, k).is_some() && !excused {
                 assert!(tracked, "frame {k}: object {id} not tracked");
@@ -283,10 +288,10 @@ fn a_detection_restores_a_lost_track_that_moved_away() {
         let t = &r.tracks[0];
         assert_eq!(t.id, id);
         if (10..25).contains(&k) {
-            assert_eq!(t.status, TargetStatus::Lost, "frame {k}");
+            assert_eq!(t.state, TargetState::Lost, "frame {k}");
         }
         if k == 25 {
-            assert_eq!(t.status, TargetStatus::Tracking);
+            assert_eq!(t.state, TargetState::Tracking);
             assert!(t.corrected && t.matched == Some(0));
             assert_eq!(t.bbox, BBox::new(130.0, 100.0, SIDE, SIDE));
         }
@@ -329,8 +334,8 @@ fn one_target_without_detections_is_a_plain_tracker() {
             let r = targets.update(&view(f), &[], times(k));
             let b = r.tracks[0].output.expect("stepped");
             assert_eq!(
-                (a.bbox, a.state, a.confidence, a.occlusion, a.track_state),
-                (b.bbox, b.state, b.confidence, b.occlusion, b.track_state),
+                (a.bbox, a.pose, a.confidence, a.occlusion, a.state),
+                (b.bbox, b.pose, b.confidence, b.occlusion, b.state),
                 "frame {k}"
             );
             assert_eq!(r.tracks[0].bbox, a.bbox);
@@ -353,7 +358,7 @@ fn same_boxes_for_one_and_two_threads() {
                 let tracks: Vec<_> = r
                     .tracks
                     .iter()
-                    .map(|t| (t.id, t.status, t.bbox, t.confidence))
+                    .map(|t| (t.id, t.state, t.bbox, t.confidence))
                     .collect();
                 (tracks, r.events)
             })
@@ -396,7 +401,7 @@ fn probation_confirms_held_tracks_and_drops_empty_ones() {
         let r = targets.update(&view(&f), d, times(k));
         if k == 0 {
             assert_eq!(r.tracks.len(), 2);
-            assert!(r.tracks.iter().all(|t| t.status == TargetStatus::Tentative));
+            assert!(r.tracks.iter().all(|t| t.state == TargetState::Tentative));
             assert!(r.events.is_empty());
         }
         for e in &r.events {
@@ -581,7 +586,7 @@ fn bad_detections_are_ignored_clamped_or_capped_never_a_crash() {
     assert!(r
         .tracks
         .iter()
-        .all(|t| t.output.map(|o| o.track_state) == Some(TrackState::Lost) || t.output.is_none()));
+        .all(|t| t.output.map(|o| o.state) == Some(TrackState::Lost) || t.output.is_none()));
 }
 
 #[test]
@@ -646,7 +651,7 @@ fn reinitialise_rescales_and_keeps_ids() {
     let hv = LumaView::from_u8(&half, W / 2, H / 2, W / 2).unwrap();
     let r = targets.update(&hv, &[], times(1));
     let t = &r.tracks[0];
-    assert_eq!((t.id, t.status), (1, TargetStatus::Tracking));
+    assert_eq!((t.id, t.state), (1, TargetState::Tracking));
     assert_close(t.bbox, a.scaled(0.5, 0.5));
     assert!(r.events.is_empty());
 }
@@ -665,8 +670,8 @@ fn reinitialise_leaves_lost_tracks_to_detections_or_restarts_them_where_last_see
         let mut last_tracked = start;
         for k in 0.. {
             let r = targets.update(&view(&frame(k)), &[], times(k));
-            match r.tracks[0].status {
-                TargetStatus::Lost => break,
+            match r.tracks[0].state {
+                TargetState::Lost => break,
                 _ => last_tracked = r.tracks[0].bbox,
             }
             assert!(k < 20, "never lost");
@@ -677,7 +682,7 @@ fn reinitialise_leaves_lost_tracks_to_detections_or_restarts_them_where_last_see
         let t = &r.tracks[0];
         assert_eq!(t.id, 1);
         if restart {
-            assert_eq!(t.status, TargetStatus::Tracking);
+            assert_eq!(t.state, TargetState::Tracking);
             assert_close(t.bbox, last_tracked);
             assert!(t.output.is_some());
             assert_eq!(
@@ -687,15 +692,15 @@ fn reinitialise_leaves_lost_tracks_to_detections_or_restarts_them_where_last_see
                 }
             );
         } else {
-            assert_eq!(t.status, TargetStatus::Lost);
+            assert_eq!(t.state, TargetState::Lost);
             assert!(t.output.is_none() && targets.tracker(1).is_none());
             assert!(r.events.is_empty());
             // a detection brings it back with its id
             let f = frame(1);
             let r = targets.update(&view(&f), &[Detection::new(start, 0.9)], times(1));
             assert_eq!(
-                (r.tracks[0].id, r.tracks[0].status),
-                (1, TargetStatus::Tracking)
+                (r.tracks[0].id, r.tracks[0].state),
+                (1, TargetState::Tracking)
             );
         }
     }
@@ -743,12 +748,12 @@ fn a_track_the_detector_keeps_missing_is_taken_for_drifted() {
         match limit {
             None => {
                 assert_eq!(lost_at, None);
-                assert_eq!(t1.status, TargetStatus::Tracking);
+                assert_eq!(t1.state, TargetState::Tracking);
             }
             // frames 1 and 4 had detections that were not it
             Some(_) => {
                 assert_eq!(lost_at, Some(4));
-                assert_eq!(t1.status, TargetStatus::Lost);
+                assert_eq!(t1.state, TargetState::Lost);
                 assert!(t1.output.is_none() && targets.tracker(1).is_none());
             }
         }
@@ -787,7 +792,7 @@ fn a_lost_track_does_not_take_over_a_twin_another_track_follows() {
         let on_b: Vec<u64> = r
             .tracks
             .iter()
-            .filter(|t| t.status == TargetStatus::Tracking && t.bbox.iou(&b) > 0.3)
+            .filter(|t| t.state == TargetState::Tracking && t.bbox.iou(&b) > 0.3)
             .map(|t| t.id)
             .collect();
         assert_eq!(on_b, [2], "frame {k}: the twin is track 2's");

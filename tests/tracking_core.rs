@@ -176,7 +176,7 @@ fn a_target_that_vanishes_is_reported_lost_and_boxes_stay_in_the_frame() {
                 && b.x + b.w <= w as f32 + 1e-3
                 && b.y + b.h <= h as f32 + 1e-3
         );
-        states.push(out.track_state);
+        states.push(out.state);
     }
     assert!(
         states[..8].iter().all(|s| *s == TrackState::Tracking),

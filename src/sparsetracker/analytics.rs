@@ -24,7 +24,7 @@ use gst_analytics::{
     AnalyticsRelationMetaODExt, AnalyticsRelationMetaTrackingExt, AnalyticsTrackingMtd, RelTypes,
 };
 
-use crate::tracking::targets::{Detection, TargetStatus, TrackReport};
+use crate::tracking::targets::{Detection, TargetState, TrackReport};
 use crate::tracking::BBox;
 
 /// One track of a frame, as written into the relation meta.
@@ -58,7 +58,7 @@ impl AnalyticsTrack {
         label: glib::Quark,
         ids: &ClassIds,
     ) -> Option<Self> {
-        if t.status == TargetStatus::Tentative {
+        if t.state == TargetState::Tentative {
             return None;
         }
         let first_seen = gst::ClockTime::from_nseconds(t.first_seen.unwrap_or(0));
@@ -76,7 +76,7 @@ impl AnalyticsTrack {
                 .last_seen
                 .map(gst::ClockTime::from_nseconds)
                 .unwrap_or(first_seen),
-            lost: t.status == TargetStatus::Lost,
+            lost: t.state == TargetState::Lost,
             upstream_od: od_id,
         })
     }

@@ -20,7 +20,7 @@ use super::{
 };
 use crate::tracking::params::frame_interval_for_gap;
 use crate::tracking::targets::{
-    Detection, DetectionCounts, EventKind, FrameTimes, TargetStatus, Targets, TargetsConfig,
+    Detection, DetectionCounts, EventKind, FrameTimes, TargetState, Targets, TargetsConfig,
     TargetsError, TerminateReason, TrackReport, TrackSource, MAX_TARGETS,
 };
 use crate::tracking::{
@@ -651,7 +651,7 @@ impl Engine {
         self.targets
             .tracks()
             .iter()
-            .filter(|t| t.status != TargetStatus::Tentative)
+            .filter(|t| t.state != TargetState::Tentative)
             .map(|t| {
                 let before = last.and_then(|r| r.targets.iter().find(|o| o.id == t.id));
                 let seen = self.seen.get(&t.id).copied();
@@ -659,7 +659,7 @@ impl Engine {
                     id: t.id,
                     // no box to stand for the track (none tracked yet in this geometry): it
                     // is not reported tracking
-                    state: if t.status == TargetStatus::Tracking && seen.is_some() {
+                    state: if t.state == TargetState::Tracking && seen.is_some() {
                         SparseTrackerState::Tracking
                     } else {
                         SparseTrackerState::Lost
@@ -811,7 +811,7 @@ impl Engine {
     /// tracks, and the events.
     fn absorb(
         &mut self,
-        update: crate::tracking::targets::FrameReport,
+        update: crate::tracking::targets::TargetsReport,
         input: &FrameInput<'_, '_>,
         restart: Option<(TargetSource, Vec<u64>)>,
         mut said: Said,
@@ -830,7 +830,7 @@ impl Engine {
         let targets: Vec<TargetResult> = update
             .tracks
             .iter()
-            .filter(|t| t.status != TargetStatus::Tentative)
+            .filter(|t| t.state != TargetState::Tentative)
             .map(|t| self.result(t, input.mask_cells))
             .collect();
         let (restart_source, restarted) = match restart {
@@ -872,7 +872,7 @@ impl Engine {
             .retain(|id, _| tracks.iter().any(|t| t.id == *id));
         let mut backfill = Vec::new();
         for t in tracks {
-            if t.status == TargetStatus::Tentative {
+            if t.state == TargetState::Tentative {
                 self.probation.entry(t.id).or_default().push(MotRow {
                     frame: self.frame,
                     id: t.id,
@@ -884,7 +884,7 @@ impl Engine {
                     },
                 });
             } else if let Some(rows) = self.probation.remove(&t.id) {
-                if t.status == TargetStatus::Tracking {
+                if t.state == TargetState::Tracking {
                     backfill.extend(rows);
                 }
             }
@@ -894,7 +894,7 @@ impl Engine {
 
     /// One reported track.
     fn result(&mut self, t: &TrackReport, mask_cells: bool) -> TargetResult {
-        let tracking = t.status == TargetStatus::Tracking;
+        let tracking = t.state == TargetState::Tracking;
         let (w, h) = self.frame_size;
         let bbox = t.bbox.clamp_to(w as f32, h as f32);
         if tracking {

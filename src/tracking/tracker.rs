@@ -119,7 +119,7 @@ pub struct TrackOutput {
     /// Axis-aligned box in frame pixels, clamped to the frame.
     pub bbox: BBox,
     /// The MAP particle's affine state.
-    pub state: Pose,
+    pub pose: Pose,
     /// In [0, 1], see [`Tracker::confidence`].
     pub confidence: f32,
     /// Occluded fraction of the result's template, ones(S) / q.
@@ -127,7 +127,7 @@ pub struct TrackOutput {
     /// A positive template was replaced this frame.
     pub templates_updated: bool,
     /// Tracking or lost after this frame.
-    pub track_state: TrackState,
+    pub state: TrackState,
     /// The result's reconstruction error over the positive templates, ε_p (eq. 26).
     pub eps_p: f32,
     /// The result's reconstruction error over the negative templates, ε_n (eq. 26).
@@ -153,7 +153,7 @@ pub struct Tracker {
     h0: f32,
     frame_w: usize,
     frame_h: usize,
-    state: Pose,
+    pose: Pose,
     particles: ParticleSet,
     dict: Dictionary,
     rng: TrackerRng,
@@ -166,7 +166,7 @@ pub struct Tracker {
     /// Shared: the element builds one pool per element and hands it to every tracker it
     /// starts (a pool per re-initialisation cost thread start-ups on every re-target).
     pool: Option<Arc<rayon::ThreadPool>>,
-    track_state: TrackState,
+    state: TrackState,
     low_frames: u32,
     /// Consecutive frames the sparse model doubted (confidence below the loss threshold),
     /// whatever the correlation filter said.
@@ -223,8 +223,8 @@ impl std::fmt::Debug for Tracker {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Tracker")
             .field("frame", &self.frame)
+            .field("pose", &self.pose)
             .field("state", &self.state)
-            .field("track_state", &self.track_state)
             .finish()
     }
 }
@@ -351,7 +351,7 @@ impl Tracker {
             h0: init.h,
             frame_w: frame.width(),
             frame_h: frame.height(),
-            state,
+            pose: state,
             dict,
             rng,
             alpha0: None,
@@ -359,7 +359,7 @@ impl Tracker {
             frame: 1,
             plane,
             pool,
-            track_state: TrackState::Tracking,
+            state: TrackState::Tracking,
             low_frames: 0,
             doubt_frames: 0,
             unsure_frames: 0,
@@ -392,18 +392,18 @@ impl Tracker {
     }
 
     /// The current affine state.
-    pub fn state(&self) -> Pose {
-        self.state
+    pub fn pose(&self) -> Pose {
+        self.pose
     }
 
     /// Tracking or lost.
-    pub fn track_state(&self) -> TrackState {
-        self.track_state
+    pub fn state(&self) -> TrackState {
+        self.state
     }
 
     /// The current box, unclamped.
     pub fn bbox(&self) -> BBox {
-        self.state.to_box(self.w0, self.h0)
+        self.pose.to_box(self.w0, self.h0)
     }
 
     /// The occlusion mask S of the last result on the `side x side` template grid (row-major),
@@ -434,11 +434,11 @@ impl Tracker {
         TrackOutput {
             frame: self.frame,
             bbox: self.bbox(),
-            state: self.state,
+            pose: self.pose,
             confidence: 1.0,
             occlusion: 0.0,
             templates_updated: false,
-            track_state: TrackState::Tracking,
+            state: TrackState::Tracking,
             eps_p: 0.0,
             eps_n: 0.0,
             cf_psr: 0.0,
@@ -581,7 +581,7 @@ impl Tracker {
 
     /// The output for a frame too small to search: the last state, clamped to it, lost.
     fn skip(&mut self, frame: &LumaView<'_>) -> TrackOutput {
-        self.track_state = TrackState::Lost;
+        self.state = TrackState::Lost;
         self.low_frames = self.params.lost_frames;
         let bbox = self
             .bbox()
@@ -589,7 +589,7 @@ impl Tracker {
         TrackOutput {
             bbox,
             confidence: 0.0,
-            track_state: TrackState::Lost,
+            state: TrackState::Lost,
             ..self.initial_output()
         }
     }
@@ -618,10 +618,10 @@ impl Tracker {
         prof.count_all(&weighed.refined);
         let sized = if self.scale_filter.is_some() {
             timed(&mut prof.scale, || {
-                self.scale_from_filter(weighed.state, before.cur)
+                self.scale_from_filter(weighed.pose, before.cur)
             })
         } else {
-            weighed.state
+            weighed.pose
         };
         let best = timed(&mut prof.likelihood, || {
             self.take_rival(sized, &mut search, &mut moved)
@@ -642,27 +642,27 @@ impl Tracker {
         TrackOutput {
             frame: self.frame,
             bbox: verdict.clamped,
-            state: self.state,
+            pose: self.pose,
             confidence,
             occlusion: coding.occluded as f32 / self.dict.q as f32,
             templates_updated: updated,
-            track_state: self.track_state,
+            state: self.state,
             eps_p: coding.eps_p,
             eps_n: coding.eps_n,
             cf_psr: search.cf_psr(),
             camera_shift: moved.camera_shift,
-            relocated: search.relocated && self.track_state == TrackState::Tracking,
+            relocated: search.relocated && self.state == TrackState::Tracking,
             profile: prof,
         }
     }
 
     /// The track as this frame finds it, before anything moves.
     fn before(&self) -> Before {
-        let cur = self.state.to_box(self.w0, self.h0);
+        let cur = self.pose.to_box(self.w0, self.h0);
         Before {
             cur,
             size: (cur.w * cur.h).sqrt(),
-            lost: self.track_state == TrackState::Lost,
+            lost: self.state == TrackState::Lost,
         }
     }
 
@@ -721,13 +721,13 @@ impl Tracker {
     fn follow_camera(&mut self, shift: Option<GlobalShift>) -> Moved {
         let mut moved = Moved {
             camera_shift: (0.0, 0.0),
-            last: (self.state.cx, self.state.cy),
+            last: (self.pose.cx, self.pose.cy),
             measured: shift.map_or((0.0, 0.0), |g| (g.dx, g.dy)),
         };
         if let (Some(g), false) = (shift, self.motion.follows()) {
             moved.camera_shift = (g.dx, g.dy);
-            self.state.cx += g.dx;
-            self.state.cy += g.dy;
+            self.pose.cx += g.dx;
+            self.pose.cy += g.dy;
             self.particles.shift(g.dx, g.dy);
         }
         moved
@@ -739,7 +739,7 @@ impl Tracker {
     fn search(&mut self, before: &Before, moved: &mut Moved) -> Search {
         let ext = self.params.extensions;
         let mut relocated = false;
-        if self.track_state == TrackState::Lost {
+        if self.state == TrackState::Lost {
             if ext.redetect {
                 self.redetect(before.size, None);
             }
@@ -748,12 +748,12 @@ impl Tracker {
             && self.unsure_frames >= ext.redetect_unsure
         {
             // still tracking: a candidate elsewhere must beat where the track is now
-            let here = self.state;
+            let here = self.pose;
             let now = self.confidence_at(&here);
             relocated = self.redetect(before.size, Some(now));
             if relocated {
                 // the predictors learn nothing from a jump that no motion made
-                moved.jumped((self.state.cx, self.state.cy));
+                moved.jumped((self.pose.cx, self.pose.cy));
             }
         } else {
             self.redetector.reset();
@@ -763,12 +763,12 @@ impl Tracker {
         let cf_sure = response
             .as_ref()
             .is_some_and(|r| r.psr >= sure_psr && r.peak > 0.0);
-        self.unsure_frames =
-            if self.track_state == TrackState::Tracking && response.is_some() && !cf_sure {
-                self.unsure_frames.saturating_add(1)
-            } else {
-                0
-            };
+        self.unsure_frames = if self.state == TrackState::Tracking && response.is_some() && !cf_sure
+        {
+            self.unsure_frames.saturating_add(1)
+        } else {
+            0
+        };
         Search {
             response,
             cf_sure,
@@ -871,7 +871,10 @@ impl Tracker {
         } else {
             self.particles.states[best]
         };
-        Weighed { state, refined }
+        Weighed {
+            pose: state,
+            refined,
+        }
     }
 
     /// Extension `rival_margin`: a second peak of the filter that the templates recognise
@@ -879,7 +882,7 @@ impl Tracker {
     /// unless re-detection already moved it this frame.
     fn take_rival(&mut self, best: Pose, search: &mut Search, moved: &mut Moved) -> Pose {
         if !(self.params.extensions.rival_margin > 0.0
-            && self.track_state == TrackState::Tracking
+            && self.state == TrackState::Tracking
             && !search.relocated)
         {
             return best;
@@ -950,14 +953,14 @@ impl Tracker {
         if let (Some(r), true, false, false) = sure {
             best = self.towards_filter_peak(r, best, coded.coding.occluded);
         }
-        self.state = best;
-        let bbox = self.state.to_box(self.w0, self.h0);
+        self.pose = best;
+        let bbox = self.pose.to_box(self.w0, self.h0);
         let clamped = bbox.clamp_to(self.frame_w as f32, self.frame_h as f32);
         let min = self.params.min_box_size;
         let visible = clamped.w >= min && clamped.h >= min;
         let reacquire_psr = self.cf_reacquire_psr();
         let cf_psr = search.cf_psr();
-        self.update_track_state(
+        self.update_state(
             coded.confidence,
             visible,
             search.response.as_ref().map(|_| cf_psr >= reacquire_psr),
@@ -999,7 +1002,7 @@ impl Tracker {
                 confidence,
                 lost: before.lost,
                 velocity: self.velocity(),
-                step: (best.cx - self.state.cx, best.cy - self.state.cy),
+                step: (best.cx - self.pose.cx, best.cy - self.pose.cy),
                 size: before.size,
             },
         );
@@ -1020,8 +1023,8 @@ impl Tracker {
         let ext = self.params.extensions;
         let g = ext.velocity_gain;
         let lim = before.size;
-        let dx = (best.cx - self.state.cx).clamp(-lim, lim);
-        let dy = (best.cy - self.state.cy).clamp(-lim, lim);
+        let dx = (best.cx - self.pose.cx).clamp(-lim, lim);
+        let dy = (best.cy - self.pose.cy).clamp(-lim, lim);
         self.coast.observe((dx, dy), self.velocity());
         let result = (best.cx, best.cy);
         self.motion.observe(
@@ -1055,7 +1058,7 @@ impl Tracker {
             !(verdict.coasting
                 || (ext.freeze_when_lost
                     && (before.lost
-                        || self.track_state == TrackState::Lost
+                        || self.state == TrackState::Lost
                         || coded.confidence < p.lost_confidence))),
         );
         let updated = outcome.replaced.is_some();
@@ -1071,14 +1074,14 @@ impl Tracker {
         if !(self.cf.is_some()
             && search.cf_sure
             && !verdict.coasting
-            && self.track_state == TrackState::Tracking
+            && self.state == TrackState::Tracking
             && coded.confidence >= self.loss_threshold())
         {
             return StepProfile::default();
         }
         let bbox = verdict.bbox;
         let side = self.cf_side(bbox.w * bbox.h);
-        let (cx, cy) = (self.state.cx, self.state.cy);
+        let (cx, cy) = (self.pose.cx, self.pose.cy);
         let (pyr, rate) = (&self.pyramid, self.params.extensions.cf_learning_rate);
         let (cf, sf) = (self.cf.as_mut(), self.scale_filter.as_mut());
         let ((_, cf), (_, scale)) = install(self.pool.as_deref(), || {
@@ -1128,7 +1131,7 @@ impl Tracker {
         let (w0, h0) = (self.w0, self.h0);
         let (_, r2, r3) = self.radii;
         self.dict
-            .resample_negatives(&self.plane, &self.state, w0, h0, r2, r3, &mut self.rng);
+            .resample_negatives(&self.plane, &self.pose, w0, h0, r2, r3, &mut self.rng);
     }
 
     /// Extension `redetect`: one wide search while lost (see [`super::redetect`]). Each of
@@ -1145,7 +1148,7 @@ impl Tracker {
         };
         let side = cf.window_side(size);
         let centre = self.redetector.next_centre(
-            (self.state.cx, self.state.cy),
+            (self.pose.cx, self.pose.cy),
             side * FACTOR as f32,
             self.frame_w,
             self.frame_h,
@@ -1157,7 +1160,7 @@ impl Tracker {
         let wide = install(self.pool.as_deref(), || {
             cf.detect_wide(pyr, centre.0, centre.1, side, FACTOR)
         });
-        let shape = self.state;
+        let shape = self.pose;
         let accepted = |conf: f32| conf >= threshold && beat.is_none_or(|b| conf > b);
         if let Some(wide) = wide {
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
@@ -1187,7 +1190,7 @@ impl Tracker {
         };
         self.cf = Some(cf);
         if let Some(cand) = target {
-            self.state = cand;
+            self.pose = cand;
             self.particles.reset(cand);
             self.motion.stop();
             return true;
@@ -1301,7 +1304,7 @@ impl Tracker {
         );
         // nothing to size while lost: the box is on background, and a size drifted there
         // slows the reacquisition
-        if self.track_state == TrackState::Lost || cur.w.min(cur.h) < ext.scale_filter_min_size {
+        if self.state == TrackState::Lost || cur.w.min(cur.h) < ext.scale_filter_min_size {
             return best;
         }
         let Some(sf) = self.scale_filter.as_mut() else {
@@ -1317,8 +1320,8 @@ impl Tracker {
         };
         // the filter is 1-D: its size keeps the previous aspect
         let cand = Pose {
-            scale: self.state.scale * f.clamp(1.0 / limit, limit),
-            aspect: self.state.aspect,
+            scale: self.pose.scale * f.clamp(1.0 / limit, limit),
+            aspect: self.pose.aspect,
             ..best
         };
         if margin >= 1.0 {
@@ -1358,7 +1361,7 @@ impl Tracker {
     /// coasted frame goes there.
     fn predicted_centre(&self) -> (f32, f32) {
         let v = self.velocity();
-        (self.state.cx + v.0, self.state.cy + v.1)
+        (self.pose.cx + v.0, self.pose.cy + v.1)
     }
 
     /// The leading predictor's velocity, pixels per frame.
@@ -1381,10 +1384,10 @@ impl Tracker {
     /// spread) add to the likelihood; both 0 in the paper. Built once per frame.
     fn log_prior(&self) -> LogPrior {
         let e = &self.params.extensions;
-        let cur = self.state.to_box(self.w0, self.h0);
+        let cur = self.pose.to_box(self.w0, self.h0);
         let sigma = self.params.motion.translation_sigma((cur.w * cur.h).sqrt()) * e.position_prior;
         LogPrior {
-            scale: self.state.scale,
+            scale: self.pose.scale,
             scale_sigma: self.params.per_frame().scale_prior,
             centre: self.predicted_centre(),
             position_sigma: sigma,
@@ -1467,7 +1470,7 @@ impl Tracker {
         let max_scale = 2.0 * (self.frame_w as f32 / self.w0).max(self.frame_h as f32 / self.h0);
         let fw = self.frame_w as f32;
         let fh = self.frame_h as f32;
-        let fallback = self.state;
+        let fallback = self.pose;
         for s in self.particles.states.iter_mut() {
             if !s.is_finite() {
                 *s = fallback;
@@ -1489,7 +1492,7 @@ impl Tracker {
     /// `cf_strong`: with a correlation filter, whether its peak is clear enough to reacquire
     /// on; `low`: whether this frame counts towards loss; `coasting`: the frame's result was
     /// not trusted (it does not enter the typical confidence).
-    fn update_track_state(
+    fn update_state(
         &mut self,
         confidence: f32,
         visible: bool,
@@ -1500,7 +1503,7 @@ impl Tracker {
         let threshold = self.loss_threshold();
         let p = &self.params;
         if !visible {
-            self.track_state = TrackState::Lost;
+            self.state = TrackState::Lost;
             self.low_frames = p.lost_frames;
             return;
         }
@@ -1508,7 +1511,7 @@ impl Tracker {
             self.low_frames = self.low_frames.saturating_add(1);
         } else {
             self.low_frames = 0;
-            if self.track_state == TrackState::Tracking && confidence >= threshold && !coasting {
+            if self.state == TrackState::Tracking && confidence >= threshold && !coasting {
                 // the first frames set the scale quickly, later ones slowly
                 let g = if self.frame <= 6 { 0.5 } else { 0.05 };
                 let t = if self.frame == 2 {
@@ -1522,7 +1525,7 @@ impl Tracker {
         let reacquire = p.reacquire_confidence.max(threshold + 0.1);
         // a clear filter peak on a candidate the sparse model does not reject is the target
         let by_filter = cf_strong == Some(true) && confidence >= threshold;
-        self.track_state = match self.track_state {
+        self.state = match self.state {
             TrackState::Tracking if self.low_frames >= p.lost_frames => TrackState::Lost,
             TrackState::Lost if confidence >= reacquire || by_filter => TrackState::Tracking,
             s => s,
@@ -1749,7 +1752,7 @@ struct Scored {
 
 /// The estimate the weights give, and the refined candidates coded on the way.
 struct Weighed {
-    state: Pose,
+    pose: Pose,
     refined: Vec<Candidate>,
 }
 
@@ -1996,7 +1999,7 @@ mod tests {
 
     /// Readies the plane and the pyramid for `v` as `step` does before its search.
     fn look(t: &mut Tracker, v: &LumaView<'_>) {
-        let cur = t.state.to_box(t.w0, t.h0);
+        let cur = t.pose.to_box(t.w0, t.h0);
         let factor = decimation_factor(cur.w, cur.h, t.params.template_size);
         Plane::decimate(v, factor, &mut t.plane);
         let cf = t.cf.as_ref().unwrap();
@@ -2010,7 +2013,7 @@ mod tests {
 
     /// A response with the main peak at `main` and a second one, 0.7 as high, at `second`.
     fn two_peaks(t: &Tracker, main: (f32, f32), second: (f32, f32), psr: f32) -> Response {
-        let cur = t.state.to_box(t.w0, t.h0);
+        let cur = t.pose.to_box(t.w0, t.h0);
         let side = t.cf.as_ref().unwrap().window_side((cur.w * cur.h).sqrt());
         let n = t.params.extensions.cf_cells;
         let cp = side / n as f32;
@@ -2061,7 +2064,7 @@ mod tests {
         let b = BBox::new(a.0 as f32, a.1 as f32, side as f32, side as f32);
         let mut t = Tracker::new(params, &v, b).unwrap();
         for _ in 0..steps {
-            assert_eq!(t.step(&v).track_state, TrackState::Tracking);
+            assert_eq!(t.step(&v).state, TrackState::Tracking);
         }
         (t, f)
     }
@@ -2078,7 +2081,7 @@ mod tests {
         let v = LumaView::from_u8(&f, w, h, w).unwrap();
         let typical = t.typical_psr;
         assert!(typical > 0.0);
-        let here = t.state;
+        let here = t.pose;
         let at_a = (a.0 as f32 + 20.0, a.1 as f32 + 20.0);
         let at_b = (at_a.0 + 44.0, at_a.1 + 8.0);
         assert!(
@@ -2126,7 +2129,7 @@ mod tests {
             cx: centre.0 + 3.0,
             cy: centre.1 - 2.0,
             scale: 1.1,
-            ..t.state
+            ..t.pose
         };
         let r = two_peaks(&t, centre, centre, 0.5);
         t.params.extensions.cf_position = 0.5;

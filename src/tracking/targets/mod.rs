@@ -230,7 +230,7 @@ impl std::error::Error for TargetsError {}
 
 /// Where a track is in its life; terminated tracks are gone (see [`EventKind::Terminated`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TargetStatus {
+pub enum TargetState {
     /// Started by a detection, not yet confirmed: not to be shown as a track.
     Tentative,
     /// Reported.
@@ -239,13 +239,13 @@ pub enum TargetStatus {
     Lost,
 }
 
-impl TargetStatus {
+impl TargetState {
     /// `tentative`, `tracking` or `lost`, as in messages and the CSV.
     pub fn nick(self) -> &'static str {
         match self {
-            TargetStatus::Tentative => "tentative",
-            TargetStatus::Tracking => "tracking",
-            TargetStatus::Lost => "lost",
+            TargetState::Tentative => "tentative",
+            TargetState::Tracking => "tracking",
+            TargetState::Lost => "lost",
         }
     }
 }
@@ -309,13 +309,13 @@ pub struct FrameTimes {
     pub running_time: Option<u64>,
 }
 
-/// One live track in a frame's [`FrameReport`].
+/// One live track in a frame's [`TargetsReport`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TrackReport {
     /// The track's id, from 1, never reused until a reset.
     pub id: u64,
     /// Tentative, tracking or lost.
-    pub status: TargetStatus,
+    pub state: TargetState,
     /// Clamped to the frame. While lost: where the tracker searches.
     pub bbox: BBox,
     /// The tracker's confidence in [0, 1]; on a frame where a detection started or re-centred
@@ -344,7 +344,7 @@ pub struct TrackReport {
 
 /// What [`Targets::update`] returns for a frame.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FrameReport {
+pub struct TargetsReport {
     /// Frames since the manager was made or reset, from 1.
     pub frame: u64,
     /// Every live track, by id.
@@ -379,7 +379,7 @@ fn mix64(mut z: u64) -> u64 {
 
 struct Track {
     id: u64,
-    status: TargetStatus,
+    state: TargetState,
     source: TrackSource,
     /// `None`: lost with no tracker, after `reinitialise`; only a detection revives it.
     tracker: Option<Tracker>,
@@ -415,7 +415,7 @@ impl Track {
     fn report(&self) -> TrackReport {
         TrackReport {
             id: self.id,
-            status: self.status,
+            state: self.state,
             bbox: self.bbox,
             confidence: self.confidence,
             occlusion: self.occlusion,
@@ -442,35 +442,35 @@ impl Track {
         events: &mut Vec<TrackEvent>,
     ) -> bool {
         let id = self.id;
-        match (self.status, held) {
-            (TargetStatus::Tentative, false) => {
+        match (self.state, held) {
+            (TargetState::Tentative, false) => {
                 // never reported: drop without an event
                 self.tracker = None;
                 return true;
             }
-            (TargetStatus::Tentative, true) => {
+            (TargetState::Tentative, true) => {
                 self.held += 1;
                 if self.held >= probation {
-                    self.status = TargetStatus::Tracking;
+                    self.state = TargetState::Tracking;
                     events.push(acquired(id, self.source));
                 }
             }
-            (TargetStatus::Tracking, false) => {
-                self.status = TargetStatus::Lost;
+            (TargetState::Tracking, false) => {
+                self.state = TargetState::Lost;
                 self.lost_for = 0;
                 events.push(TrackEvent {
                     id,
                     kind: EventKind::Lost,
                 });
             }
-            (TargetStatus::Lost, true) if looks_taken => {
+            (TargetState::Lost, true) if looks_taken => {
                 // refused: it waits, without a tracker, for a detection near where it was
                 // last seen (as a drifted track does)
                 self.stop_tracking();
                 self.bbox = self.seen_at;
             }
-            (TargetStatus::Lost, true) => {
-                self.status = TargetStatus::Tracking;
+            (TargetState::Lost, true) => {
+                self.state = TargetState::Tracking;
                 events.push(TrackEvent {
                     id,
                     kind: EventKind::Reacquired {
@@ -478,7 +478,7 @@ impl Track {
                     },
                 });
             }
-            (TargetStatus::Tracking, true) if relocated => events.push(TrackEvent {
+            (TargetState::Tracking, true) if relocated => events.push(TrackEvent {
                 id,
                 kind: EventKind::Relocated,
             }),
@@ -662,7 +662,7 @@ impl Targets {
             return false;
         };
         let t = self.tracks.remove(pos);
-        if t.status != TargetStatus::Tentative {
+        if t.state != TargetState::Tentative {
             self.events.push(TrackEvent {
                 id,
                 kind: EventKind::Terminated {
@@ -733,7 +733,7 @@ impl Targets {
         frame: &LumaView<'_>,
         detections: &[Detection],
         times: FrameTimes,
-    ) -> FrameReport {
+    ) -> TargetsReport {
         self.frame += 1;
         let mut events = std::mem::take(&mut self.events);
         let dt = match (self.last_stream_time, times.stream_time) {
@@ -757,7 +757,7 @@ impl Targets {
         self.suppress_duplicates(&mut events);
         self.expire_lost(dt, &mut events);
 
-        FrameReport {
+        TargetsReport {
             frame: self.frame,
             tracks: self.tracks.iter().map(Track::report).collect(),
             events,
@@ -793,7 +793,7 @@ impl Targets {
         match Tracker::new(self.params_for(id), frame, bbox) {
             Ok(tracker) => {
                 let mut t = self.new_track(id, TrackSource::Added, times);
-                t.status = TargetStatus::Tracking;
+                t.state = TargetState::Tracking;
                 t.start_on(tracker, 1.0);
                 self.tracks.push(t);
                 events.push(TrackEvent {
@@ -818,7 +818,7 @@ impl Targets {
         for i in 0..self.tracks.len() {
             let params = self.params_for(self.tracks[i].id);
             let t = &mut self.tracks[i];
-            let was_lost = t.status == TargetStatus::Lost;
+            let was_lost = t.state == TargetState::Lost;
             if was_lost && !restart_lost {
                 t.tracker = None;
                 continue;
@@ -829,7 +829,7 @@ impl Targets {
                     let c = t.confidence;
                     t.start_on(tracker, c);
                     if was_lost {
-                        t.status = TargetStatus::Tracking;
+                        t.state = TargetState::Tracking;
                         events.push(TrackEvent {
                             id: t.id,
                             kind: EventKind::Reacquired {
@@ -842,31 +842,31 @@ impl Targets {
                 // for a detection; a tentative one goes
                 Err(_) => {
                     t.tracker = None;
-                    match t.status {
-                        TargetStatus::Tentative => dropped = true,
-                        TargetStatus::Tracking => {
-                            t.status = TargetStatus::Lost;
+                    match t.state {
+                        TargetState::Tentative => dropped = true,
+                        TargetState::Tracking => {
+                            t.state = TargetState::Lost;
                             t.lost_for = 0;
                             events.push(TrackEvent {
                                 id: t.id,
                                 kind: EventKind::Lost,
                             });
                         }
-                        TargetStatus::Lost => {}
+                        TargetState::Lost => {}
                     }
                 }
             }
         }
         if dropped {
             self.tracks
-                .retain(|t| !(t.status == TargetStatus::Tentative && t.tracker.is_none()));
+                .retain(|t| !(t.state == TargetState::Tentative && t.tracker.is_none()));
         }
     }
 
     fn new_track(&self, id: u64, source: TrackSource, times: FrameTimes) -> Track {
         Track {
             id,
-            status: TargetStatus::Tentative,
+            state: TargetState::Tentative,
             source,
             tracker: None,
             bbox: BBox::default(),
@@ -924,7 +924,7 @@ impl Targets {
         let followed: Vec<BBox> = self
             .tracks
             .iter()
-            .filter(|t| t.status == TargetStatus::Tracking && !t.fresh)
+            .filter(|t| t.state == TargetState::Tracking && !t.fresh)
             .filter_map(|t| t.output.filter(|o| held(o)))
             .map(|o| o.bbox)
             .collect();
@@ -938,14 +938,14 @@ impl Targets {
             t.occlusion = out.occlusion;
             let looks_taken = followed.iter().any(|f| f.iou(&out.bbox) >= taken_iou);
             dropped |= t.follow(held(&out), out.relocated, looks_taken, probation, events);
-            if t.status == TargetStatus::Tracking {
+            if t.state == TargetState::Tracking {
                 t.last_seen = times.running_time.or(t.last_seen);
                 t.seen_at = t.bbox;
             }
         }
         if dropped {
             self.tracks
-                .retain(|t| !(t.status == TargetStatus::Tentative && t.tracker.is_none()));
+                .retain(|t| !(t.state == TargetState::Tentative && t.tracker.is_none()));
         }
     }
 
@@ -993,7 +993,7 @@ impl Targets {
         let reach = self.config.reacquire_distance;
         if reach > 0.0 {
             let lost: Vec<usize> = (0..nt)
-                .filter(|&i| !matched_track[i] && self.tracks[i].status == TargetStatus::Lost)
+                .filter(|&i| !matched_track[i] && self.tracks[i].state == TargetState::Lost)
                 .collect();
             let free: Vec<usize> = (0..nd).filter(|&j| track_of[j].is_none()).collect();
             if !lost.is_empty() && !free.is_empty() {
@@ -1051,7 +1051,7 @@ impl Targets {
         t.class = d.class.or(t.class);
         t.upstream_id = d.upstream_id.or(t.upstream_id);
         t.last_seen = times.running_time.or(t.last_seen);
-        let was_lost = t.status == TargetStatus::Lost;
+        let was_lost = t.state == TargetState::Lost;
         // a track started on this frame already sits on its box
         let recentre =
             !t.fresh && (was_lost || t.tracker.is_none() || t.bbox.iou(&d.bbox) < recentre_iou);
@@ -1061,17 +1061,17 @@ impl Targets {
                 t.corrected = true;
             }
         }
-        match t.status {
-            TargetStatus::Lost if t.corrected => {
-                t.status = TargetStatus::Tracking;
+        match t.state {
+            TargetState::Lost if t.corrected => {
+                t.state = TargetState::Tracking;
                 events.push(TrackEvent {
                     id,
                     kind: EventKind::Reacquired { by_detection: true },
                 });
             }
             // a second detection confirms a tentative track
-            TargetStatus::Tentative if !t.fresh || t.corrected || probation == 0 => {
-                t.status = TargetStatus::Tracking;
+            TargetState::Tentative if !t.fresh || t.corrected || probation == 0 => {
+                t.state = TargetState::Tracking;
                 events.push(acquired(id, t.source));
             }
             _ => {}
@@ -1088,7 +1088,7 @@ impl Targets {
                 t.missed = 0;
                 continue;
             }
-            if t.status == TargetStatus::Lost {
+            if t.state == TargetState::Lost {
                 continue;
             }
             t.missed = t.missed.saturating_add(1);
@@ -1096,10 +1096,10 @@ impl Targets {
                 continue;
             }
             t.stop_tracking();
-            if t.status == TargetStatus::Tentative {
+            if t.state == TargetState::Tentative {
                 dropped = true;
             } else {
-                t.status = TargetStatus::Lost;
+                t.state = TargetState::Lost;
                 t.lost_for = 0;
                 events.push(TrackEvent {
                     id: t.id,
@@ -1109,7 +1109,7 @@ impl Targets {
         }
         if dropped {
             self.tracks
-                .retain(|t| !(t.status == TargetStatus::Tentative && t.tracker.is_none()));
+                .retain(|t| !(t.state == TargetState::Tentative && t.tracker.is_none()));
         }
     }
 
@@ -1154,7 +1154,7 @@ impl Targets {
             t.class = d.class;
             t.upstream_id = d.upstream_id;
             if self.config.probation_frames == 0 {
-                t.status = TargetStatus::Tracking;
+                t.state = TargetState::Tracking;
                 events.push(acquired(id, TrackSource::Detection));
             }
             self.tracks.push(t);
@@ -1168,16 +1168,16 @@ impl Targets {
         let mut gone = vec![false; n];
         for (a, ta) in self.tracks.iter().enumerate() {
             let (done, rest) = gone.split_at_mut(a + 1);
-            if done.last() == Some(&true) || ta.status == TargetStatus::Lost {
+            if done.last() == Some(&true) || ta.state == TargetState::Lost {
                 continue;
             }
             for (tb, g) in self.tracks.iter().skip(a + 1).zip(rest.iter_mut()) {
-                if *g || tb.status == TargetStatus::Lost || ta.bbox.iou(&tb.bbox) <= limit {
+                if *g || tb.state == TargetState::Lost || ta.bbox.iou(&tb.bbox) <= limit {
                     continue;
                 }
                 // tracks are in id order: tb is the younger
                 *g = true;
-                if tb.status != TargetStatus::Tentative {
+                if tb.state != TargetState::Tentative {
                     events.push(TrackEvent {
                         id: tb.id,
                         kind: EventKind::Terminated {
@@ -1198,7 +1198,7 @@ impl Targets {
             return;
         };
         self.tracks.retain_mut(|t| {
-            if t.status != TargetStatus::Lost || t.corrected {
+            if t.state != TargetState::Lost || t.corrected {
                 return true;
             }
             t.lost_for = t.lost_for.saturating_add(dt);
@@ -1221,7 +1221,7 @@ impl Targets {
 /// tracker says.
 fn holds(o: &TrackOutput, fw: f32, fh: f32, min: f32) -> bool {
     let b = o.bbox.clamp_to(fw, fh);
-    o.track_state == TrackState::Tracking
+    o.state == TrackState::Tracking
         && b.is_finite()
         && b.w >= min
         && b.h >= min
