@@ -143,6 +143,14 @@ impl ClassIds {
         u32::try_from(index + 1).ok()
     }
 
+    /// The class of each target (by its detection's class id).
+    pub(crate) fn of(&self, targets: &[super::engine::TargetResult]) -> Vec<Option<glib::Quark>> {
+        targets
+            .iter()
+            .map(|t| t.class.and_then(|c| self.class(c)))
+            .collect()
+    }
+
     /// The class of an id handed out by [`ClassIds::id`]; `None` for any other value.
     pub fn class(&self, id: u32) -> Option<glib::Quark> {
         let index = usize::try_from(id.checked_sub(1)?).ok()?;

@@ -166,6 +166,18 @@ pub(crate) struct FrameReport {
 }
 
 impl FrameReport {
+    /// One line for the debug log: what was tracked and what became of the detections.
+    pub fn summary(&self) -> String {
+        let c = self.detections;
+        let targets: Vec<_> = (self.targets.iter())
+            .map(|t| (t.id, t.state.nick(), t.bbox, t.confidence, t.occlusion))
+            .collect();
+        format!(
+            "frame {}: skipped {:?}, interval {:?}, detections {} ({} used, {} ignored, {} capped), targets {:?}",
+            self.frame, self.skipped, self.interval, c.given, c.used, c.ignored, c.capped, targets
+        )
+    }
+
     /// The target the single-target fields describe: the first tracked one (by id), else
     /// the first lost one.
     pub fn first(&self) -> Option<&TargetResult> {

@@ -258,7 +258,7 @@ impl SparseTracker {
         self.refresh_params(state, settings);
         let mut out = Digested::default();
         let mut input = input::frame_input(settings, &info, buf, requests, reset, times);
-        input.inject_fault = self.fault_injected(settings, state.engine.frame() + 1);
+        input.inject_fault = settings.fault_at(state.engine.frame() + 1);
         if let Some(reason) = input::skip_reason(buf, late) {
             input.picture = Picture::Skipped(reason);
             out.report = state.engine.on_frame(input);
@@ -310,12 +310,11 @@ impl SparseTracker {
         state.scratch = scratch;
         #[cfg(feature = "analytics")]
         {
-            let classes = &state.classes;
-            out.class_of = (out.report.targets.iter())
-                .map(|t| t.class.and_then(|c| classes.class(c)))
-                .collect();
+            out.class_of = state.classes.of(&out.report.targets);
         }
-        self.log_report(&out.report);
+        if CAT.above_threshold(gst::DebugLevel::Log) {
+            gst::log!(CAT, imp = self, "{}", out.report.summary());
+        }
         Ok(out)
     }
 
@@ -343,44 +342,6 @@ impl SparseTracker {
                 &format!("{why}: passed on untracked (later ones are logged only)"),
             ));
         }
-    }
-
-    fn log_report(&self, r: &FrameReport) {
-        if !CAT.above_threshold(gst::DebugLevel::Log) {
-            return;
-        }
-        let c = r.detections;
-        let targets: Vec<_> = r
-            .targets
-            .iter()
-            .map(|t| (t.id, t.state.nick(), t.bbox, t.confidence, t.occlusion))
-            .collect();
-        gst::log!(
-            CAT,
-            imp = self,
-            "frame {}: skipped {:?}, interval {:?}, detections {} ({} used, {} ignored, {} capped), targets {:?}",
-            r.frame,
-            r.skipped,
-            r.interval,
-            c.given,
-            c.used,
-            c.ignored,
-            c.capped,
-            targets
-        );
-    }
-
-    /// Test-only fault injection (cargo feature `fault-injection`): whether the tracker is
-    /// to panic on buffer `frame`, listed in the `fault-frames` property.
-    #[cfg(feature = "fault-injection")]
-    fn fault_injected(&self, settings: &Settings, frame: u64) -> bool {
-        settings.fault_frames.contains(&frame)
-    }
-
-    #[cfg(not(feature = "fault-injection"))]
-    #[inline]
-    fn fault_injected(&self, _settings: &Settings, _frame: u64) -> bool {
-        false
     }
 
     /// Whether this buffer is too late to track: only on a live source, with a clock, when

@@ -196,6 +196,18 @@ impl Settings {
         super::engine::Engine::targets_config(config)
     }
 
+    /// Test-only fault injection (cargo feature `fault-injection`): whether the tracker is
+    /// to panic on buffer `frame`, listed in the `fault-frames` property.
+    pub(super) fn fault_at(&self, frame: u64) -> bool {
+        #[cfg(feature = "fault-injection")]
+        return self.fault_frames.contains(&frame);
+        #[cfg(not(feature = "fault-injection"))]
+        {
+            let _ = frame;
+            false
+        }
+    }
+
     /// Checks the parameters these settings give, naming the setting and the rule broken.
     pub(super) fn check(&self) -> Result<(), String> {
         let p = self.params();
