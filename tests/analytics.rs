@@ -413,14 +413,9 @@ fn an_idle_element_is_seeded_by_the_most_confident_object_of_the_classes() {
         if let Some(car) = car {
             // the seed frame's track is related to the detector's ODMtd itself
             assert_eq!(od, car);
-            assert_eq!(class, Some(q("car")));
-        } else {
-            assert_eq!(
-                class,
-                Some(q("object")),
-                "frame {i}: our own, the label's class"
-            );
         }
+        // later frames: our own ODMtd, of the class of the detection that started the track
+        assert_eq!(class, Some(q("car")), "frame {i}");
         assert_eq!(tracks[0].first_seen, running_time(2));
     }
     let acquired = c.events_of(TrackerEventKind::Acquired);

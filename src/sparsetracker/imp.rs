@@ -308,10 +308,6 @@ impl SparseTracker {
         }
         drop(vframe);
         state.scratch = scratch;
-        #[cfg(feature = "analytics")]
-        {
-            out.class_of = state.classes.of(&out.report.targets);
-        }
         if CAT.above_threshold(gst::DebugLevel::Log) {
             gst::log!(CAT, imp = self, "{}", out.report.summary());
         }
@@ -464,8 +460,9 @@ impl SparseTracker {
     ) {
         let (fw, fh) = (info.width(), info.height());
         let report = &out.report;
+        // a GAP or repeated picture carries the last tracked buffer's tracks, as its ROIs
         #[cfg(feature = "analytics")]
-        if report.skipped.is_none() {
+        if report.carries_boxes() {
             let tracks =
                 analytics::tracks_of(&report.targets, &out.od_of, &out.class_of, &settings.label);
             if !tracks.is_empty() {
@@ -861,6 +858,10 @@ impl BaseTransformImpl for SparseTracker {
             let mut guard = self.state.lock().unwrap();
             let state = guard.as_mut().ok_or(gst::FlowError::Flushing)?;
             let mut out = self.digest(state, &settings, buf, pending, reset, late, &times)?;
+            #[cfg(feature = "analytics")]
+            {
+                out.class_of = state.classes.of(&out.report.targets);
+            }
             self.take_notices(settings.strict, &mut out);
             self.write_results(state, &settings, &times, &mut out);
             let info = state.info.clone().ok_or(gst::FlowError::NotNegotiated)?;
