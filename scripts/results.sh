@@ -83,6 +83,7 @@ redetect redetect=false
 redetect-unsure redetect-unsure=0
 redetect-confirm redetect-confirm=false
 rival-margin rival-margin=0
+coasting coast-below=0
 exact-coding exact-coding=false
 OPTIONS
 if [ "$ABLATION" = all ]; then

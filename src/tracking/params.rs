@@ -541,9 +541,8 @@ impl TrackerParams {
                     // (docs/RESULTS.md, "Notes moved from the code")
                     redetect_confirm: true,
                     rival_margin: 0.05,
-                    // no coasting (`coast_below` 0): carrying the motion on through a drop kept
-                    // truck2 but carried fast unseen targets past their turns and made seeds
-                    // disagree on the validation set (docs/RESULTS.md, "coasting off")
+                    coast_below: 0.9,
+                    coast_frames: 10,
                     scale_filter: true,
                     exact_coding: true,
                     coding_ridge: 0.01,
