@@ -21,14 +21,12 @@ pub fn rounded_init(r: &BBox) -> BBox {
     )
 }
 
-/// The element's ROI rectangle for a box: rounded edges, clamped to the frame.
+/// The element's ROI rectangle for a box (its own rule, `meta::roi_rect`: rounded edges,
+/// clamped to the frame), as a box.
 pub fn roi_rect(b: &BBox, width: usize, height: usize) -> BBox {
-    let (w, h) = (width as f32, height as f32);
-    let x0 = b.x.round().clamp(0.0, w);
-    let y0 = b.y.round().clamp(0.0, h);
-    let x1 = (b.x + b.w).round().clamp(0.0, w);
-    let y1 = (b.y + b.h).round().clamp(0.0, h);
-    BBox::new(x0, y0, (x1 - x0).max(0.0), (y1 - y0).max(0.0))
+    let side = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+    let (x, y, w, h) = crate::sparsetracker::roi_rect(b, side(width), side(height));
+    BBox::new(x as f32, y as f32, w as f32, h as f32)
 }
 
 /// What one core run gives, reported as the element and the evaluate tool report it.

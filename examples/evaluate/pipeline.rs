@@ -243,18 +243,7 @@ pub fn run(
     let frames: Vec<PathBuf> = seq.frames[..n].to_vec();
 
     let pipeline = gst::Pipeline::new();
-    // One whole JPEG file per buffer: tell jpegdec it need not parse (its own parser trips
-    // on some files, e.g. OTB Car4: "Buffer passed to JPEG library is too small").
-    let caps = gst::Caps::builder("image/jpeg")
-        .field("parsed", true)
-        .field("framerate", gst::Fraction::new(fps.max(1) as i32, 1))
-        .build();
-    let src = gst_app::AppSrc::builder()
-        .caps(&caps)
-        .format(gst::Format::Time)
-        .block(true)
-        .max_buffers(4)
-        .build();
+    let src = gstsparsetrack::eval::frames::jpeg_source(fps.max(1) as i32);
     let dec = make(decoder)?;
     let tracker = tracker_elements(spec, init, seed, global_props)?;
     let sink = gst_app::AppSink::builder().sync(false).build();

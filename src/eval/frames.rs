@@ -81,6 +81,22 @@ pub fn load_grey(paths: &[PathBuf]) -> Vec<GreyFrame> {
     try_load_grey(paths).unwrap_or_else(|e| panic!("decoding frames: {e}"))
 }
 
+/// The source of a pipeline fed one whole JPEG file per buffer at `fps`/1, timed: its caps
+/// say `parsed` so that jpegdec does not parse again (its own parser trips on some files,
+/// e.g. OTB Car4: "Buffer passed to JPEG library is too small").
+pub fn jpeg_source(fps: i32) -> gst_app::AppSrc {
+    let caps = gst::Caps::builder("image/jpeg")
+        .field("parsed", true)
+        .field("framerate", gst::Fraction::new(fps, 1))
+        .build();
+    gst_app::AppSrc::builder()
+        .caps(&caps)
+        .format(gst::Format::Time)
+        .block(true)
+        .max_buffers(4)
+        .build()
+}
+
 /// [`load_grey`], with the reason instead of a panic when a frame does not decode: no
 /// decoder, a decoding error, fewer frames than files, or a decoder giving something other
 /// than 8-bit luma.
@@ -91,16 +107,7 @@ pub fn try_load_grey(paths: &[PathBuf]) -> Result<Vec<GreyFrame>, String> {
     gst::init().map_err(|e| e.to_string())?;
     let decoder = choose_decoder(first, None)?;
     let pipeline = gst::Pipeline::new();
-    let caps = gst::Caps::builder("image/jpeg")
-        .field("parsed", true)
-        .field("framerate", gst::Fraction::new(30, 1))
-        .build();
-    let src = gst_app::AppSrc::builder()
-        .caps(&caps)
-        .format(gst::Format::Time)
-        .block(true)
-        .max_buffers(4)
-        .build();
+    let src = jpeg_source(30);
     let dec = gst::ElementFactory::make(&decoder)
         .build()
         .map_err(|_| format!("no {decoder} element"))?;

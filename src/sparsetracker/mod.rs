@@ -131,6 +131,7 @@ pub use frame::{is_direct, LastPicture, FORMATS};
 mod imp;
 mod input;
 mod meta;
+pub use meta::roi_rect;
 mod overlay;
 mod requests;
 mod settings;
