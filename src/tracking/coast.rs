@@ -1,27 +1,28 @@
 // SPDX-License-Identifier: MIT OR Apache-2.0
 //! Coasting through occlusion (extension `coast_below`).
 //!
-//! A UAV target passes behind static structure: a minaret, a bridge, a row of palm trees. The
-//! occluder's edge then scores almost as well as the target did (the graph cut finds no
-//! contiguous occlusion in a 32x32 patch of a 20 px car), so the best candidate sticks to the
-//! occluder and drifts with the scene while the target moves on: the track is confidently
-//! wrong and never reports loss. What tells the two apart is the drop of the confidence below
-//! its recent level. On such a frame the result is not trusted for position: the target
-//! coasts on its predicted motion (camera shift plus its own velocity, the constant-velocity
-//! model a Kalman tracker coasts on), and the particles move with it, so the search waits on
-//! the far side of the occluder. Nothing is learnt from a coasted frame. Coasting stops when
-//! the confidence comes back, and after at most `coast_frames` frames, so a target that really
-//! stopped or turned is followed again.
+//! A UAV target passes behind static structure (a minaret, a bridge, a row of palm trees) or
+//! leaves the picture. The best candidate then sticks to the occluder or slides onto the
+//! background, where it still scores something, while the target moves on. On such a frame
+//! the result is not trusted for position: the target coasts on its predicted motion (camera
+//! shift plus its own velocity, the constant-velocity model a Kalman tracker coasts on), and
+//! the particles move with it, so the search waits on the far side of the occluder. Nothing
+//! is learnt from a coasted frame. Coasting stops when the confidence comes back, and after
+//! at most `coast_frames` frames, so a target that really stopped or turned is followed again.
 //!
-//! Two guards keep it to that case. The best candidate must be *stuck*: it went less than
-//! [`STUCK_PROGRESS`] of the predicted move (a static occluder does not follow the target),
-//! whereas a candidate that keeps up with the prediction is followed even when its confidence
-//! dips; or it must have *jumped* more than [`JUMP`] of the target size off the prediction
-//! while scoring below the recent level at all (a palm tree beside the truck, the background
-//! where a target left the picture). And the motion must be *predictable*: the
-//! constant-velocity prediction's recent error is at most [`MAX_RESIDUAL`] of the target size,
-//! so a target that swerves and accelerates (a wakeboarder, a gull) is never coasted on a
-//! velocity that no longer holds.
+//! Only a frame that counts towards loss coasts (both the sparse model and the correlation
+//! filter doubt it): a confidence that dips but stays above the loss threshold is a target
+//! that changes as it turns or walks among look-alikes, and holding the box on the prediction
+//! there carried a wakeboarder past his turn and a pedestrian onto a neighbour
+//! (docs/RESULTS.md, update 24). On such a frame, three guards keep it to occlusion and exit.
+//! The confidence must have dropped: below `coast_below` of its recent level with the best
+//! candidate *stuck* (it went less than [`STUCK_PROGRESS`] of the predicted move; a static
+//! occluder does not follow the target), or below the recent level at all with the best
+//! candidate *jumped* more than [`JUMP`] of the target size off the prediction (a palm tree
+//! beside the truck, the background where a target left the picture). And the motion must be
+//! *predictable*: the constant-velocity prediction's recent error is at most
+//! [`MAX_RESIDUAL`] of the target size, so a target that swerves and accelerates (a gull) is
+//! never coasted on a velocity that no longer holds.
 
 /// Smoothing gain of the recent confidence and of the prediction error: a few frames, so a
 /// slow decline (the target turning, the scale drifting) is followed and only a sudden drop
@@ -52,6 +53,8 @@ pub struct Observation {
     pub step: (f32, f32),
     /// Target size sqrt(w h), pixels.
     pub size: f32,
+    /// The frame counts towards loss: only such a frame may coast.
+    pub low: bool,
 }
 
 /// The recent confidence, the prediction error and the coasted frames of the current episode.
@@ -66,8 +69,9 @@ pub struct Coast {
 }
 
 impl Coast {
-    /// Whether this frame coasts: tracking (not lost), a confidence below `below` times the
-    /// recent one (a sudden drop) with the best candidate stuck, a predictable motion to coast
+    /// Whether this frame coasts: tracking (not lost), a frame that counts towards loss, a
+    /// confidence below `below` times the recent one (a sudden drop) with the best candidate
+    /// stuck, or below the recent one with the candidate jumped, a predictable motion to coast
     /// on, and fewer than `max_frames` coasted frames in a row so far. `below` = 0 never coasts.
     pub fn decide(&mut self, below: f32, max_frames: u32, o: Observation) -> bool {
         let speed = o.velocity.0.hypot(o.velocity.1);
@@ -81,8 +85,9 @@ impl Coast {
         // below the target did: a palm tree beside the truck, background where a target left
         let off = (o.step.0 - o.velocity.0).hypot(o.step.1 - o.velocity.1);
         let jump = off > JUMP * o.size;
-        let suspect =
-            (o.confidence < below * self.recent && stuck) || (jump && o.confidence < self.recent);
+        let suspect = o.low
+            && ((o.confidence < below * self.recent && stuck)
+                || (jump && o.confidence < self.recent));
         let coast =
             below > 0.0 && !o.lost && moving && predictable && suspect && self.frames < max_frames;
         if coast {
@@ -120,7 +125,8 @@ impl Coast {
 mod tests {
     use super::*;
 
-    /// A frame of a 30 px target predicted to move by `v` whose best candidate moved by `step`.
+    /// A frame of a 30 px target predicted to move by `v` whose best candidate moved by `step`;
+    /// a confidence under 0.9 counts towards loss.
     fn obs(confidence: f32, v: (f32, f32), step: (f32, f32)) -> Observation {
         Observation {
             confidence,
@@ -128,6 +134,7 @@ mod tests {
             velocity: v,
             step,
             size: 30.0,
+            low: confidence < 0.9,
         }
     }
 
@@ -181,12 +188,39 @@ mod tests {
             }
             c
         };
-        // 10 px sideways (a third of the 30 px target) at 0.90: not a 10 % drop, but a jump
-        assert!(fresh().decide(0.9, 10, obs(0.90, v, (-9.0, 0.5))));
+        // 10 px sideways (a third of the 30 px target) at 0.89: not a 10 % drop, but a jump
+        assert!(fresh().decide(0.9, 10, obs(0.89, v, (-9.0, 0.5))));
         // the same jump scoring above the recent level is followed
-        assert!(!fresh().decide(0.9, 10, obs(0.96, v, (-9.0, 0.5))));
+        let above = Observation {
+            low: true,
+            ..obs(0.96, v, (-9.0, 0.5))
+        };
+        assert!(!fresh().decide(0.9, 10, above));
         // a 5 px step off the prediction is no jump
-        assert!(!fresh().decide(0.9, 10, obs(0.90, v, (-4.0, 0.5))));
+        assert!(!fresh().decide(0.9, 10, obs(0.89, v, (-4.0, 0.5))));
+    }
+
+    #[test]
+    fn a_drop_that_does_not_count_towards_loss_is_followed() {
+        let v = (-4.0, 0.0);
+        let mut c = Coast::default();
+        for _ in 0..5 {
+            c.observe(v, v);
+            c.decide(0.9, 10, obs(0.95, v, v));
+        }
+        // the same stuck drop and the same jump as above, on frames above the loss threshold
+        let stuck = Observation {
+            low: false,
+            ..obs(0.70, v, (0.0, 0.0))
+        };
+        let jumped = Observation {
+            low: false,
+            ..obs(0.85, v, (6.0, 9.0))
+        };
+        assert!(!c.decide(0.9, 10, stuck));
+        assert!(!c.decide(0.9, 10, jumped));
+        // below the threshold, the stuck drop coasts
+        assert!(c.decide(0.9, 10, Observation { low: true, ..stuck }));
     }
 
     #[test]

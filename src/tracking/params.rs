@@ -382,9 +382,9 @@ pub struct Extensions {
     /// result takes the track (see `Tracker::rival`): the filter has learnt an occluder
     /// the target passed behind; 0 = off.
     pub rival_margin: f32,
-    /// A frame whose confidence falls below this fraction of its recent confidence (a sudden
-    /// drop) is not trusted for position: the target coasts on its predicted motion (see
-    /// [`coast`](super::coast)); 0 = off.
+    /// A frame that counts towards loss and whose confidence falls below this fraction of its
+    /// recent confidence (a sudden drop) is not trusted for position: the target coasts on its
+    /// predicted motion (see [`coast`](super::coast)); 0 = off.
     pub coast_below: f32,
     /// At most this many coasted frames in a row.
     pub coast_frames: u32,
@@ -490,8 +490,9 @@ impl TrackerParams {
             // Car4 onto look-alike background); the top-k mean estimate, relative radii and the
             // refinement pass measured worse and stay off. Camera motion; the constrained
             // correlation filter, trusted at a fraction of its typical PSR, at weight 8; coasting
-            // through occlusion and on a jump off the prediction, which keeps a box off the
-            // background when its object leaves the picture; the scale filter only on targets of
+            // through occlusion and on a jump off the prediction on frames that count towards
+            // loss, which keeps a box off the background when its object leaves the picture
+            // (on every dip it lost the validation set); the scale filter only on targets of
             // 24 px and more and only where the sparse model scores its size at least as well as
             // the particles'; re-detection also while tracking, after frames the filter doubts;
             // exact coding with a small ridge (faster, and better than APG's 100 steps); the
@@ -946,7 +947,7 @@ declare_params! {
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
     "redetect-confirm" => extensions.redetect_confirm: bool, "With redetect-unsure: move only to a candidate that holds on the next frame, where no better one was found elsewhere", "";
     "rival-margin" => extensions.rival_margin: f32 [0, 1], "While tracking on a weaker peak than usual, move to a second peak of the correlation filter that the sparse model scores this much higher (the filter learnt an occluder); 0 = off", "";
-    "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion: below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
+    "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion and exit: on a frame that counts towards loss, below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";
     "exact-coding" => extensions.exact_coding: bool, "Solve each candidate's sparse code exactly, by an active set, instead of by at most apg-max-iters solver steps: the largest part of a frame becomes a small one", "eq. 17";
     "coding-ridge" => extensions.coding_ridge: f32 [0, 10], "With exact-coding: weight of a ridge term on the sparse code, the shrinkage that stopping the solver early gave; 0 = the paper's problem as printed", "";

@@ -945,7 +945,7 @@ impl Tracker {
     ) -> Verdict {
         let ext = self.params.extensions;
         let low = self.is_low(coded.confidence, search);
-        let coasting = self.coast(before, coded.confidence, &mut best);
+        let coasting = self.coast(before, coded.confidence, low, &mut best);
         if ext.velocity_gain > 0.0 && !before.lost && !low && !coasting {
             self.learn_velocity(before, moved, &best);
         }
@@ -991,9 +991,10 @@ impl Tracker {
         doubted && !bridged
     }
 
-    /// Extension `coast_below`: true when the result is not trusted for position; then `best`
-    /// and the particles move on by the predicted motion instead (see `coast`).
-    fn coast(&mut self, before: &Before, confidence: f32, best: &mut Pose) -> bool {
+    /// Extension `coast_below`: true when the result of a frame that counts towards loss
+    /// (`low`) is not trusted for position; then `best` and the particles move on by the
+    /// predicted motion instead (see `coast`).
+    fn coast(&mut self, before: &Before, confidence: f32, low: bool, best: &mut Pose) -> bool {
         let ext = self.params.extensions;
         let coasting = self.coast.decide(
             ext.coast_below,
@@ -1004,6 +1005,7 @@ impl Tracker {
                 velocity: self.velocity(),
                 step: (best.cx - self.pose.cx, best.cy - self.pose.cy),
                 size: before.size,
+                low,
             },
         );
         if coasting {
