@@ -94,13 +94,24 @@ fn every_format_matches_gray8_within_a_pixel() {
 /// Boxes of the tracker on `frames` frames of a coloured videotestsrc ball, rendered once in
 /// RGB and converted by videoconvert to `format`, at `w`x`h`.
 fn videoconvert_boxes(format: &str, w: u32, h: u32, frames: u32) -> Vec<(f64, f64, f64, f64)> {
+    videoconvert_boxes_with(format, w, h, frames, "")
+}
+
+/// [`videoconvert_boxes`] with more element properties (`extra`, gst-launch syntax).
+fn videoconvert_boxes_with(
+    format: &str,
+    w: u32,
+    h: u32,
+    frames: u32,
+    extra: &str,
+) -> Vec<(f64, f64, f64, f64)> {
     init();
     let (bx, by, bs) = (w as f64 * 0.35, h as f64 * 0.3, h as f64 * 0.3);
     let p = gst::parse::launch(&format!(
         "videotestsrc pattern=ball foreground-color=0xffe8b020 background-color=0xff304090 \
          num-buffers={frames} ! video/x-raw,format=RGB,width={w},height={h} ! videoconvert \
          ! video/x-raw,format={format} \
-         ! sparsetracker post-messages=true init-box={bx},{by},{bs},{bs} particles=100 seed=5 ! fakesink"
+         ! sparsetracker post-messages=true init-box={bx},{by},{bs},{bs} particles=100 seed=5 {extra} ! fakesink"
     ))
     .unwrap()
     .downcast::<gst::Pipeline>()
@@ -135,4 +146,27 @@ fn packed_rgb_gives_the_boxes_of_the_yuv_formats_videoconvert_makes_from_it() {
             );
         }
     }
+}
+
+#[test]
+fn with_colour_the_yuv_formats_give_one_colour_picture_and_rgb_stays_grey() {
+    // `colour` reads the chroma planes: the 4:2:0 layouts (planar, swapped planes,
+    // interleaved) hold the same samples and give the same boxes, which differ from the grey
+    // run's (the chroma was read); RGB frames carry no chroma, so they keep the grey boxes
+    let (w, h, frames) = (320, 240, 12);
+    let colour = "tracker-params=\"params, colour=true\"";
+    let reference = videoconvert_boxes_with("I420", w, h, frames, colour);
+    for format in ["YV12", "NV12", "NV21"] {
+        assert_eq!(
+            videoconvert_boxes_with(format, w, h, frames, colour),
+            reference,
+            "{format} vs I420 with colour"
+        );
+    }
+    let grey = videoconvert_boxes("I420", w, h, frames);
+    assert_ne!(reference, grey, "colour=true gave the grey run's boxes");
+    assert_eq!(
+        videoconvert_boxes_with("RGB", w, h, frames, colour),
+        videoconvert_boxes("RGB", w, h, frames)
+    );
 }

@@ -8,9 +8,10 @@ use std::path::{Path, PathBuf};
 
 use gst_video::prelude::*;
 
-use crate::tracking::image::LumaView;
+use crate::tracking::image::{ChromaView, LumaView};
 
-/// An owned 8-bit grey frame, rows packed (stride = width).
+/// An owned 8-bit frame: its luma, rows packed (stride = width), and the decoder's chroma
+/// planes when it gave colour.
 pub struct GreyFrame {
     /// `width * height` samples, row after row.
     pub data: Vec<u8>,
@@ -18,13 +19,50 @@ pub struct GreyFrame {
     pub width: usize,
     /// Height, pixels.
     pub height: usize,
+    /// The Cb and Cr planes (grey JPEGs have none).
+    pub chroma: Option<FrameChroma>,
+}
+
+/// Owned planar chroma, rows packed.
+pub struct FrameChroma {
+    /// Cb samples, `width * height`.
+    pub cb: Vec<u8>,
+    /// Cr samples, `width * height`.
+    pub cr: Vec<u8>,
+    /// Chroma samples per row.
+    pub width: usize,
+    /// Chroma rows.
+    pub height: usize,
+    /// Log2 horizontal subsampling.
+    pub sub_x: u32,
+    /// Log2 vertical subsampling.
+    pub sub_y: u32,
 }
 
 impl GreyFrame {
-    /// The frame as the tracker's borrowed plane.
+    /// The frame as the tracker's borrowed planes, with chroma when it has some (the element
+    /// reads the same planes of the decoder's buffer).
     pub fn view(&self) -> LumaView<'_> {
-        LumaView::from_u8(&self.data, self.width, self.height, self.width).expect("packed frame")
+        let luma = LumaView::from_u8(&self.data, self.width, self.height, self.width)
+            .expect("packed frame");
+        match &self.chroma {
+            Some(c) => ChromaView::new(
+                &c.cb, &c.cr, c.width, c.height, c.width, 1, c.sub_x, c.sub_y,
+            )
+            .and_then(|cv| luma.with_chroma(cv))
+            .expect("packed chroma covering the frame"),
+            None => luma,
+        }
     }
+}
+
+/// Copies `h` rows of `w` samples of a plane `stride` bytes apart, or `None` if it is short.
+fn packed(plane: &[u8], stride: usize, w: usize, h: usize) -> Option<Vec<u8>> {
+    let mut data = Vec::with_capacity(w * h);
+    for row in plane.chunks(stride.max(1)).take(h) {
+        data.extend_from_slice(row.get(..w)?);
+    }
+    (data.len() == w * h).then_some(data)
 }
 
 /// `(components, max horizontal, max vertical sampling factor)` from a JPEG's SOF marker.
@@ -97,6 +135,39 @@ pub fn jpeg_source(fps: i32) -> gst_app::AppSrc {
         .build()
 }
 
+/// The chroma of a planar 8-bit YUV frame (what jpegdec gives: I420, Y42B, Y444), as the
+/// element reads it; `None` for grey or other layouts.
+fn planar_chroma(frame: &gst_video::VideoFrameRef<&gst::BufferRef>) -> Option<FrameChroma> {
+    let fi = frame.format_info();
+    if !fi.is_yuv() || fi.n_planes() != 3 || fi.depth()[0] != 8 {
+        return None;
+    }
+    let (sub_x, sub_y) = (fi.w_sub()[1], fi.h_sub()[1]);
+    let (w, h) = (frame.comp_width(1) as usize, frame.comp_height(1) as usize);
+    let strides = frame.plane_stride();
+    let (ub, vb) = (fi.plane()[1] as usize, fi.plane()[2] as usize);
+    let cb = packed(
+        frame.plane_data(ub as u32).ok()?,
+        strides[ub] as usize,
+        w,
+        h,
+    )?;
+    let cr = packed(
+        frame.plane_data(vb as u32).ok()?,
+        strides[vb] as usize,
+        w,
+        h,
+    )?;
+    Some(FrameChroma {
+        cb,
+        cr,
+        width: w,
+        height: h,
+        sub_x,
+        sub_y,
+    })
+}
+
 /// [`load_grey`], with the reason instead of a panic when a frame does not decode: no
 /// decoder, a decoding error, fewer frames than files, or a decoder giving something other
 /// than 8-bit luma.
@@ -161,17 +232,12 @@ pub fn try_load_grey(paths: &[PathBuf]) -> Result<Vec<GreyFrame>, String> {
             let (w, h) = (info.width() as usize, info.height() as usize);
             let stride = frame.plane_stride()[0] as usize;
             let plane = frame.plane_data(0).map_err(|e| e.to_string())?;
-            let mut data = Vec::with_capacity(w * h);
-            for row in plane.chunks(stride).take(h) {
-                data.extend_from_slice(row.get(..w).ok_or("short row")?);
-            }
-            if data.len() != w * h {
-                return Err("short plane".into());
-            }
+            let data = packed(plane, stride, w, h).ok_or("short plane")?;
             out.push(GreyFrame {
                 data,
                 width: w,
                 height: h,
+                chroma: planar_chroma(&frame),
             });
         }
         Ok(())

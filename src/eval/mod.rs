@@ -24,7 +24,7 @@ pub mod otb;
 
 /// The box type of [`geometry`](crate::tracking::geometry), the one the tracker uses too.
 pub use crate::tracking::geometry::BBox;
-pub use frames::{load_grey, try_load_grey, GreyFrame};
+pub use frames::{load_grey, try_load_grey, FrameChroma, GreyFrame};
 pub use metrics::{
     auc, centre_error, iou, precision_curve, precision_thresholds, score_frames, success_curve,
     success_thresholds, summarize, FrameScores, Summary, PRECISION_THRESHOLD_PX, SUCCESS_THRESHOLD,

@@ -16,7 +16,7 @@ use gst::glib::translate::{IntoGlib, ToGlibPtr};
 use gst_video::prelude::*;
 use gst_video::VideoFormat;
 
-use crate::tracking::{LumaData, LumaView};
+use crate::tracking::{ChromaView, LumaData, LumaView};
 
 /// Formats the element accepts, in caps order.
 pub const FORMATS: &[VideoFormat] = &[
@@ -507,7 +507,10 @@ pub fn luma_view<'a>(
     } = scratch;
     let view = frame_luma(frame, grey8, grey16, line)?;
     if !frame.is_interlaced() {
-        return Ok(view);
+        return Ok(match frame_chroma(frame) {
+            Some(c) => view.with_chroma(c).unwrap_or(view),
+            None => view,
+        });
     }
     top_field(&view, field8, field16).map_err(|e| {
         format!(
@@ -517,6 +520,41 @@ pub fn luma_view<'a>(
             view.height()
         )
     })
+}
+
+/// The chroma planes of an 8-bit YUV frame whose chroma has planes of its own (I420, YV12,
+/// Y42B, Y444, Y41B, A420: planar; NV12, NV21, NV16, NV61, NV24: interleaved Cb/Cr), borrowed;
+/// `None` for the other formats (grey, RGB, packed YUV, high bit depths), which the tracker
+/// sees in grey. Only the `colour` extension reads them.
+fn frame_chroma<'a>(
+    frame: &'a gst_video::VideoFrameRef<&gst::BufferRef>,
+) -> Option<ChromaView<'a>> {
+    let fi = frame.format_info();
+    if !fi.is_yuv() || fi.n_components() < 3 || fi.depth()[1] != 8 || fi.depth()[2] != 8 {
+        return None;
+    }
+    let (pu, pv) = (fi.plane()[1], fi.plane()[2]);
+    let (su, sv) = (fi.pixel_stride()[1], fi.pixel_stride()[2]);
+    let strides = frame.plane_stride();
+    let (stride_u, stride_v) = (strides[pu as usize], strides[pv as usize]);
+    // chroma sharing plane 0 with luma is a packed format
+    if pu == 0 || pv == 0 || su != sv || su < 1 || stride_u != stride_v || stride_u < 1 {
+        return None;
+    }
+    let (ou, ov) = (fi.poffset()[1] as usize, fi.poffset()[2] as usize);
+    let cb = frame.plane_data(pu).ok()?.get(ou..)?;
+    let cr = frame.plane_data(pv).ok()?.get(ov..)?;
+    ChromaView::new(
+        cb,
+        cr,
+        frame.comp_width(1) as usize,
+        frame.comp_height(1) as usize,
+        stride_u as usize,
+        su as usize,
+        fi.w_sub()[1],
+        fi.h_sub()[1],
+    )
+    .ok()
 }
 
 /// The top field of `v` with each of its lines doubled: the picture of one instant, where the

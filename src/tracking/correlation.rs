@@ -23,7 +23,9 @@
 //! correlation filters", TPAMI 2015.
 
 use super::camera_motion::{gaussian_vertex, peak_to_sidelobe};
-use super::features::{cell_features, FeatureMap, Pyramid, CHANNELS};
+use super::features::{
+    add_colour_cells, cell_features, FeatureMap, Pyramid, CHANNELS, COLOUR_CHANNELS,
+};
 use super::fft::{Complex32, Fft2};
 use super::per_thread::PerThread;
 use rayon::prelude::*;
@@ -45,6 +47,16 @@ pub struct FilterConfig {
     /// the whole window: with a 4x window a plain filter learns mostly background, and locks
     /// onto it when the target moves across a textured scene.
     pub constrained: bool,
+    /// Add the cells' mean Cb and Cr to the grey features (extension `colour`); on frames
+    /// without chroma those channels are zero.
+    pub colour: bool,
+}
+
+impl FilterConfig {
+    /// Feature channels per cell: fHOG, the grey, and with `colour` Cb and Cr.
+    pub fn channels(&self) -> usize {
+        CHANNELS + if self.colour { COLOUR_CHANNELS } else { 0 }
+    }
 }
 
 impl Default for FilterConfig {
@@ -56,6 +68,7 @@ impl Default for FilterConfig {
             sigma: 0.1,
             lambda: 1e-3,
             constrained: true,
+            colour: false,
         }
     }
 }
@@ -186,9 +199,13 @@ pub struct CorrelationFilter {
     /// Each pool thread's transform and solver for the per-channel work.
     workers: PerThread<(Fft2, Admm)>,
     patch: Vec<f32>,
+    /// Cb and Cr at the cell pitch, with `colour`.
+    chroma: (Vec<f32>, Vec<f32>),
     feat: FeatureMap,
     spec: Vec<Complex32>,
     acc: Vec<Complex32>,
+    /// `cfg.channels()`.
+    channels: usize,
 }
 
 impl CorrelationFilter {
@@ -221,23 +238,26 @@ impl CorrelationFilter {
             .collect();
         let mut fft = Fft2::new(cells, cells);
         fft.forward(&mut label);
+        let channels = cfg.channels();
         CorrelationFilter {
             cfg,
             fft,
             window,
             label,
-            num: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            num: vec![Complex32::new(0.0, 0.0); channels * n],
             den: vec![0.0; n],
-            filt: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            filt: vec![Complex32::new(0.0, 0.0); channels * n],
             trained: false,
             version: 0,
             wide: None,
             admm: Admm::new(n),
             workers: PerThread::new(),
             patch: Vec::new(),
+            chroma: (Vec::new(), Vec::new()),
             feat: FeatureMap::default(),
-            spec: vec![Complex32::new(0.0, 0.0); CHANNELS * n],
+            spec: vec![Complex32::new(0.0, 0.0); channels * n],
             acc: vec![Complex32::new(0.0, 0.0); n],
+            channels,
         }
     }
 
@@ -259,8 +279,8 @@ impl CorrelationFilter {
     /// Features of the window at `(cx, cy)`, cosine-windowed and transformed, into `spec`.
     fn extract(&mut self, pyr: &Pyramid, cx: f32, cy: f32, side: f32) {
         let px = self.cfg.cells * self.cfg.cell;
-        pyr.sample_square(cx, cy, side, px, &mut self.patch);
-        cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
+        self.features(pyr, cx, cy, side, px);
+        let channels = self.channels;
         let cells = self.cfg.cells;
         let n = cells * cells;
         self.workers.fit(|| (Fft2::new(cells, cells), Admm::new(n)));
@@ -273,7 +293,7 @@ impl CorrelationFilter {
             .for_each(|(k, dst)| {
                 // a lone last channel rides with itself, its twin's spectrum discarded
                 let a = 2 * k;
-                let b = if a + 1 < CHANNELS { a + 1 } else { a };
+                let b = if a + 1 < channels { a + 1 } else { a };
                 workers.with(
                     || (Fft2::new(cells, cells), Admm::new(n)),
                     |(fft, admm)| {
@@ -295,6 +315,19 @@ impl CorrelationFilter {
                     },
                 )
             });
+    }
+
+    /// The features of the `side`-pixel window at `(cx, cy)` resampled to `px` pixels, into
+    /// `feat`: fHOG and grey, then with `colour` the cells' Cb and Cr.
+    fn features(&mut self, pyr: &Pyramid, cx: f32, cy: f32, side: f32, px: usize) {
+        pyr.sample_square(cx, cy, side, px, &mut self.patch);
+        cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
+        if self.cfg.colour {
+            let cells = px / self.cfg.cell.max(1);
+            let (cb, cr) = &mut self.chroma;
+            pyr.sample_chroma(cx, cy, side, cells, cb, cr);
+            add_colour_cells(&mut self.feat, cb, cr);
+        }
     }
 
     /// Learns the window at `(cx, cy)` with rate `rate` (1 replaces the model); `target` is
@@ -347,7 +380,7 @@ impl CorrelationFilter {
         } else {
             for i in 0..n {
                 let mut e = 0.0;
-                for c in 0..CHANNELS {
+                for c in 0..self.channels {
                     let x = self.spec[c * n + i];
                     e += x.norm_sqr();
                     let a = self.label[i] * x.conj();
@@ -374,7 +407,7 @@ impl CorrelationFilter {
             self.acc
                 .iter_mut()
                 .for_each(|a| *a = Complex32::new(0.0, 0.0));
-            for c in 0..CHANNELS {
+            for c in 0..self.channels {
                 let z = &self.spec[c * n..(c + 1) * n];
                 let h = &self.filt[c * n..(c + 1) * n];
                 for ((a, &zv), &hv) in self.acc.iter_mut().zip(z).zip(h) {
@@ -386,7 +419,7 @@ impl CorrelationFilter {
             let lambda = self.cfg.lambda * self.den.iter().sum::<f32>() / n as f32 + 1e-12;
             for i in 0..n {
                 let mut s = Complex32::new(0.0, 0.0);
-                for c in 0..CHANNELS {
+                for c in 0..self.channels {
                     s += self.num[c * n + i] * self.spec[c * n + i];
                 }
                 self.acc[i] = s / (self.den[i] + lambda);
@@ -399,7 +432,11 @@ impl CorrelationFilter {
 
     /// 1 / (grid size · channel weight sum) of the response computed over `grid x grid`.
     fn response_scale(&self, grid: usize) -> f32 {
-        let channels = if self.cfg.constrained { CHANNELS } else { 1 };
+        let channels = if self.cfg.constrained {
+            self.channels
+        } else {
+            1
+        };
         1.0 / (grid * grid * channels) as f32
     }
 
@@ -450,12 +487,12 @@ impl CorrelationFilter {
                     grid: m,
                     version: 0,
                     fft: Fft2::new(m, m),
-                    filters: vec![Complex32::new(0.0, 0.0); CHANNELS * mm],
+                    filters: vec![Complex32::new(0.0, 0.0); self.channels * mm],
                     spec: vec![Complex32::new(0.0, 0.0); mm],
                     acc: vec![Complex32::new(0.0, 0.0); mm],
                 });
             let mut h = vec![Complex32::new(0.0, 0.0); nn];
-            for c in 0..CHANNELS {
+            for c in 0..self.channels {
                 self.channel_spectrum(c, &mut h);
                 self.fft.inverse(&mut h);
                 let dst = &mut wide.filters[c * mm..(c + 1) * mm];
@@ -474,13 +511,12 @@ impl CorrelationFilter {
         let scale = self.response_scale(cells) * nn as f32 / mm as f32;
         let px = m * self.cfg.cell;
         let wside = side * factor as f32;
-        pyr.sample_square(cx, cy, wside, px, &mut self.patch);
-        cell_features(&self.patch, px, px, self.cfg.cell, &mut self.feat);
+        self.features(pyr, cx, cy, wside, px);
         let wide = self.wide.as_mut()?;
         wide.acc
             .iter_mut()
             .for_each(|a| *a = Complex32::new(0.0, 0.0));
-        for c in 0..CHANNELS {
+        for c in 0..self.channels {
             for (d, &v) in wide.spec.iter_mut().zip(self.feat.channel(c)) {
                 *d = Complex32::new(v, 0.0);
             }
@@ -687,7 +723,7 @@ impl Admm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::tracking::image::LumaView;
+    use crate::tracking::image::{ChromaView, LumaView};
 
     /// A textured blob at `(tx, ty)` on a weaker texture that moves with it (a pan).
     fn scene(w: usize, h: usize, tx: f32, ty: f32) -> Vec<u8> {
@@ -819,5 +855,77 @@ mod tests {
         pyr.build(&LumaView::from_u8(&flat, w, h, w).unwrap(), 1);
         let r = cf.detect(&pyr, 120.0, 100.0, side).unwrap();
         assert!(r.psr < 8.0, "flat psr {}", r.psr);
+    }
+
+    /// A 4:2:0 frame whose luma is flat: the 24 px target at `(cx, cy)` differs from the
+    /// background only in colour (Cr high, Cb low), over a background of mild chroma noise.
+    fn colour_scene(w: usize, h: usize, cx: f32, cy: f32) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
+        let (cw, ch) = (w / 2, h / 2);
+        let mut cb = vec![0u8; cw * ch];
+        let mut cr = vec![0u8; cw * ch];
+        for y in 0..ch {
+            for x in 0..cw {
+                let (fx, fy) = (2.0 * x as f32 + 1.0, 2.0 * y as f32 + 1.0);
+                let k = (x * 7919 + y * 104_729) % 13;
+                let inside = (fx - cx).abs() < 12.0 && (fy - cy).abs() < 12.0;
+                let (b, r) = if inside {
+                    (90, 200)
+                } else {
+                    (122 + k, 134 - k)
+                };
+                cb[y * cw + x] = b as u8;
+                cr[y * cw + x] = r as u8;
+            }
+        }
+        (vec![120u8; w * h], cb, cr)
+    }
+
+    #[test]
+    fn with_colour_finds_a_target_that_only_its_colour_tells_apart() {
+        let (w, h) = (240, 200);
+        let build = |pyr: &mut Pyramid, f: &(Vec<u8>, Vec<u8>, Vec<u8>)| {
+            let c = ChromaView::new(&f.1, &f.2, w / 2, h / 2, w / 2, 1, 1, 1).unwrap();
+            let v = LumaView::from_u8(&f.0, w, h, w)
+                .unwrap()
+                .with_chroma(c)
+                .unwrap();
+            pyr.build_with_colour(&v, 1, true);
+        };
+        let cfg = FilterConfig {
+            cells: 32,
+            colour: true,
+            ..FilterConfig::default()
+        };
+        let mut pyr = Pyramid::default();
+        build(&mut pyr, &colour_scene(w, h, 120.0, 100.0));
+        assert!(pyr.has_colour());
+        let mut cf = CorrelationFilter::new(cfg);
+        let mut grey = CorrelationFilter::new(FilterConfig {
+            colour: false,
+            ..cfg
+        });
+        let side = cf.window_side(24.0);
+        cf.train(&pyr, 120.0, 100.0, side, (24.0, 24.0), 1.0);
+        grey.train(&pyr, 120.0, 100.0, side, (24.0, 24.0), 1.0);
+        for (dx, dy) in [(9.0f32, -5.0f32), (-15.0, 12.0)] {
+            build(&mut pyr, &colour_scene(w, h, 120.0 + dx, 100.0 + dy));
+            let r = cf.detect(&pyr, 120.0, 100.0, side).unwrap();
+            assert!(
+                (r.peak_x - 120.0 - dx).abs() < 2.5 && (r.peak_y - 100.0 - dy).abs() < 2.5,
+                "shift ({dx}, {dy}): colour peak at ({}, {})",
+                r.peak_x - 120.0,
+                r.peak_y - 100.0
+            );
+            assert!(r.psr > 8.0, "colour psr {}", r.psr);
+            // the grey features see a flat frame: no peak to trust
+            let g = grey.detect(&pyr, 120.0, 100.0, side).unwrap();
+            assert!(g.psr.is_nan() || g.psr <= 8.0, "grey psr {}", g.psr);
+        }
+        // a frame without chroma gives the colour filter zero colour channels, not a panic
+        let flat = vec![120u8; w * h];
+        pyr.build_with_colour(&LumaView::from_u8(&flat, w, h, w).unwrap(), 1, true);
+        assert!(!pyr.has_colour());
+        let r = cf.detect(&pyr, 120.0, 100.0, side).unwrap();
+        assert!(r.psr.is_finite() && r.psr < 8.0, "no-chroma psr {}", r.psr);
     }
 }

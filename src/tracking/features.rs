@@ -16,6 +16,9 @@
 //! with discriminatively trained part-based models", IEEE TPAMI 32(9), 2010.
 
 use super::image::{LumaView, Plane};
+
+/// Colour channels per cell when the filter sees colour: the cell's mean Cb and Cr.
+pub const COLOUR_CHANNELS: usize = 2;
 use rayon::prelude::*;
 
 /// fHOG channels per cell.
@@ -233,6 +236,25 @@ pub fn cell_features(img: &[f32], width: usize, height: usize, cell: usize, out:
     out.data[grey..grey + n].iter_mut().for_each(|v| *v -= mean);
 }
 
+/// Appends the colour channels to `out` (made by [`cell_features`]): `cb` and `cr` hold one
+/// sample per cell (`cells_x * cells_y`, row-major, as [`Pyramid::sample_chroma`] samples them
+/// at the cell pitch), each plane with its window mean removed like the grey channel's, so
+/// the filter learns where the target's colour differs from its surroundings. Chroma that is
+/// not one sample per cell adds zero planes, never a panic.
+pub fn add_colour_cells(out: &mut FeatureMap, cb: &[f32], cr: &[f32]) {
+    let n = out.cells_x * out.cells_y;
+    out.channels += COLOUR_CHANNELS;
+    for plane in [cb, cr] {
+        let start = out.data.len();
+        if plane.len() == n && n > 0 {
+            let mean = plane.iter().sum::<f32>() / n as f32;
+            out.data.extend(plane.iter().map(|v| v - mean));
+        } else {
+            out.data.resize(start + n, 0.0);
+        }
+    }
+}
+
 /// A frame and its 2x2-averaged coarser levels, built once per frame, from which search
 /// windows of any size are sampled without aliasing.
 #[derive(Debug, Clone, Default)]
@@ -242,12 +264,85 @@ pub struct Pyramid {
     base_factor: usize,
     frame_w: usize,
     frame_h: usize,
+    /// With colour: the (Cb, Cr) levels, `chroma[k]` at `chroma_factor << k` frame pixels per
+    /// sample (never finer than the chroma planes); empty without.
+    chroma: Vec<(Plane, Plane)>,
+    chroma_factor: usize,
 }
 
 impl Pyramid {
     /// Rebuilds from `view`: the finest level is `view` block-averaged by `base_factor` (a power
     /// of two), then halved until the coarsest level is at most 32 samples on its longer side.
     pub fn build(&mut self, view: &LumaView<'_>, base_factor: usize) {
+        self.build_with_colour(view, base_factor, false);
+    }
+
+    /// [`Pyramid::build`], and with `colour` (and a view that has chroma) the colour levels
+    /// too, which [`Pyramid::sample_chroma`] reads.
+    pub fn build_with_colour(&mut self, view: &LumaView<'_>, base_factor: usize, colour: bool) {
+        self.build_grey(view, base_factor);
+        self.chroma.clear();
+        let Some(chroma) = view.chroma().filter(|_| colour) else {
+            return;
+        };
+        let sub = 1usize << chroma.sub_x().max(chroma.sub_y());
+        let f = self.base_factor.max(sub);
+        self.chroma_factor = f;
+        let (w, h) = (view.width(), view.height());
+        let (mut cb, mut cr) = (Plane::default(), Plane::default());
+        Plane::decimate_chroma(chroma, w, h, f, &mut cb, &mut cr);
+        self.chroma.push((cb, cr));
+        let mut k = 0;
+        while self.chroma[k].0.width.max(self.chroma[k].0.height) > 32 && k < 12 {
+            let (mut b, mut r) = (Plane::default(), Plane::default());
+            halve(&self.chroma[k].0, &mut b);
+            halve(&self.chroma[k].1, &mut r);
+            self.chroma.push((b, r));
+            k += 1;
+        }
+    }
+
+    /// Whether the pyramid has colour levels.
+    pub fn has_colour(&self) -> bool {
+        !self.chroma.is_empty()
+    }
+
+    /// Samples Cb and Cr over the square window of `side` frame pixels centred on `(cx, cy)`
+    /// onto `out_side x out_side` grids, like [`Pyramid::sample_square`] does the grey; without
+    /// colour levels both are 0 (grey).
+    #[allow(clippy::too_many_arguments)]
+    pub fn sample_chroma(
+        &self,
+        cx: f32,
+        cy: f32,
+        side: f32,
+        out_side: usize,
+        cb: &mut Vec<f32>,
+        cr: &mut Vec<f32>,
+    ) {
+        let n = out_side * out_side;
+        for o in [&mut *cb, &mut *cr] {
+            o.clear();
+            o.resize(n, 0.0);
+        }
+        if self.chroma.is_empty() || out_side == 0 || side.is_nan() || side <= 0.0 {
+            return;
+        }
+        let s = side / out_side as f32;
+        let mut k = 0;
+        while k + 1 < self.chroma.len() && ((self.chroma_factor << (k + 1)) as f32) <= s {
+            k += 1;
+        }
+        let f = (self.chroma_factor << k) as f32;
+        let x0 = (cx - 0.5 * side + 0.5 * s) / f - 0.5;
+        let y0 = (cy - 0.5 * side + 0.5 * s) / f - 0.5;
+        let d = s / f;
+        let (pb, pr) = &self.chroma[k];
+        pb.sample_grid(x0, d, y0, d, out_side, out_side, cb);
+        pr.sample_grid(x0, d, y0, d, out_side, out_side, cr);
+    }
+
+    fn build_grey(&mut self, view: &LumaView<'_>, base_factor: usize) {
         let base = base_factor.clamp(1, 64).next_power_of_two();
         self.base_factor = base;
         self.frame_w = view.width();

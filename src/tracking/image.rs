@@ -14,13 +14,123 @@ pub enum LumaData<'a> {
     U16(&'a [u16]),
 }
 
-/// A borrowed grey plane: `height` rows of `width` samples, rows `stride` samples apart.
+/// A borrowed grey plane: `height` rows of `width` samples, rows `stride` samples apart;
+/// optionally with the frame's two 8-bit chroma planes ([`LumaView::with_chroma`]), which
+/// only the `colour` extension reads.
 #[derive(Debug, Clone, Copy)]
 pub struct LumaView<'a> {
     data: LumaData<'a>,
     width: usize,
     height: usize,
     stride: usize,
+    chroma: Option<ChromaView<'a>>,
+}
+
+/// The borrowed 8-bit Cb and Cr planes of a YUV frame (BT.601 offsets: 128 is grey). Chroma
+/// sample `(x, y)` covers luma pixels `x << sub_x .. (x + 1) << sub_x` (and the same for rows),
+/// and is `cb[y * stride + x * step]`: `step` 1 for planar formats, 2 for the interleaved
+/// ones (NV12's UV plane), whose `cr` slice then starts one byte after `cb`'s.
+#[derive(Debug, Clone, Copy)]
+pub struct ChromaView<'a> {
+    cb: &'a [u8],
+    cr: &'a [u8],
+    width: usize,
+    height: usize,
+    stride: usize,
+    step: usize,
+    sub_x: u32,
+    sub_y: u32,
+}
+
+impl<'a> ChromaView<'a> {
+    /// Checks that both slices hold `height` rows of `width` samples `step` apart, rows
+    /// `stride` bytes apart; `sub_x`, `sub_y` (0, 1 or 2) are the log2 subsampling.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        cb: &'a [u8],
+        cr: &'a [u8],
+        width: usize,
+        height: usize,
+        stride: usize,
+        step: usize,
+        sub_x: u32,
+        sub_y: u32,
+    ) -> Result<Self, TrackerError> {
+        let needed = match (width, height) {
+            (0, _) | (_, 0) => Some(0),
+            _ => (height - 1).checked_mul(stride).and_then(|v| {
+                (width - 1)
+                    .checked_mul(step)
+                    .and_then(|r| v.checked_add(r + 1))
+            }),
+        };
+        let bad = || TrackerError::InvalidView {
+            width,
+            height,
+            stride,
+            len: cb.len().min(cr.len()),
+        };
+        match needed {
+            Some(n) if step >= 1 && sub_x <= 2 && sub_y <= 2 && n <= cb.len().min(cr.len()) => {
+                Ok(ChromaView {
+                    cb,
+                    cr,
+                    width,
+                    height,
+                    stride,
+                    step,
+                    sub_x,
+                    sub_y,
+                })
+            }
+            _ => Err(bad()),
+        }
+    }
+
+    /// Chroma samples per row.
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Chroma rows.
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// Log2 of the horizontal subsampling (1 for 4:2:0 and 4:2:2).
+    pub fn sub_x(&self) -> u32 {
+        self.sub_x
+    }
+
+    /// Log2 of the vertical subsampling (1 for 4:2:0).
+    pub fn sub_y(&self) -> u32 {
+        self.sub_y
+    }
+
+    /// The mean Cb and Cr, in [-0.5, 0.5] (0 is grey), of the luma block `x0..x1 x y0..y1`
+    /// (luma pixels, `x0 < x1`, `y0 < y1`): the chroma samples that block covers, at least one,
+    /// clamped to the plane.
+    pub(crate) fn block_mean(&self, x0: usize, x1: usize, y0: usize, y1: usize) -> (f32, f32) {
+        if self.width == 0 || self.height == 0 {
+            return (0.0, 0.0);
+        }
+        let cx0 = (x0 >> self.sub_x).min(self.width - 1);
+        let cx1 = ((x1.saturating_sub(1)) >> self.sub_x).clamp(cx0, self.width - 1);
+        let cy0 = (y0 >> self.sub_y).min(self.height - 1);
+        let cy1 = ((y1.saturating_sub(1)) >> self.sub_y).clamp(cy0, self.height - 1);
+        let (mut b, mut r) = (0u32, 0u32);
+        for y in cy0..=cy1 {
+            let row = y * self.stride;
+            for x in cx0..=cx1 {
+                let i = row + x * self.step;
+                // `new` checked the last sample of the last row
+                b += u32::from(self.cb.get(i).copied().unwrap_or(128));
+                r += u32::from(self.cr.get(i).copied().unwrap_or(128));
+            }
+        }
+        let n = ((cx1 - cx0 + 1) * (cy1 - cy0 + 1)) as f32 * 255.0;
+        (b as f32 / n - 128.0 / 255.0, r as f32 / n - 128.0 / 255.0)
+    }
 }
 
 impl<'a> LumaView<'a> {
@@ -37,6 +147,7 @@ impl<'a> LumaView<'a> {
             width,
             height,
             stride,
+            chroma: None,
         })
     }
 
@@ -53,6 +164,7 @@ impl<'a> LumaView<'a> {
             width,
             height,
             stride,
+            chroma: None,
         })
     }
 
@@ -73,6 +185,30 @@ impl<'a> LumaView<'a> {
                 len,
             }),
         }
+    }
+
+    /// The same view with the frame's chroma planes, which must cover the luma plane
+    /// (`chroma.width() << sub_x >= width`, likewise for rows); otherwise an error.
+    pub fn with_chroma(self, chroma: ChromaView<'a>) -> Result<Self, TrackerError> {
+        let covers = (chroma.width << chroma.sub_x) >= self.width
+            && (chroma.height << chroma.sub_y) >= self.height;
+        if !covers {
+            return Err(TrackerError::InvalidView {
+                width: chroma.width,
+                height: chroma.height,
+                stride: chroma.stride,
+                len: chroma.cb.len(),
+            });
+        }
+        Ok(LumaView {
+            chroma: Some(chroma),
+            ..self
+        })
+    }
+
+    /// The chroma planes, when the frame has them.
+    pub fn chroma(&self) -> Option<&ChromaView<'a>> {
+        self.chroma.as_ref()
     }
 
     /// Samples per row.
@@ -251,6 +387,37 @@ impl Plane {
         }
         out.sums = sums;
         out.means = means;
+    }
+
+    /// The chroma of a `width x height` luma frame averaged over `factor x factor` luma blocks
+    /// into `cb` and `cr` (values in [-0.5, 0.5], 0 = grey), each `width / factor` by
+    /// `height / factor` (rounded up): the colour levels beside [`Plane::decimate`]'s grey.
+    pub fn decimate_chroma(
+        chroma: &ChromaView<'_>,
+        width: usize,
+        height: usize,
+        factor: usize,
+        cb: &mut Plane,
+        cr: &mut Plane,
+    ) {
+        let factor = factor.clamp(1, 64);
+        let (w, h) = (width.div_ceil(factor), height.div_ceil(factor));
+        for p in [&mut *cb, &mut *cr] {
+            p.data.clear();
+            p.data.resize(w * h, 0.0);
+            p.width = w;
+            p.height = h;
+            p.factor = factor;
+        }
+        for by in 0..h {
+            let (y0, y1) = (by * factor, ((by + 1) * factor).min(height));
+            for bx in 0..w {
+                let (x0, x1) = (bx * factor, ((bx + 1) * factor).min(width));
+                let (b, r) = chroma.block_mean(x0, x1, y0, y1);
+                cb.data[by * w + bx] = b;
+                cr.data[by * w + bx] = r;
+            }
+        }
     }
 
     /// Bilinear sample at plane coordinates, replicating the border (no panic anywhere).
@@ -953,5 +1120,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn chroma_views_check_their_planes_and_average_blocks() {
+        // NV12-like: 4x2 chroma samples interleaved Cb, Cr in rows of 10 bytes
+        let (w, h, stride) = (4, 2, 10);
+        let mut uv = vec![0u8; stride * h];
+        for y in 0..h {
+            for x in 0..w {
+                uv[y * stride + 2 * x] = (100 + 10 * x + y) as u8;
+                uv[y * stride + 2 * x + 1] = (200 - 10 * x) as u8;
+            }
+        }
+        let c = ChromaView::new(&uv, &uv[1..], w, h, stride, 2, 1, 1).unwrap();
+        // luma block 2..4 x 0..2 is chroma sample (1, 0)
+        let (b, r) = c.block_mean(2, 4, 0, 2);
+        assert!((b - (110.0 - 128.0) / 255.0).abs() < 1e-6, "{b}");
+        assert!((r - (190.0 - 128.0) / 255.0).abs() < 1e-6, "{r}");
+        // the whole 8x4 luma frame: the mean of all eight samples
+        let (b, _) = c.block_mean(0, 8, 0, 4);
+        assert!((b - (115.5 - 128.0) / 255.0).abs() < 1e-6, "{b}");
+        // a block past the plane reads its last samples, never out of bounds
+        let far = c.block_mean(100, 200, 100, 200);
+        assert!(far.0.is_finite() && far.1.is_finite());
+        // short planes and a luma frame larger than the chroma covers are refused
+        assert!(ChromaView::new(&uv[..stride + 6], &uv[1..], w, h, stride, 2, 1, 1).is_err());
+        assert!(ChromaView::new(&uv, &uv[1..], w, h, stride, 0, 1, 1).is_err());
+        let y = vec![0u8; 10 * 4];
+        let luma = LumaView::from_u8(&y, 10, 4, 10).unwrap();
+        assert!(luma.with_chroma(c).is_err());
+        let luma = LumaView::from_u8(&y, 8, 4, 10).unwrap();
+        assert!(luma.with_chroma(c).unwrap().chroma().is_some());
+        // the decimated colour planes: one block of 2x2 luma pixels per chroma sample
+        let (mut pb, mut pr) = (Plane::default(), Plane::default());
+        Plane::decimate_chroma(&c, 8, 4, 2, &mut pb, &mut pr);
+        assert_eq!((pb.width, pb.height), (4, 2));
+        assert!((pb.data[5] - (111.0 - 128.0) / 255.0).abs() < 1e-6);
+        assert!((pr.data[3] - (170.0 - 128.0) / 255.0).abs() < 1e-6);
     }
 }

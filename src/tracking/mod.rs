@@ -44,6 +44,6 @@ mod update;
 
 pub use error::TrackerError;
 pub use geometry::{BBox, Pose};
-pub use image::{LumaData, LumaView};
+pub use image::{ChromaView, LumaData, LumaView};
 pub use params::{Extensions, Model, MotionParams, PerFrame, Preset, TrackerParams};
 pub use tracker::{build_pool, StepProfile, TrackOutput, TrackState, Tracker, MIN_FRAME_SIDE};

@@ -343,6 +343,9 @@ pub struct Extensions {
     pub cf_padding: f32,
     /// Feature cells per window side (the target covers `cf_cells / cf_padding` cells).
     pub cf_cells: usize,
+    /// The correlation filter also sees colour: each cell's mean Cb and Cr beside fHOG and
+    /// grey, on frames that carry chroma (grey and infrared frames keep the grey features).
+    pub colour: bool,
     /// Peak-to-sidelobe ratio below which the filter's peak is not trusted (no proposal, no
     /// filter update).
     pub cf_min_psr: f32,
@@ -421,6 +424,7 @@ impl Extensions {
         cf_learning_rate: 0.02,
         cf_padding: 4.0,
         cf_cells: 48,
+        colour: false,
         cf_min_psr: 6.0,
         cf_relative_psr: 0.0,
         scale_filter: false,
@@ -936,6 +940,7 @@ declare_params! {
     "cf-position" => extensions.cf_position: f32 [0, 1], "Where the correlation filter is sure and no pixel of the result is occluded, move the reported centre this far from the candidates' best towards the filter's peak; 0 = the candidates' best, 1 = the peak", "";
     "cf-learning-rate" => extensions.cf_learning_rate: f32 [0, 1], "How fast the correlation filter follows appearance changes", "";
     "cf-padding" => extensions.cf_padding: f32 [1.5, 10], "Correlation filter search window side over the target size", "";
+    "colour" => extensions.colour: bool, "The correlation filter also sees colour (each cell's mean Cb and Cr) on frames with chroma; grey and infrared frames keep the grey features", "";
     "cf-cells" => extensions.cf_cells: usize [8, 128], "Feature cells per side of the correlation filter's window (finer is slower)", "";
     "cf-min-psr" => extensions.cf_min_psr: f32 [0, 1000], "Peak-to-sidelobe ratio below which the correlation filter is never trusted", "";
     "cf-relative-psr" => extensions.cf_relative_psr: f32 [0, 1], "The correlation filter is trusted above this fraction of its typical peak-to-sidelobe ratio; 0 = the floor only", "";

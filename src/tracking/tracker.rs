@@ -1653,6 +1653,7 @@ impl Filters {
             let mut cf = CorrelationFilter::new(FilterConfig {
                 cells: ext.cf_cells,
                 padding: ext.cf_padding,
+                colour: ext.colour,
                 ..FilterConfig::default()
             });
             let (cx, cy) = init.centre();
@@ -1800,7 +1801,7 @@ fn build_pyramid(pyr: &mut Pyramid, frame: &LumaView<'_>, cf: &CorrelationFilter
     while ((base * 2) as f32) <= step && base < 64 {
         base *= 2;
     }
-    pyr.build(frame, base);
+    pyr.build_with_colour(frame, base, c.colour);
 }
 
 /// Per-frame constants of the extension priors, see [`Tracker::log_prior`].
