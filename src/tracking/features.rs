@@ -265,8 +265,10 @@ pub struct Pyramid {
     frame_w: usize,
     frame_h: usize,
     /// With colour: the (Cb, Cr) levels, `chroma[k]` at `chroma_factor << k` frame pixels per
-    /// sample (never finer than the chroma planes); empty without.
+    /// sample (never finer than the chroma planes), the first `chroma_levels` of them this
+    /// frame's (0: no colour this frame).
     chroma: Vec<(Plane, Plane)>,
+    chroma_levels: usize,
     chroma_factor: usize,
 }
 
@@ -281,7 +283,7 @@ impl Pyramid {
     /// too, which [`Pyramid::sample_chroma`] reads.
     pub fn build_with_colour(&mut self, view: &LumaView<'_>, base_factor: usize, colour: bool) {
         self.build_grey(view, base_factor);
-        self.chroma.clear();
+        self.chroma_levels = 0;
         let Some(chroma) = view.chroma().filter(|_| colour) else {
             return;
         };
@@ -289,22 +291,28 @@ impl Pyramid {
         let f = self.base_factor.max(sub);
         self.chroma_factor = f;
         let (w, h) = (view.width(), view.height());
-        let (mut cb, mut cr) = (Plane::default(), Plane::default());
-        Plane::decimate_chroma(chroma, w, h, f, &mut cb, &mut cr);
-        self.chroma.push((cb, cr));
+        // the levels' planes are kept between frames, as the grey ones are: no frame allocates
+        if self.chroma.is_empty() {
+            self.chroma.push(Default::default());
+        }
+        let (cb, cr) = &mut self.chroma[0];
+        Plane::decimate_chroma(chroma, w, h, f, cb, cr);
         let mut k = 0;
         while self.chroma[k].0.width.max(self.chroma[k].0.height) > 32 && k < 12 {
-            let (mut b, mut r) = (Plane::default(), Plane::default());
-            halve(&self.chroma[k].0, &mut b);
-            halve(&self.chroma[k].1, &mut r);
-            self.chroma.push((b, r));
+            if self.chroma.len() <= k + 1 {
+                self.chroma.push(Default::default());
+            }
+            let (lo, hi) = self.chroma.split_at_mut(k + 1);
+            halve(&lo[k].0, &mut hi[0].0);
+            halve(&lo[k].1, &mut hi[0].1);
             k += 1;
         }
+        self.chroma_levels = k + 1;
     }
 
     /// Whether the pyramid has colour levels.
     pub fn has_colour(&self) -> bool {
-        !self.chroma.is_empty()
+        self.chroma_levels > 0
     }
 
     /// Samples Cb and Cr over the square window of `side` frame pixels centred on `(cx, cy)`
@@ -325,12 +333,12 @@ impl Pyramid {
             o.clear();
             o.resize(n, 0.0);
         }
-        if self.chroma.is_empty() || out_side == 0 || side.is_nan() || side <= 0.0 {
+        if self.chroma_levels == 0 || out_side == 0 || side.is_nan() || side <= 0.0 {
             return;
         }
         let s = side / out_side as f32;
         let mut k = 0;
-        while k + 1 < self.chroma.len() && ((self.chroma_factor << (k + 1)) as f32) <= s {
+        while k + 1 < self.chroma_levels && ((self.chroma_factor << (k + 1)) as f32) <= s {
             k += 1;
         }
         let f = (self.chroma_factor << k) as f32;
