@@ -135,36 +135,18 @@ pub fn jpeg_source(fps: i32) -> gst_app::AppSrc {
         .build()
 }
 
-/// The chroma of a planar 8-bit YUV frame (what jpegdec gives: I420, Y42B, Y444), as the
-/// element reads it; `None` for grey or other layouts.
-fn planar_chroma(frame: &gst_video::VideoFrameRef<&gst::BufferRef>) -> Option<FrameChroma> {
-    let fi = frame.format_info();
-    if !fi.is_yuv() || fi.n_planes() != 3 || fi.depth()[0] != 8 {
-        return None;
-    }
-    let (sub_x, sub_y) = (fi.w_sub()[1], fi.h_sub()[1]);
-    let (w, h) = (frame.comp_width(1) as usize, frame.comp_height(1) as usize);
-    let strides = frame.plane_stride();
-    let (ub, vb) = (fi.plane()[1] as usize, fi.plane()[2] as usize);
-    let cb = packed(
-        frame.plane_data(ub as u32).ok()?,
-        strides[ub] as usize,
-        w,
-        h,
-    )?;
-    let cr = packed(
-        frame.plane_data(vb as u32).ok()?,
-        strides[vb] as usize,
-        w,
-        h,
-    )?;
+/// The chroma of the decoder's frame as the element reads it (`frame::frame_chroma`: 8-bit
+/// planar and semi-planar YUV), copied; `None` for grey or other layouts.
+fn frame_chroma(frame: &gst_video::VideoFrameRef<&gst::BufferRef>) -> Option<FrameChroma> {
+    let c = crate::sparsetracker::frame::frame_chroma(frame)?;
+    let (cb, cr) = c.packed();
     Some(FrameChroma {
         cb,
         cr,
-        width: w,
-        height: h,
-        sub_x,
-        sub_y,
+        width: c.width(),
+        height: c.height(),
+        sub_x: c.sub_x(),
+        sub_y: c.sub_y(),
     })
 }
 
@@ -237,7 +219,7 @@ pub fn try_load_grey(paths: &[PathBuf]) -> Result<Vec<GreyFrame>, String> {
                 data,
                 width: w,
                 height: h,
-                chroma: planar_chroma(&frame),
+                chroma: frame_chroma(&frame),
             });
         }
         Ok(())

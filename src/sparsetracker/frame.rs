@@ -525,8 +525,9 @@ pub fn luma_view<'a>(
 /// The chroma planes of an 8-bit YUV frame whose chroma has planes of its own (I420, YV12,
 /// Y42B, Y444, Y41B, A420: planar; NV12, NV21, NV16, NV61, NV24: interleaved Cb/Cr), borrowed;
 /// `None` for the other formats (grey, RGB, packed YUV, high bit depths), which the tracker
-/// sees in grey. Only the `colour` extension reads them.
-fn frame_chroma<'a>(
+/// sees in grey. Only the `colour` extension reads them. The evaluation's frame reader takes
+/// its chroma from here too, so the core sees the element's pixels.
+pub(crate) fn frame_chroma<'a>(
     frame: &'a gst_video::VideoFrameRef<&gst::BufferRef>,
 ) -> Option<ChromaView<'a>> {
     let fi = frame.format_info();

@@ -126,7 +126,7 @@ use crate::tracking::{BBox, Model, Preset};
 
 pub mod analytics;
 pub(crate) mod engine;
-mod frame;
+pub(crate) mod frame;
 pub use frame::{is_direct, LastPicture, FORMATS};
 mod imp;
 mod input;

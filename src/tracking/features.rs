@@ -264,12 +264,12 @@ pub struct Pyramid {
     base_factor: usize,
     frame_w: usize,
     frame_h: usize,
-    /// With colour: the (Cb, Cr) levels, `chroma[k]` at `chroma_factor << k` frame pixels per
-    /// sample (never finer than the chroma planes), the first `chroma_levels` of them this
-    /// frame's (0: no colour this frame).
-    chroma: Vec<(Plane, Plane)>,
-    chroma_levels: usize,
+    /// With colour: the Cb and Cr levels, `cb[k]` at `chroma_factor << k` frame pixels per
+    /// sample (never finer than the chroma planes); this frame's only when `colour` is set.
+    cb: Vec<Plane>,
+    cr: Vec<Plane>,
     chroma_factor: usize,
+    colour: bool,
 }
 
 impl Pyramid {
@@ -283,42 +283,33 @@ impl Pyramid {
     /// too, which [`Pyramid::sample_chroma`] reads.
     pub fn build_with_colour(&mut self, view: &LumaView<'_>, base_factor: usize, colour: bool) {
         self.build_grey(view, base_factor);
-        self.chroma_levels = 0;
+        self.colour = false;
         let Some(chroma) = view.chroma().filter(|_| colour) else {
             return;
         };
         let sub = 1usize << chroma.sub_x().max(chroma.sub_y());
         let f = self.base_factor.max(sub);
         self.chroma_factor = f;
-        let (w, h) = (view.width(), view.height());
-        // the levels' planes are kept between frames, as the grey ones are: no frame allocates
-        if self.chroma.is_empty() {
-            self.chroma.push(Default::default());
-        }
-        let (cb, cr) = &mut self.chroma[0];
-        Plane::decimate_chroma(chroma, w, h, f, cb, cr);
-        let mut k = 0;
-        while self.chroma[k].0.width.max(self.chroma[k].0.height) > 32 && k < 12 {
-            if self.chroma.len() <= k + 1 {
-                self.chroma.push(Default::default());
+        for levels in [&mut self.cb, &mut self.cr] {
+            if levels.is_empty() {
+                levels.push(Plane::default());
             }
-            let (lo, hi) = self.chroma.split_at_mut(k + 1);
-            halve(&lo[k].0, &mut hi[0].0);
-            halve(&lo[k].1, &mut hi[0].1);
-            k += 1;
         }
-        self.chroma_levels = k + 1;
+        let (w, h) = (view.width(), view.height());
+        Plane::decimate_chroma(chroma, w, h, f, &mut self.cb[0], &mut self.cr[0]);
+        halve_levels(&mut self.cb);
+        halve_levels(&mut self.cr);
+        self.colour = true;
     }
 
     /// Whether the pyramid has colour levels.
     pub fn has_colour(&self) -> bool {
-        self.chroma_levels > 0
+        self.colour
     }
 
     /// Samples Cb and Cr over the square window of `side` frame pixels centred on `(cx, cy)`
     /// onto `out_side x out_side` grids, like [`Pyramid::sample_square`] does the grey; without
     /// colour levels both are 0 (grey).
-    #[allow(clippy::too_many_arguments)]
     pub fn sample_chroma(
         &self,
         cx: f32,
@@ -328,26 +319,23 @@ impl Pyramid {
         cb: &mut Vec<f32>,
         cr: &mut Vec<f32>,
     ) {
-        let n = out_side * out_side;
-        for o in [&mut *cb, &mut *cr] {
-            o.clear();
-            o.resize(n, 0.0);
-        }
-        if self.chroma_levels == 0 || out_side == 0 || side.is_nan() || side <= 0.0 {
-            return;
-        }
-        let s = side / out_side as f32;
-        let mut k = 0;
-        while k + 1 < self.chroma_levels && ((self.chroma_factor << (k + 1)) as f32) <= s {
-            k += 1;
-        }
-        let f = (self.chroma_factor << k) as f32;
-        let x0 = (cx - 0.5 * side + 0.5 * s) / f - 0.5;
-        let y0 = (cy - 0.5 * side + 0.5 * s) / f - 0.5;
-        let d = s / f;
-        let (pb, pr) = &self.chroma[k];
-        pb.sample_grid(x0, d, y0, d, out_side, out_side, cb);
-        pr.sample_grid(x0, d, y0, d, out_side, out_side, cr);
+        let (lb, lr): (&[Plane], &[Plane]) = if self.colour {
+            (&self.cb, &self.cr)
+        } else {
+            (&[], &[])
+        };
+        let step = side / out_side.max(1) as f32;
+        let window = Window {
+            cx,
+            cy,
+            w: side,
+            h: side,
+            out_w: out_side,
+            out_h: out_side,
+            level_step: step,
+        };
+        window.sample(lb, self.chroma_factor, cb);
+        window.sample(lr, self.chroma_factor, cr);
     }
 
     fn build_grey(&mut self, view: &LumaView<'_>, base_factor: usize) {
@@ -359,16 +347,7 @@ impl Pyramid {
             self.levels.push(Plane::default());
         }
         Plane::decimate(view, base, &mut self.levels[0]);
-        let mut k = 0;
-        while self.levels[k].width.max(self.levels[k].height) > 32 && k < 12 {
-            if self.levels.len() <= k + 1 {
-                self.levels.push(Plane::default());
-            }
-            let (lo, hi) = self.levels.split_at_mut(k + 1);
-            halve(&lo[k], &mut hi[0]);
-            k += 1;
-        }
-        self.levels.truncate(k + 1);
+        halve_levels(&mut self.levels);
     }
 
     /// Width and height of the frame the pyramid was built from.
@@ -421,23 +400,16 @@ impl Pyramid {
         level_step: f32,
         out: &mut Vec<f32>,
     ) {
-        out.clear();
-        out.resize(out_w * out_h, 0.0);
-        if self.levels.is_empty() || out_w == 0 || out_h == 0 || !(w > 0.0 && h > 0.0) {
-            return;
-        }
-        let (sx, sy) = (w / out_w as f32, h / out_h as f32);
-        let step = level_step;
-        let mut k = 0;
-        while k + 1 < self.levels.len() && ((self.base_factor << (k + 1)) as f32) <= step {
-            k += 1;
-        }
-        let plane = &self.levels[k];
-        let f = (self.base_factor << k) as f32;
-        let x0 = (cx - 0.5 * w + 0.5 * sx) / f - 0.5;
-        let y0 = (cy - 0.5 * h + 0.5 * sy) / f - 0.5;
-        let (dx, dy) = (sx / f, sy / f);
-        plane.sample_grid(x0, dx, y0, dy, out_w, out_h, out);
+        let window = Window {
+            cx,
+            cy,
+            w,
+            h,
+            out_w,
+            out_h,
+            level_step,
+        };
+        window.sample(&self.levels, self.base_factor, out);
     }
 
     /// The finest level with at most `max_side` samples on the longer side.
@@ -448,6 +420,65 @@ impl Pyramid {
             .find(|(_, p)| p.width.max(p.height) <= max_side)
             .map(|(k, p)| (p, self.base_factor << k))
     }
+}
+
+/// A `w x h` frame-pixel rectangle centred on `(cx, cy)`, sampled onto `out_w x out_h` from
+/// the level of a stack with `level_step` frame pixels per sample or the coarsest finer one.
+struct Window {
+    cx: f32,
+    cy: f32,
+    w: f32,
+    h: f32,
+    out_w: usize,
+    out_h: usize,
+    level_step: f32,
+}
+
+impl Window {
+    /// Samples `levels` (`levels[k]` at `base << k` frame pixels per sample) by bilinear
+    /// interpolation into `out`; zeros when there is nothing to sample.
+    fn sample(&self, levels: &[Plane], base: usize, out: &mut Vec<f32>) {
+        let Window {
+            cx,
+            cy,
+            w,
+            h,
+            out_w,
+            out_h,
+            level_step,
+        } = *self;
+        out.clear();
+        out.resize(out_w * out_h, 0.0);
+        if levels.is_empty() || out_w == 0 || out_h == 0 || !(w > 0.0 && h > 0.0) {
+            return;
+        }
+        let (sx, sy) = (w / out_w as f32, h / out_h as f32);
+        let mut k = 0;
+        while k + 1 < levels.len() && ((base << (k + 1)) as f32) <= level_step {
+            k += 1;
+        }
+        let f = (base << k) as f32;
+        let x0 = (cx - 0.5 * w + 0.5 * sx) / f - 0.5;
+        let y0 = (cy - 0.5 * h + 0.5 * sy) / f - 0.5;
+        let (dx, dy) = (sx / f, sy / f);
+        levels[k].sample_grid(x0, dx, y0, dy, out_w, out_h, out);
+    }
+}
+
+/// Halves `levels[0]` into `levels[1]`, and so on until a level is at most 32 samples on its
+/// longer side (at most 12 halvings); the planes are kept between frames, so no frame
+/// allocates, and the stack is cut to the levels this frame has.
+fn halve_levels(levels: &mut Vec<Plane>) {
+    let mut k = 0;
+    while levels[k].width.max(levels[k].height) > 32 && k < 12 {
+        if levels.len() <= k + 1 {
+            levels.push(Plane::default());
+        }
+        let (lo, hi) = levels.split_at_mut(k + 1);
+        halve(&lo[k], &mut hi[0]);
+        k += 1;
+    }
+    levels.truncate(k + 1);
 }
 
 /// `out` = `p` averaged over 2x2 blocks (a last odd row or column averaged over what exists).

@@ -26,6 +26,21 @@ pub struct LumaView<'a> {
     chroma: Option<ChromaView<'a>>,
 }
 
+/// How many samples a plane of `height` rows `stride` apart, each of `width` samples `step`
+/// apart, spans from its first sample to one past its last row's last (the rows' span alone
+/// when `width` is 0; 0 without rows); `None` on overflow. A view is valid when its data holds
+/// at least that many.
+fn extent(width: usize, height: usize, stride: usize, step: usize) -> Option<usize> {
+    if height == 0 {
+        return Some(0);
+    }
+    let row = match width {
+        0 => 0,
+        w => (w - 1).checked_mul(step)?.checked_add(1)?,
+    };
+    (height - 1).checked_mul(stride)?.checked_add(row)
+}
+
 /// The borrowed 8-bit Cb and Cr planes of a YUV frame (BT.601 offsets: 128 is grey). Chroma
 /// sample `(x, y)` covers luma pixels `x << sub_x .. (x + 1) << sub_x` (and the same for rows),
 /// and is `cb[y * stride + x * step]`: `step` 1 for planar formats, 2 for the interleaved
@@ -56,34 +71,24 @@ impl<'a> ChromaView<'a> {
         sub_x: u32,
         sub_y: u32,
     ) -> Result<Self, TrackerError> {
-        let needed = match (width, height) {
-            (0, _) | (_, 0) => Some(0),
-            _ => (height - 1).checked_mul(stride).and_then(|v| {
-                (width - 1)
-                    .checked_mul(step)
-                    .and_then(|r| v.checked_add(r + 1))
+        let len = cb.len().min(cr.len());
+        match extent(width, height, stride, step) {
+            Some(n) if step >= 1 && sub_x <= 2 && sub_y <= 2 && n <= len => Ok(ChromaView {
+                cb,
+                cr,
+                width,
+                height,
+                stride,
+                step,
+                sub_x,
+                sub_y,
             }),
-        };
-        let bad = || TrackerError::InvalidView {
-            width,
-            height,
-            stride,
-            len: cb.len().min(cr.len()),
-        };
-        match needed {
-            Some(n) if step >= 1 && sub_x <= 2 && sub_y <= 2 && n <= cb.len().min(cr.len()) => {
-                Ok(ChromaView {
-                    cb,
-                    cr,
-                    width,
-                    height,
-                    stride,
-                    step,
-                    sub_x,
-                    sub_y,
-                })
-            }
-            _ => Err(bad()),
+            _ => Err(TrackerError::InvalidView {
+                width,
+                height,
+                stride,
+                len,
+            }),
         }
     }
 
@@ -105,6 +110,21 @@ impl<'a> ChromaView<'a> {
     /// Log2 of the vertical subsampling (1 for 4:2:0).
     pub fn sub_y(&self) -> u32 {
         self.sub_y
+    }
+
+    /// Both planes copied with their samples packed (`width * height` each, row after row).
+    pub(crate) fn packed(&self) -> (Vec<u8>, Vec<u8>) {
+        let n = self.width * self.height;
+        let (mut cb, mut cr) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for y in 0..self.height {
+            for x in 0..self.width {
+                let i = y * self.stride + x * self.step;
+                // `new` checked the last sample of the last row
+                cb.push(self.cb.get(i).copied().unwrap_or(128));
+                cr.push(self.cr.get(i).copied().unwrap_or(128));
+            }
+        }
+        (cb, cr)
     }
 
     /// The mean Cb and Cr, in [-0.5, 0.5] (0 is grey), of the luma block `x0..x1 x y0..y1`
@@ -169,14 +189,7 @@ impl<'a> LumaView<'a> {
     }
 
     fn check(len: usize, width: usize, height: usize, stride: usize) -> Result<(), TrackerError> {
-        let needed = if height == 0 {
-            Some(0)
-        } else {
-            (height - 1)
-                .checked_mul(stride)
-                .and_then(|v| v.checked_add(width))
-        };
-        match needed {
+        match extent(width, height, stride, 1) {
             Some(n) if stride >= width && n <= len => Ok(()),
             _ => Err(TrackerError::InvalidView {
                 width,
