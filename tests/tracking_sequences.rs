@@ -25,9 +25,9 @@ use common::frames::{self, Pacing};
 const SEEDS: [u64; 3] = [1, 2, 3];
 
 /// Every shared sequence with the default preset's floor on its 3-seed mean AUC: a margin below
-/// what it reaches (Car4 0.856, jogging 0.746, CarChase2 0.907, person11 0.410, truck2 0.697,
-/// S0601 0.682, horse 0.710, Gull1 0.371, boat1 0.798, truck4_2 0.695, wakeboard4 0.399), wider
-/// where the seeds disagree (Gull1: 0.30, 0.35, 0.46). The floors
+/// what it reaches (Car4 0.856, jogging 0.746, CarChase2 0.907, person11 0.418, truck2 0.697,
+/// S0601 0.682, horse 0.710, Gull1 0.378, boat1 0.798, truck4_2 0.695, wakeboard4 0.399), wider
+/// where the seeds disagree (Gull1: 0.32, 0.35, 0.46). The floors
 /// guard what each part earns: the filter's weight of 8 raised truck4_2 (0.254 at weight 5);
 /// the scale filter's size
 /// gate keeps truck4_2 (0.28 without it), its verification boat1 (0.60 without it);
@@ -167,10 +167,11 @@ fn accuracy_on_shared_sequences() {
 
 /// The validation set (`../shared/data/validation/README.md`): nine UAV sequences the default
 /// was not tuned on, with the default preset's floor on each 3-seed mean AUC, a margin below
-/// what it reaches through the pipeline (docs/RESULTS.md, update 24: wakeboard7 0.508,
-/// wakeboard10 0.265, group1_4 0.595, group3_2 0.144, wakeboard3 0.403, Surfing06 0.636,
+/// what it reaches through the pipeline (docs/RESULTS.md, update 25: wakeboard7 0.508,
+/// wakeboard10 0.265, group1_4 0.595, group3_2 0.313, wakeboard3 0.403, Surfing06 0.636,
 /// air_conditioning_box1 0.741, Yacht2 0.775, Animal1 0.462), wider where the seeds disagree
-/// (group1_4 0.61, 0.64, 0.54). group1_4's and wakeboard3's floors guard coasting only on
+/// (group1_4 0.61, 0.64, 0.54; group3_2 0.14, 0.38, 0.41: group3_2's floor guards
+/// `redetect-reconstruct`, 0.144 without it). group1_4's and wakeboard3's floors guard coasting only on
 /// frames that count towards loss (0.409 and 0.297 when a dip above the loss threshold also
 /// coasts), group1_4's also the templates learnt while the confidence is low
 /// (`freeze-when-lost` off). These record
@@ -183,7 +184,7 @@ const VALIDATION: [(&str, f64); 9] = [
     ("wakeboard7", 0.45),
     ("wakeboard10", 0.24),
     ("group1_4", 0.50),
-    ("group3_2", 0.12),
+    ("group3_2", 0.22),
     ("wakeboard3", 0.36),
     ("Surfing06", 0.60),
     ("air_conditioning_box1", 0.70),
@@ -275,4 +276,58 @@ fn raw_sixteen_bit_counts_are_tracked_without_a_stretch() {
     let mean = auc.iter().sum::<f64>() / auc.len() as f64;
     // the floor of the 8-bit frames (SEQUENCES)
     assert!(mean >= 0.65, "{auc:?}");
+}
+
+/// Extension `redetect-reconstruct` on real frames: on Gull1, seed 1, the gull changes shape
+/// as it turns and the track counts towards loss from frame 63 while still on it. A second
+/// gull 250 px away then scores a higher sparse confidence (0.58 against 0.3-0.5), and without
+/// the extension the search moves there at frame 70 (docs/RESULTS.md, update 25). Its patch
+/// is reconstructed worse by the target's templates than where the track is, so with the
+/// extension the track stays on the gull through frame 84.
+#[test]
+fn on_gull1_a_second_gull_is_not_taken_for_the_target_while_it_is_doubted() {
+    let Some(dir) = frames::sequences_dir() else {
+        println!("SKIPPED on_gull1_a_second_gull_is_not_taken_for_the_target_while_it_is_doubted: no shared sequences");
+        return;
+    };
+    let seq = Sequence::open(&dir.join("Gull1")).unwrap_or_else(|e| panic!("{e}"));
+    // frames 1-85 (index 84 is frame 85)
+    let frames = frames::load_grey(&seq.frames[..85]);
+    let init = seq.init_box().expect("first box");
+    let on = TrackerParams {
+        seed: 1,
+        threads: 1,
+        ..TrackerParams::default()
+    };
+    assert!(
+        on.extensions.redetect_reconstruct,
+        "off in the default preset"
+    );
+    let mut off = on.clone();
+    off.extensions.redetect_reconstruct = false;
+    // the centre error of the core's estimate on each frame (reported or not: the state is
+    // lost for much of the stretch), indexed by frame number - 1
+    let error = |params: &TrackerParams| -> Vec<f32> {
+        let run = frames::track_like_element(params, &frames, &init, Pacing::Rate);
+        let mut e = vec![f32::INFINITY; frames.len()];
+        for o in &run.outputs {
+            let i = o.frame as usize - 1;
+            if let (Some(slot), Some(Some(t))) = (e.get_mut(i), seq.groundtruth.get(i)) {
+                *slot = o.bbox.centre_distance(t);
+            }
+        }
+        e
+    };
+    let (with, without) = (error(&on), error(&off));
+    // the case: without the check the track is on the other gull from frame 71 on
+    assert!(
+        without[70..].iter().all(|&e| e > 150.0),
+        "without redetect-reconstruct the track did not move to the second gull: {:?}",
+        &without[60..]
+    );
+    // with it, the track is on the gull (about 70 x 50 px) to frame 85
+    assert!(
+        with[1..].iter().all(|&e| e < 40.0),
+        "with redetect-reconstruct the track left the gull: {with:?}"
+    );
 }

@@ -380,6 +380,12 @@ pub struct Extensions {
     /// no better one elsewhere, which would wait in its turn (see
     /// [`Redetector::confirm`](super::redetect::Redetector::confirm)).
     pub redetect_confirm: bool,
+    /// With `redetect`: a candidate is taken only if the positive templates reconstruct it
+    /// with no more error (ε_p of eq. 26) than the track's current position. The sparse
+    /// confidence correlates after removing mean and contrast, so a look-alike of another
+    /// contrast (a second gull, another pedestrian) can score as well as the target; its
+    /// unit-norm patch is still reconstructed worse (see `Tracker::reconstructs_better`).
+    pub redetect_reconstruct: bool,
     /// While tracking on a peak weaker than the typical one, a second peak of the filter's
     /// window (at least half the main peak) that the sparse model scores this much above the
     /// result takes the track (see `Tracker::rival`): the filter has learnt an occluder
@@ -434,6 +440,7 @@ impl Extensions {
         redetect: false,
         redetect_unsure: 0,
         redetect_confirm: false,
+        redetect_reconstruct: false,
         rival_margin: 0.0,
         coast_below: 0.0,
         coast_frames: 10,
@@ -545,6 +552,9 @@ impl TrackerParams {
                     // occluder among look-alikes may be found a frame after one of them
                     // (docs/RESULTS.md, "Notes moved from the code")
                     redetect_confirm: true,
+                    // a far look-alike the sparse confidence takes for the target is refused:
+                    // group3_2 and Gull1 (docs/RESULTS.md, update 25)
+                    redetect_reconstruct: true,
                     rival_margin: 0.05,
                     coast_below: 0.9,
                     coast_frames: 10,
@@ -951,6 +961,7 @@ declare_params! {
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
     "redetect-confirm" => extensions.redetect_confirm: bool, "With redetect-unsure: move only to a candidate that holds on the next frame, where no better one was found elsewhere", "";
+    "redetect-reconstruct" => extensions.redetect_reconstruct: bool, "With redetect: move only to a candidate that the target's templates reconstruct at least as well as the current position", "";
     "rival-margin" => extensions.rival_margin: f32 [0, 1], "While tracking on a weaker peak than usual, move to a second peak of the correlation filter that the sparse model scores this much higher (the filter learnt an occluder); 0 = off", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion and exit: on a frame that counts towards loss, below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";
     "coast-frames" => extensions.coast_frames: u32 [0, 100_000], "At most this many coasted frames in a row", "";

@@ -1142,8 +1142,9 @@ impl Tracker {
     /// particles move to the most confident one, and the velocity is forgotten. While still
     /// tracking (`beat` = the confidence at the current position, extension
     /// `redetect_unsure`), a candidate must also score above `beat`, and with
-    /// `redetect_confirm` it must hold over two frames ([`Redetector::confirm`]). True when the
-    /// state moved.
+    /// `redetect_confirm` it must hold over two frames ([`Redetector::confirm`]). With
+    /// `redetect_reconstruct`, a candidate must also pass [`Tracker::reconstructs_better`]
+    /// (the one that waited passed it on its own frame). True when the state moved.
     fn redetect(&mut self, size: f32, beat: Option<f32>) -> bool {
         let Some(mut cf) = self.cf.take() else {
             return false;
@@ -1164,12 +1165,19 @@ impl Tracker {
         });
         let shape = self.pose;
         let accepted = |conf: f32| conf >= threshold && beat.is_none_or(|b| conf > b);
+        // the current position's error is computed once, and only if a candidate needs it
+        let mut here_error = None;
         if let Some(wide) = wide {
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
                 let Some((conf, cand)) = self.verify_peak(&mut cf, (x, yy), side, &shape, min_psr)
                 else {
                     continue;
                 };
+                if self.params.extensions.redetect_reconstruct
+                    && !self.reconstructs_better(&cand, &shape, &mut here_error)
+                {
+                    continue;
+                }
                 if accepted(conf) && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
                 }
@@ -1198,6 +1206,22 @@ impl Tracker {
             return true;
         }
         false
+    }
+
+    /// Extension `redetect_reconstruct`: whether the positive templates reconstruct `cand`
+    /// with no more error ε_p (eq. 26, coded over the whole dictionary without the occlusion
+    /// mask) than `here`, the track's current position. `here_error` caches `here`'s error
+    /// within one search. A candidate whose error is not a number is refused.
+    fn reconstructs_better(&self, cand: &Pose, here: &Pose, here_error: &mut Option<f32>) -> bool {
+        let opts = self.coding_options(false);
+        let error = |pose: &Pose| {
+            self.score(std::slice::from_ref(pose), opts)
+                .first()
+                .map_or(f32::NAN, |c| c.coding.eps_p)
+        };
+        let here = *here_error.get_or_insert_with(|| error(here));
+        // NaN on either side compares false: the track stays
+        error(cand) <= here
     }
 
     /// Extension `rival_margin`: while the filter's peak `r` is weaker than its typical PSR, the
