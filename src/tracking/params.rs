@@ -384,7 +384,7 @@ pub struct Extensions {
     /// with no more error (ε_p of eq. 26) than the track's current position. The sparse
     /// confidence correlates after removing mean and contrast, so a look-alike of another
     /// contrast (a second gull, another pedestrian) can score as well as the target; its
-    /// unit-norm patch is still reconstructed worse (see `Tracker::reconstructs_better`).
+    /// unit-norm patch is still reconstructed worse (see `Tracker::reconstructs_as_well`).
     pub redetect_reconstruct: bool,
     /// While tracking on a peak weaker than the typical one, a second peak of the filter's
     /// window (at least half the main peak) that the sparse model scores this much above the

@@ -1143,7 +1143,7 @@ impl Tracker {
     /// tracking (`beat` = the confidence at the current position, extension
     /// `redetect_unsure`), a candidate must also score above `beat`, and with
     /// `redetect_confirm` it must hold over two frames ([`Redetector::confirm`]). With
-    /// `redetect_reconstruct`, a candidate must also pass [`Tracker::reconstructs_better`]
+    /// `redetect_reconstruct`, a candidate must also pass [`Tracker::reconstructs_as_well`]
     /// (the one that waited passed it on its own frame). True when the state moved.
     fn redetect(&mut self, size: f32, beat: Option<f32>) -> bool {
         let Some(mut cf) = self.cf.take() else {
@@ -1174,7 +1174,7 @@ impl Tracker {
                     continue;
                 };
                 if self.params.extensions.redetect_reconstruct
-                    && !self.reconstructs_better(&cand, &shape, &mut here_error)
+                    && !self.reconstructs_as_well(&cand, &shape, &mut here_error)
                 {
                     continue;
                 }
@@ -1212,7 +1212,7 @@ impl Tracker {
     /// with no more error ε_p (eq. 26, coded over the whole dictionary without the occlusion
     /// mask) than `here`, the track's current position. `here_error` caches `here`'s error
     /// within one search. A candidate whose error is not a number is refused.
-    fn reconstructs_better(&self, cand: &Pose, here: &Pose, here_error: &mut Option<f32>) -> bool {
+    fn reconstructs_as_well(&self, cand: &Pose, here: &Pose, here_error: &mut Option<f32>) -> bool {
         let opts = self.coding_options(false);
         let error = |pose: &Pose| {
             self.score(std::slice::from_ref(pose), opts)
