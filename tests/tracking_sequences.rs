@@ -169,7 +169,7 @@ fn accuracy_on_shared_sequences() {
 /// was not tuned on, with the default preset's floor on each 3-seed mean AUC, a margin below
 /// what it reaches through the pipeline (docs/RESULTS.md, update 25: wakeboard7 0.508,
 /// wakeboard10 0.265, group1_4 0.595, group3_2 0.313, wakeboard3 0.403, Surfing06 0.636,
-/// air_conditioning_box1 0.741, Yacht2 0.775, Animal1 0.463), wider where the seeds disagree
+/// air_conditioning_box1 0.741, Yacht2 0.775, Animal1 0.462), wider where the seeds disagree
 /// (group1_4 0.61, 0.64, 0.54; group3_2 0.14, 0.38, 0.41: group3_2's floor guards
 /// `redetect-reconstruct`, 0.144 without it). group1_4's and wakeboard3's floors guard coasting only on
 /// frames that count towards loss (0.409 and 0.297 when a dip above the loss threshold also
@@ -329,53 +329,5 @@ fn on_gull1_a_second_gull_is_not_taken_for_the_target_while_it_is_doubted() {
     assert!(
         with[1..].iter().all(|&e| e < 40.0),
         "with redetect-reconstruct the track left the gull: {with:?}"
-    );
-}
-
-/// Extension `redetect-hold` on real frames, where the validation sequence is present (it is
-/// built by `../shared/tools/extract-validation.sh`; skipped with a message otherwise): on
-/// Surfing06, seed 5, the surfer is lost from frame 31 while the filter still peaks on him
-/// (PSR 10-11), and without the extension the search moves the track to another surfer 240 px
-/// away at frame 34 and keeps it there (AUC 0.25; docs/RESULTS.md, update 25). With it the
-/// track stays on the surfer to the end.
-#[test]
-fn on_surfing06_a_lost_surfer_the_filter_still_holds_is_not_left_for_another() {
-    let Some(dir) = validation_dir("Surfing06") else {
-        println!("SKIPPED on_surfing06_a_lost_surfer_the_filter_still_holds_is_not_left_for_another: Surfing06 not found (set $SPARSETRACK_VALIDATION to the folder extract-validation.sh wrote)");
-        return;
-    };
-    let seq = Sequence::open(&dir).unwrap_or_else(|e| panic!("{e}"));
-    let frames = frames::load_grey(&seq.frames);
-    let init = seq.init_box().expect("first box");
-    let on = TrackerParams {
-        seed: 5,
-        threads: 1,
-        ..TrackerParams::default()
-    };
-    assert!(
-        on.extensions.redetect_hold > 0.0,
-        "off in the default preset"
-    );
-    let mut off = on.clone();
-    off.extensions.redetect_hold = 0.0;
-    let error = |params: &TrackerParams| -> Vec<f32> {
-        let run = frames::track_like_element(params, &frames, &init, Pacing::Rate);
-        let mut e = vec![f32::INFINITY; frames.len()];
-        for o in &run.outputs {
-            let i = o.frame as usize - 1;
-            if let (Some(slot), Some(Some(t))) = (e.get_mut(i), seq.groundtruth.get(i)) {
-                *slot = o.bbox.centre_distance(t);
-            }
-        }
-        e
-    };
-    let (with, without) = (error(&on), error(&off));
-    assert!(
-        without[40..80].iter().all(|&e| e > 150.0),
-        "without redetect-hold the track did not move to the other surfer: {without:?}"
-    );
-    assert!(
-        with[1..].iter().all(|&e| e < 30.0),
-        "with redetect-hold the track left the surfer: {with:?}"
     );
 }

@@ -386,12 +386,6 @@ pub struct Extensions {
     /// contrast (a second gull, another pedestrian) can score as well as the target; its
     /// unit-norm patch is still reconstructed worse (see `Tracker::reconstructs_as_well`).
     pub redetect_reconstruct: bool,
-    /// With `redetect`, while lost: when the correlation filter still peaks clearly (PSR ≥
-    /// `cf_min_psr`) at the track's position, a candidate farther than this many target sizes
-    /// (√(w h), along x or y) is refused. The target is still there and lost confidence by
-    /// changing its look; a look-alike elsewhere may now match the templates better (see
-    /// `Tracker::redetect`). 0 = off.
-    pub redetect_hold: f32,
     /// While tracking on a peak weaker than the typical one, a second peak of the filter's
     /// window (at least half the main peak) that the sparse model scores this much above the
     /// result takes the track (see `Tracker::rival`): the filter has learnt an occluder
@@ -447,7 +441,6 @@ impl Extensions {
         redetect_unsure: 0,
         redetect_confirm: false,
         redetect_reconstruct: false,
-        redetect_hold: 0.0,
         rival_margin: 0.0,
         coast_below: 0.0,
         coast_frames: 10,
@@ -562,9 +555,6 @@ impl TrackerParams {
                     // a far look-alike the sparse confidence takes for the target is refused:
                     // group3_2 and Gull1 (docs/RESULTS.md, update 25)
                     redetect_reconstruct: true,
-                    // a surfer the filter still holds is not left for another 240 px away
-                    // (Surfing06; docs/RESULTS.md, update 25)
-                    redetect_hold: 3.0,
                     rival_margin: 0.05,
                     coast_below: 0.9,
                     coast_frames: 10,
@@ -971,7 +961,6 @@ declare_params! {
     "redetect" => extensions.redetect: bool, "While lost, search the whole frame with the correlation filter and reacquire where both models agree", "";
     "redetect-unsure" => extensions.redetect_unsure: u32 [0, 100_000], "While tracking, search as when lost after this many frames in a row on which the correlation filter is not sure, and move where both models score better; 0 = only while lost", "";
     "redetect-confirm" => extensions.redetect_confirm: bool, "With redetect-unsure: move only to a candidate that holds on the next frame, where no better one was found elsewhere", "";
-    "redetect-hold" => extensions.redetect_hold: f32 [0, 1000], "With redetect, while lost: if the correlation filter still has a clear peak where the track is, refuse candidates farther than this many target sizes; 0 = off", "";
     "redetect-reconstruct" => extensions.redetect_reconstruct: bool, "With redetect: move only to a candidate that the target's templates reconstruct at least as well as the current position", "";
     "rival-margin" => extensions.rival_margin: f32 [0, 1], "While tracking on a weaker peak than usual, move to a second peak of the correlation filter that the sparse model scores this much higher (the filter learnt an occluder); 0 = off", "";
     "coast-below" => extensions.coast_below: f32 [0, 1], "Coast through occlusion and exit: on a frame that counts towards loss, below this fraction of the recent confidence (a sudden drop) the target moves on by its predicted motion instead of the best candidate; 0 = off", "";

@@ -1144,9 +1144,7 @@ impl Tracker {
     /// `redetect_unsure`), a candidate must also score above `beat`, and with
     /// `redetect_confirm` it must hold over two frames ([`Redetector::confirm`]). With
     /// `redetect_reconstruct`, a candidate must also pass [`Tracker::reconstructs_as_well`]
-    /// (the one that waited passed it on its own frame). While lost, with `redetect_hold`, a
-    /// filter that still peaks clearly at the track's position (PSR ≥ `cf_min_psr`) keeps
-    /// the search within `redetect_hold` target sizes of it. True when the state moved.
+    /// (the one that waited passed it on its own frame). True when the state moved.
     fn redetect(&mut self, size: f32, beat: Option<f32>) -> bool {
         let Some(mut cf) = self.cf.take() else {
             return false;
@@ -1169,28 +1167,13 @@ impl Tracker {
         let accepted = |conf: f32| conf >= threshold && beat.is_none_or(|b| conf > b);
         // the current position's error is computed once, and only if a candidate needs it
         let mut here_error = None;
-        let ext = self.params.extensions;
-        let reach = if beat.is_none() && ext.redetect_hold > 0.0 {
-            let pyr = &self.pyramid;
-            let here = install(self.pool.as_deref(), || {
-                cf.detect(pyr, shape.cx, shape.cy, side)
-            });
-            // a PSR that is not a number compares false: no hold
-            here.filter(|r| r.psr >= ext.cf_min_psr)
-                .map(|_| ext.redetect_hold * size)
-        } else {
-            None
-        };
         if let Some(wide) = wide {
             for (x, yy, _) in wide.peaks(CANDIDATES, (cf.config().cells / 4).max(2)) {
                 let Some((conf, cand)) = self.verify_peak(&mut cf, (x, yy), side, &shape, min_psr)
                 else {
                     continue;
                 };
-                if reach.is_some_and(|r| cand.centre_gap(&shape) > r) {
-                    continue;
-                }
-                if ext.redetect_reconstruct
+                if self.params.extensions.redetect_reconstruct
                     && !self.reconstructs_as_well(&cand, &shape, &mut here_error)
                 {
                     continue;
