@@ -283,7 +283,7 @@ fn raw_sixteen_bit_counts_are_tracked_without_a_stretch() {
 /// gull 250 px away then scores a higher sparse confidence (0.58 against 0.3-0.5), and without
 /// the extension the search moves there at frame 70 (docs/RESULTS.md, update 25). Its patch
 /// is reconstructed worse by the target's templates than where the track is, so with the
-/// extension the track stays on the gull through frame 84.
+/// extension the track stays on the gull through frame 85.
 #[test]
 fn on_gull1_a_second_gull_is_not_taken_for_the_target_while_it_is_doubted() {
     let Some(dir) = frames::sequences_dir() else {

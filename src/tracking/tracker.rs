@@ -1173,12 +1173,12 @@ impl Tracker {
                 else {
                     continue;
                 };
-                if self.params.extensions.redetect_reconstruct
-                    && !self.reconstructs_as_well(&cand, &shape, &mut here_error)
+                // the cheap tests first: a candidate they refuse is not coded
+                if accepted(conf)
+                    && best.is_none_or(|(c, _)| conf > c)
+                    && (!self.params.extensions.redetect_reconstruct
+                        || self.reconstructs_as_well(&cand, &shape, &mut here_error))
                 {
-                    continue;
-                }
-                if accepted(conf) && best.is_none_or(|(c, _)| conf > c) {
                     best = Some((conf, cand));
                 }
             }
